@@ -1,0 +1,21 @@
+//! SwayGym core: a single inverted pendulum about the ankle held up by Hill-type calf muscles
+//! (medial gastrocnemius and soleus), after the thesis in `shared/seed/thesis.txt` (ch. 4-7,
+//! app. B-D). The muscle-tendon balance is integrated as an implicit ODE F(ẏ, y, u) = 0.
+//!
+//! Modules are named after the physics they hold; each thesis equation lives in one of them.
+
+pub mod activation;
+pub mod body;
+pub mod config;
+pub mod equilibrium;
+pub mod error;
+pub mod force_length;
+pub mod force_velocity;
+pub mod geometry;
+pub mod model;
+pub mod muscle;
+pub mod newton;
+pub mod params;
+pub mod passive_force;
+pub mod pennation;
+pub mod tendon;

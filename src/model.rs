@@ -1,0 +1,177 @@
+//! The postural model as an implicit ODE F(ẏ, y, u) = 0 (eqs. 5.2-5.5 and 5.8-5.13).
+//!
+//! State y = [θ, θ̇, l_m,1..l_m,M, a_1..a_M] with θ in rad (positive forward), θ̇ in rad/s, fibre
+//! lengths in m and activations in [0, 1]. With M = 1 this is the single-muscle system of
+//! eqs. 4.4-4.6, with M = 2 the MG+SOL system of eqs. 4.17-4.21. The rows of F are
+//!
+//! - F_0 = ẏ_θ − θ̇                                            (eq. 5.2 / 5.8)
+//! - F_1 = I_a θ̈ − ḡ sin θ + Σ_i f_m0,i f_t,i r_i − T_d         (eq. 5.3 / 5.9, N m)
+//! - F_2+i = f_t,i − (a_i f_l f_v + f_p + β l̇_m,i/l̇_max) cos α_i  (eq. 5.4 / 5.10-5.11, normalised)
+//! - F_2+M+i = ȧ_i − (u_i − a_i)/τ_i(a_i, u_i)                 (eq. 5.5 / 5.12-5.13, 1/s)
+//!
+//! T_d is the disturbance torque of §7.2.4 (positive forward, adding to the toppling torque).
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::activation::{activation_rate, Branch};
+use crate::body::Body;
+use crate::error::ModelError;
+use crate::muscle::{MuscleTendonUnit, UnitEval};
+
+/// The model with M muscles and N = 2 + 2M states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model<const M: usize, const N: usize> {
+    pub body: Body,
+    pub units: [MuscleTendonUnit; M],
+}
+
+/// Residual and, on request, its Jacobians with respect to ẏ (F_K), y (F_y) and u (F_u).
+pub struct Residual<const M: usize, const N: usize> {
+    pub f: SVector<f64, N>,
+    pub f_k: SMatrix<f64, N, N>,
+    pub f_y: SMatrix<f64, N, N>,
+    pub f_u: SMatrix<f64, N, M>,
+}
+
+/// Index of θ, θ̇, the fibre lengths and the activations in the state.
+pub const THETA: usize = 0;
+pub const OMEGA: usize = 1;
+pub const fn fiber<const M: usize>(i: usize) -> usize {
+    2 + i
+}
+pub const fn act<const M: usize>(i: usize) -> usize {
+    2 + M + i
+}
+
+impl<const M: usize, const N: usize> Model<M, N> {
+    pub fn new(body: Body, units: [MuscleTendonUnit; M]) -> Self {
+        assert_eq!(N, 2 + 2 * M, "a model with M muscles has 2 + 2M states");
+        Model { body, units }
+    }
+
+    /// Evaluate every unit at (y, ẏ).
+    #[inline]
+    pub fn units_at(&self, k: &SVector<f64, N>, y: &SVector<f64, N>) -> [UnitEval; M] {
+        std::array::from_fn(|i| {
+            self.units[i].eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)])
+        })
+    }
+
+    /// F(ẏ, y, u) only (the Newton iterations' right-hand side).
+    #[inline]
+    pub fn residual(
+        &self,
+        k: &SVector<f64, N>,
+        y: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        td: f64,
+    ) -> SVector<f64, N> {
+        let ev = self.units_at(k, y);
+        let b = &self.body;
+        let mut f = SVector::<f64, N>::zeros();
+        f[THETA] = k[THETA] - y[OMEGA];
+        let mut torque = 0.0;
+        for i in 0..M {
+            torque += ev[i].torque;
+            f[fiber::<M>(i)] = ev[i].residual;
+            let p = &self.units[i].p;
+            let ar = activation_rate(u[i], y[act::<M>(i)], p.tau_a, p.tau_d, Branch::Auto);
+            f[act::<M>(i)] = k[act::<M>(i)] - ar.rate;
+        }
+        f[OMEGA] = b.inertia * k[OMEGA] - b.gbar * y[THETA].sin() + torque - td;
+        f
+    }
+
+    /// F and its Jacobians, all analytic. `branch` picks the side of eq. 4.15 at u = a.
+    #[inline]
+    pub fn residual_jacobian(
+        &self,
+        k: &SVector<f64, N>,
+        y: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        td: f64,
+        branch: Branch,
+    ) -> Residual<M, N> {
+        let ev = self.units_at(k, y);
+        let b = &self.body;
+        let mut f = SVector::<f64, N>::zeros();
+        let mut f_k = SMatrix::<f64, N, N>::zeros();
+        let mut f_y = SMatrix::<f64, N, N>::zeros();
+        let mut f_u = SMatrix::<f64, N, M>::zeros();
+        let (s, c) = y[THETA].sin_cos();
+
+        f[THETA] = k[THETA] - y[OMEGA];
+        f_k[(THETA, THETA)] = 1.0;
+        f_y[(THETA, OMEGA)] = -1.0;
+
+        let mut torque = 0.0;
+        let mut dtorque = 0.0;
+        for i in 0..M {
+            let (li, ai) = (fiber::<M>(i), act::<M>(i));
+            let e = &ev[i];
+            torque += e.torque;
+            dtorque += e.dtorque_dtheta;
+            f_y[(OMEGA, li)] = e.dtorque_dl;
+
+            f[li] = e.residual;
+            f_k[(li, li)] = e.dr_dv;
+            f_y[(li, THETA)] = e.dr_dtheta;
+            f_y[(li, li)] = e.dr_dl;
+            f_y[(li, ai)] = e.dr_da;
+
+            let p = &self.units[i].p;
+            let br = if branch == Branch::Auto || u[i] != y[ai] { Branch::Auto } else { branch };
+            let ar = activation_rate(u[i], y[ai], p.tau_a, p.tau_d, br);
+            f[ai] = k[ai] - ar.rate;
+            f_k[(ai, ai)] = 1.0;
+            f_y[(ai, ai)] = -ar.d_da;
+            f_u[(ai, i)] = -ar.d_du;
+        }
+        f[OMEGA] = b.inertia * k[OMEGA] - b.gbar * s + torque - td;
+        f_k[(OMEGA, OMEGA)] = b.inertia;
+        f_y[(OMEGA, THETA)] = -b.gbar * c + dtorque;
+        Residual { f, f_k, f_y, f_u }
+    }
+
+    /// ẏ of the implicit model at (y, u): θ̈ from eq. 4.4/4.17, l̇_m from the fibre balance,
+    /// ȧ from eq. 4.16.
+    pub fn derivatives(
+        &self,
+        y: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        td: f64,
+    ) -> Result<SVector<f64, N>, ModelError> {
+        let b = &self.body;
+        let mut k = SVector::<f64, N>::zeros();
+        k[THETA] = y[OMEGA];
+        let mut torque = 0.0;
+        for i in 0..M {
+            let (li, ai) = (fiber::<M>(i), act::<M>(i));
+            let unit = &self.units[i];
+            let v = unit.fiber_velocity(y[THETA], y[li], y[ai]).ok_or_else(|| {
+                ModelError::NoSolution(format!(
+                    "the fibre balance (eq. 4.1) of muscle {i} does not determine l̇_m at \
+                     l_m = {} m, a = {}: with a·f_l = 0 it needs fiber_damping > 0",
+                    y[li], y[ai]
+                ))
+            })?;
+            k[li] = v;
+            torque += unit.eval(y[THETA], y[li], v, y[ai]).torque;
+            let ar = activation_rate(u[i], y[ai], unit.p.tau_a, unit.p.tau_d, Branch::Auto);
+            k[ai] = ar.rate;
+        }
+        k[OMEGA] = (b.gbar * y[THETA].sin() - torque + td) / b.inertia;
+        Ok(k)
+    }
+
+    /// Ankle torque Σ f_m0 f_t r of all units at (θ, l_m) (N m).
+    pub fn ankle_torque(&self, y: &SVector<f64, N>) -> f64 {
+        (0..M)
+            .map(|i| {
+                let u = &self.units[i];
+                u.p.fm0 * u.tendon_force_at(y[THETA], y[fiber::<M>(i)])
+                    * u.geometry.lever(y[THETA]).moment_arm
+            })
+            .sum()
+    }
+}

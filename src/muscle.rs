@@ -1,0 +1,185 @@
+//! One muscle-tendon unit: the implicit fibre balance of eq. 4.1 and the unit's ankle torque.
+//!
+//! In normalised form (forces divided by f_m0, as in Thelen 2003) the balance row of eqs. 5.4 and
+//! 5.10-5.11 reads
+//!
+//! R = f_t(ε) − (a f_l(l̃) f_v(l̇_m, a) + f_p(l̃) + β l̇_m / l̇_max) cos α = 0,
+//!
+//! with l̃ = l_m/l_m0, ε = (l_mt(θ) − l_m cos α)/l_t0 − 1 (eq. 4.10) and β the fibre damping of
+//! Millard et al. (2013), which vanishes at equilibrium. It is never divided by a·f_l or cos α.
+
+use crate::force_length::ForceLength;
+use crate::force_velocity::force_velocity;
+use crate::geometry::{Lever, MuscleGeometry};
+use crate::params::MuscleParams;
+use crate::passive_force::passive_force;
+use crate::pennation::pennation;
+use crate::tendon::tendon_force;
+
+/// A muscle-tendon unit with its geometry and constants derived once at construction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleTendonUnit {
+    pub p: MuscleParams,
+    pub geometry: MuscleGeometry,
+    pub force_length: ForceLength,
+    /// l̇_max in m/s.
+    pub vmax_abs: f64,
+    pub fiber_damping: f64,
+    pub max_pennation: f64,
+}
+
+/// Everything a unit contributes at one (θ, l_m, l̇_m, a): the balance residual R, the ankle torque
+/// and their partial derivatives, plus the quantities reported in time series.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct UnitEval {
+    /// Balance residual R (normalised force).
+    pub residual: f64,
+    pub dr_dtheta: f64,
+    pub dr_dl: f64,
+    pub dr_dv: f64,
+    pub dr_da: f64,
+    /// Ankle torque f_m0 f_t r (N m) and its partials.
+    pub torque: f64,
+    pub dtorque_dtheta: f64,
+    pub dtorque_dl: f64,
+    /// Tendon force (N), moment arm (m), tendon length (m), muscle-tendon length (m).
+    pub tendon_force: f64,
+    pub moment_arm: f64,
+    pub tendon_length: f64,
+    pub mt_length: f64,
+}
+
+impl MuscleTendonUnit {
+    pub fn new(
+        p: MuscleParams,
+        geometry: MuscleGeometry,
+        force_length: ForceLength,
+        fiber_damping: f64,
+        max_pennation: f64,
+    ) -> Self {
+        MuscleTendonUnit {
+            p,
+            geometry,
+            force_length,
+            vmax_abs: p.vmax * p.lm0,
+            fiber_damping,
+            max_pennation,
+        }
+    }
+
+    /// Tendon length l_t = l_mt − l_m cos α (eq. 4.10), tendon force f_t (normalised, eq. 4.7)
+    /// and df_t/dε.
+    #[inline]
+    fn tendon(&self, lever: &Lever, lm: f64) -> (f64, f64, f64, f64) {
+        let pen = pennation(lm, self.p.lm0, self.p.alpha0, self.max_pennation);
+        let lt = lever.length - lm * pen.cos;
+        let eps = lt / self.p.lt0 - 1.0;
+        let p = &self.p;
+        let (ft, dft) = tendon_force(eps, p.eps0, p.toe_ratio, p.ft_toe, p.kt, p.k_lin);
+        (lt, ft, dft, pen.dproj_dl)
+    }
+
+    /// Full evaluation at ankle angle θ, fibre length l_m, fibre velocity v = l̇_m and activation a.
+    #[inline]
+    pub fn eval(&self, theta: f64, lm: f64, v: f64, a: f64) -> UnitEval {
+        let p = &self.p;
+        let lever = self.geometry.lever(theta);
+        let pen = pennation(lm, p.lm0, p.alpha0, self.max_pennation);
+        let lt = lever.length - lm * pen.cos;
+        let eps = lt / p.lt0 - 1.0;
+        let (ft, dft) = tendon_force(eps, p.eps0, p.toe_ratio, p.ft_toe, p.kt, p.k_lin);
+        let deps_dtheta = lever.moment_arm / p.lt0;
+        let deps_dl = -pen.dproj_dl / p.lt0;
+
+        let ln = lm / p.lm0;
+        let (fl, dfl) = self.force_length.eval(ln);
+        let (fp, dfp) = passive_force(ln, p.kpf, p.eps_m);
+        let fv = force_velocity(v, a, self.vmax_abs, p.af, p.flen);
+        let beta = self.fiber_damping / self.vmax_abs;
+        let fiber = a * fl * fv.f + fp + beta * v;
+        let dfiber_dl = (a * fv.f * dfl + dfp) / p.lm0;
+
+        let torque = p.fm0 * ft * lever.moment_arm;
+        UnitEval {
+            residual: ft - fiber * pen.cos,
+            dr_dtheta: dft * deps_dtheta,
+            dr_dl: dft * deps_dl - dfiber_dl * pen.cos - fiber * pen.dcos_dl,
+            dr_dv: -(a * fl * fv.df_dv + beta) * pen.cos,
+            dr_da: -fl * (fv.f + a * fv.df_da) * pen.cos,
+            torque,
+            dtorque_dtheta: p.fm0 * (dft * deps_dtheta * lever.moment_arm + ft * lever.dmoment_arm),
+            dtorque_dl: p.fm0 * dft * deps_dl * lever.moment_arm,
+            tendon_force: p.fm0 * ft,
+            moment_arm: lever.moment_arm,
+            tendon_length: lt,
+            mt_length: lever.length,
+        }
+    }
+
+    /// Tendon force (normalised) at (θ, l_m), without the fibre side.
+    #[inline]
+    pub fn tendon_force_at(&self, theta: f64, lm: f64) -> f64 {
+        let lever = self.geometry.lever(theta);
+        self.tendon(&lever, lm).1
+    }
+
+    /// Solve the balance R(v) = 0 for the fibre velocity v at fixed (θ, l_m, a).
+    ///
+    /// R is non-increasing in v, strictly decreasing when a·f_l > 0 or β > 0. Returns `None` where
+    /// the balance does not determine v (a·f_l = 0 and β = 0) or has no finite root.
+    pub fn fiber_velocity(&self, theta: f64, lm: f64, a: f64) -> Option<f64> {
+        let r = |v: f64| self.eval(theta, lm, v, a);
+        let r0 = r(0.0);
+        if r0.residual == 0.0 {
+            return Some(0.0);
+        }
+        // Bracket: R decreases with v, so R(0) > 0 means the root lies at v > 0.
+        let dir = if r0.residual > 0.0 { 1.0 } else { -1.0 };
+        let (mut lo, mut hi) = (0.0, 0.0);
+        let mut step = self.vmax_abs;
+        let mut found = false;
+        for _ in 0..80 {
+            let v = dir * step;
+            if r(v).residual * dir <= 0.0 {
+                if dir > 0.0 {
+                    hi = v;
+                } else {
+                    lo = v;
+                }
+                found = true;
+                break;
+            }
+            if dir > 0.0 {
+                lo = v;
+            } else {
+                hi = v;
+            }
+            step *= 2.0;
+        }
+        if !found {
+            return None;
+        }
+        // Safeguarded Newton inside [lo, hi], where R(lo) > 0 > R(hi).
+        let mut v = 0.5 * (lo + hi);
+        for _ in 0..200 {
+            let e = r(v);
+            if e.residual == 0.0 {
+                return Some(v);
+            }
+            if e.residual > 0.0 {
+                lo = v;
+            } else {
+                hi = v;
+            }
+            let newton = if e.dr_dv != 0.0 { v - e.residual / e.dr_dv } else { f64::NAN };
+            v = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            if (hi - lo).abs() <= 1e-15 * (1.0 + v.abs()) {
+                break;
+            }
+            if e.residual.abs() < 1e-14 {
+                return Some(v);
+            }
+        }
+        Some(v)
+    }
+}
