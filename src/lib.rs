@@ -12,6 +12,7 @@ pub mod error;
 pub mod force_length;
 pub mod force_velocity;
 pub mod geometry;
+pub mod integrator;
 pub mod model;
 pub mod muscle;
 pub mod newton;

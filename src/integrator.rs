@@ -1,0 +1,287 @@
+//! Fixed-step implicit integration of F(ẏ, y, u) = 0 with stiffly accurate, L-stable SDIRK methods.
+//!
+//! Each stage solves F(K_i, y_n + h Σ_j a_ij K_j) = 0 for the stage derivative K_i by simplified
+//! Newton: the iteration matrix F_K + hγ F_y is formed from the analytic Jacobians once per step
+//! and refreshed only when the iteration contracts too slowly. Because the unknown is the stage
+//! derivative, the same code integrates the implicit ODE (β > 0) and the index-1 DAE that it
+//! becomes with fibre_damping = 0; nothing divides by a·f_l or cos α (eq. 4.3's singularity).
+//!
+//! If Newton fails, the step is split in halves, recursively. Nothing in a step allocates.
+//! After each step the state is projected onto the admissible set: a ∈ [0, 1] and
+//! l_m ≥ `MIN_FIBER_RATIO` l_m0 (the fibre cannot shorten past its thick filaments; the asymmetric
+//! Gaussian is already zero there). Projections are counted in [`StepStats`].
+
+use nalgebra::{Const, DimMin, SVector};
+
+use crate::activation::Branch;
+use crate::model::{act, fiber, Model, OMEGA, THETA};
+
+/// Shortest admissible fibre, as a fraction of l_m0 (below the asymmetric Gaussian's zero at 0.46).
+pub const MIN_FIBER_RATIO: f64 = 0.4;
+
+/// A Butcher tableau of a stiffly accurate SDIRK method with at most three stages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tableau {
+    pub stages: usize,
+    pub a: [[f64; 3]; 3],
+    pub gamma: f64,
+    pub order: u32,
+    pub name: &'static str,
+}
+
+/// The implicit methods on offer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Backward Euler: order 1, L-stable.
+    BackwardEuler,
+    /// Alexander's 2-stage SDIRK, γ = 1 − 1/√2: order 2, L-stable, stiffly accurate.
+    Sdirk2,
+    /// Alexander's 3-stage SDIRK, γ ≈ 0.4358665: order 3, L-stable, stiffly accurate.
+    Sdirk3,
+}
+
+impl Method {
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name {
+            "backward_euler" => Some(Method::BackwardEuler),
+            "sdirk2" => Some(Method::Sdirk2),
+            "sdirk3" => Some(Method::Sdirk3),
+            _ => None,
+        }
+    }
+
+    pub fn tableau(&self) -> Tableau {
+        match self {
+            Method::BackwardEuler => Tableau {
+                stages: 1,
+                a: [[1.0, 0.0, 0.0], [0.0; 3], [0.0; 3]],
+                gamma: 1.0,
+                order: 1,
+                name: "backward_euler",
+            },
+            Method::Sdirk2 => {
+                let g = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+                Tableau {
+                    stages: 2,
+                    a: [[g, 0.0, 0.0], [1.0 - g, g, 0.0], [0.0; 3]],
+                    gamma: g,
+                    order: 2,
+                    name: "sdirk2",
+                }
+            }
+            Method::Sdirk3 => {
+                // Alexander (1977), Hairer & Wanner Table IV.6.5: γ is the root of
+                // x³ − 3x² + 3x/2 − 1/6 = 0 in (1/6, 1/2).
+                let g = 0.435_866_521_508_459;
+                let b1 = -(6.0 * g * g - 16.0 * g + 1.0) / 4.0;
+                let b2 = (6.0 * g * g - 20.0 * g + 5.0) / 4.0;
+                Tableau {
+                    stages: 3,
+                    a: [[g, 0.0, 0.0], [(1.0 - g) / 2.0, g, 0.0], [b1, b2, g]],
+                    gamma: g,
+                    order: 3,
+                    name: "sdirk3",
+                }
+            }
+        }
+    }
+}
+
+/// Integrator settings. Defaults: SDIRK3, 5 ms steps (two per 10 ms control step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntegratorOptions {
+    pub method: Method,
+    /// Largest step h (s). Default 0.005 s; see the README's accuracy table.
+    pub max_step: f64,
+    /// Newton tolerance on the scaled stage increment (default 1e-9: θ to 1e-9 rad,
+    /// θ̇ to 1e-8 rad/s, l_m to 1e-9 l_m0, a to 1e-9).
+    pub newton_tol: f64,
+    /// Newton iterations per stage before the step is split (default 12).
+    pub max_newton: usize,
+    /// Largest number of recursive halvings of a failing step (default 10).
+    pub max_split: u32,
+}
+
+impl Default for IntegratorOptions {
+    fn default() -> Self {
+        IntegratorOptions {
+            method: Method::Sdirk3,
+            max_step: 0.005,
+            newton_tol: 1e-9,
+            max_newton: 12,
+            max_split: 10,
+        }
+    }
+}
+
+/// Work counters, summed over steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepStats {
+    pub steps: u64,
+    pub residuals: u64,
+    pub jacobians: u64,
+    pub splits: u64,
+    /// Steps whose Newton iteration failed even at the smallest split; the state was held.
+    pub failures: u64,
+    /// Post-step projections onto a ∈ [0, 1] or l_m ≥ MIN_FIBER_RATIO l_m0.
+    pub projections: u64,
+}
+
+/// Integration state carried between steps: y and the last stage derivative (Newton's start).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Integrand<const N: usize> {
+    pub y: SVector<f64, N>,
+    pub k: SVector<f64, N>,
+}
+
+impl<const N: usize> Integrand<N> {
+    pub fn new(y: SVector<f64, N>) -> Self {
+        let mut k = SVector::zeros();
+        k[THETA] = y[OMEGA];
+        Integrand { y, k }
+    }
+}
+
+impl<const M: usize, const N: usize> Model<M, N>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    fn newton_scale(&self) -> SVector<f64, N> {
+        let mut s = SVector::<f64, N>::repeat(1.0);
+        s[OMEGA] = 10.0;
+        for i in 0..M {
+            s[fiber::<M>(i)] = self.units[i].p.lm0;
+        }
+        s
+    }
+
+    /// One SDIRK step of size h from `z`, or `None` when Newton does not converge.
+    fn try_step(
+        &self,
+        z: &Integrand<N>,
+        u: &SVector<f64, M>,
+        td: f64,
+        h: f64,
+        opts: &IntegratorOptions,
+        stats: &mut StepStats,
+    ) -> Option<Integrand<N>> {
+        let tab = opts.method.tableau();
+        let hg = h * tab.gamma;
+        let tol_inv = self.newton_scale().map(|s| 1.0 / (s * opts.newton_tol));
+        let jac = |k: &SVector<f64, N>, y: &SVector<f64, N>, stats: &mut StepStats| {
+            stats.jacobians += 1;
+            let r = self.residual_jacobian(k, y, u, td, Branch::Auto);
+            (r.f_k + r.f_y * hg).lu()
+        };
+        let mut lu = jac(&z.k, &z.y, stats);
+        let mut ks = [SVector::<f64, N>::zeros(); 3];
+        let mut k = z.k;
+        let mut y_stage = z.y;
+        for i in 0..tab.stages {
+            let mut base = z.y;
+            for (j, kj) in ks.iter().enumerate().take(i) {
+                base += kj * (h * tab.a[i][j]);
+            }
+            let mut prev = f64::INFINITY;
+            let mut converged = false;
+            for it in 0..opts.max_newton {
+                y_stage = base + k * hg;
+                stats.residuals += 1;
+                let f = self.residual(&k, &y_stage, u, td);
+                let dk = lu.solve(&(-f))?;
+                k += dk;
+                let norm = (dk * hg).component_mul(&tol_inv).amax();
+                if !norm.is_finite() {
+                    return None;
+                }
+                if norm <= 1.0 {
+                    converged = true;
+                    break;
+                }
+                // Refresh the iteration matrix when simplified Newton contracts slowly.
+                if it > 0 && norm > 0.25 * prev {
+                    lu = jac(&k, &(base + k * hg), stats);
+                }
+                prev = norm;
+            }
+            if !converged {
+                return None;
+            }
+            y_stage = base + k * hg;
+            ks[i] = k;
+        }
+        // Stiffly accurate: y_{n+1} is the last stage value.
+        Some(Integrand { y: y_stage, k })
+    }
+
+    fn step_recursive(
+        &self,
+        z: &Integrand<N>,
+        u: &SVector<f64, M>,
+        td: f64,
+        h: f64,
+        depth: u32,
+        opts: &IntegratorOptions,
+        stats: &mut StepStats,
+    ) -> Option<Integrand<N>> {
+        if let Some(next) = self.try_step(z, u, td, h, opts, stats) {
+            return Some(next);
+        }
+        if depth >= opts.max_split {
+            return None;
+        }
+        stats.splits += 1;
+        let mid = self.step_recursive(z, u, td, 0.5 * h, depth + 1, opts, stats)?;
+        self.step_recursive(&mid, u, td, 0.5 * h, depth + 1, opts, stats)
+    }
+
+    /// Project onto the admissible set; returns whether anything moved.
+    fn project(&self, z: &mut Integrand<N>) -> bool {
+        let mut moved = false;
+        for i in 0..M {
+            let (li, ai) = (fiber::<M>(i), act::<M>(i));
+            let floor = MIN_FIBER_RATIO * self.units[i].p.lm0;
+            if z.y[li] < floor {
+                z.y[li] = floor;
+                z.k[li] = 0.0;
+                moved = true;
+            }
+            let a = z.y[ai].clamp(0.0, 1.0);
+            if a != z.y[ai] {
+                z.y[ai] = a;
+                z.k[ai] = 0.0;
+                moved = true;
+            }
+        }
+        moved
+    }
+
+    /// Advance `z` by `dt` seconds at constant excitation `u` (clipped to [0, 1] by the caller)
+    /// and disturbance torque `td`, in ⌈dt / max_step⌉ equal steps.
+    pub fn advance(
+        &self,
+        z: &mut Integrand<N>,
+        u: &SVector<f64, M>,
+        td: f64,
+        dt: f64,
+        opts: &IntegratorOptions,
+        stats: &mut StepStats,
+    ) {
+        let n = (dt / opts.max_step - 1e-9).ceil().max(1.0) as usize;
+        let h = dt / n as f64;
+        for _ in 0..n {
+            stats.steps += 1;
+            match self.step_recursive(z, u, td, h, 0, opts, stats) {
+                Some(next) => *z = next,
+                None => {
+                    // Hold the state; restart Newton from rest derivatives next time.
+                    stats.failures += 1;
+                    *z = Integrand::new(z.y);
+                }
+            }
+            if self.project(z) {
+                stats.projections += 1;
+            }
+        }
+    }
+}
