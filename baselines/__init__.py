@@ -1,0 +1,1 @@
+"""Experiment harness (filled by a later issue)."""

@@ -1,0 +1,148 @@
+//! Linear quadratic regulator: the stabilising solution of the continuous algebraic Riccati
+//! equation AᵀP + PA − PBR⁻¹BᵀP + Q = 0 and K = R⁻¹BᵀP (§7.1.3, Ogata 2010).
+//!
+//! P comes from the matrix sign function of the Hamiltonian [[A, −BR⁻¹Bᵀ], [−Q, −Aᵀ]] (Roberts
+//! 1980, Byers 1987, with determinant scaling), then two Newton-Kleinman refinements, each solving
+//! a Lyapunov equation exactly through its Kronecker form. The feedback is u = u_e − K(x − x_e).
+
+use nalgebra::DMatrix;
+
+use crate::error::ModelError;
+
+fn check_square(name: &str, m: &DMatrix<f64>, n: usize) -> Result<(), ModelError> {
+    if m.nrows() != n || m.ncols() != n {
+        return Err(ModelError::Input(format!(
+            "{name} has shape ({}, {}), expected ({n}, {n})",
+            m.nrows(),
+            m.ncols()
+        )));
+    }
+    Ok(())
+}
+
+fn check_finite(name: &str, m: &DMatrix<f64>) -> Result<(), ModelError> {
+    if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+        return Err(ModelError::Input(format!("{name} holds a non-finite value ({v})")));
+    }
+    Ok(())
+}
+
+/// Solve the Lyapunov equation Fᵀ X + X F = −W through (I⊗Fᵀ + Fᵀ⊗I) vec X = −vec W.
+fn lyapunov(f: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = f.nrows();
+    let ft = f.transpose();
+    let mut big = DMatrix::<f64>::zeros(n * n, n * n);
+    // vec(Fᵀ X) = (I ⊗ Fᵀ) vec X ; vec(X F) = (Fᵀ ⊗ I) vec X (column-major vec).
+    for j in 0..n {
+        for i in 0..n {
+            let row = j * n + i;
+            for k in 0..n {
+                big[(row, j * n + k)] += ft[(i, k)];
+                big[(row, k * n + i)] += f[(k, j)];
+            }
+        }
+    }
+    let rhs = DMatrix::from_iterator(n * n, 1, w.iter().map(|v| -v));
+    let x = big.lu().solve(&rhs)?;
+    let x = DMatrix::from_iterator(n, n, x.iter().copied());
+    Some((&x + x.transpose()) * 0.5)
+}
+
+/// The stabilising solution P of the CARE, or an error naming what is wrong.
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, ModelError> {
+    let n = a.nrows();
+    let m = b.ncols();
+    check_square("A", a, n)?;
+    if b.nrows() != n {
+        return Err(ModelError::Input(format!(
+            "B has shape ({}, {}), expected ({n}, m)",
+            b.nrows(),
+            b.ncols()
+        )));
+    }
+    check_square("Q", q, n)?;
+    check_square("R", r, m)?;
+    for (name, mat) in [("A", a), ("B", b), ("Q", q), ("R", r)] {
+        check_finite(name, mat)?;
+    }
+    if (q - q.transpose()).amax() > 1e-12 * q.amax().max(1.0) {
+        return Err(ModelError::Input("Q must be symmetric".into()));
+    }
+    if q.symmetric_eigenvalues().min() < -1e-12 * q.amax().max(1.0) {
+        return Err(ModelError::Input("Q must be positive semi-definite".into()));
+    }
+    let r_chol = r.clone().cholesky().ok_or_else(|| {
+        ModelError::Input("R must be symmetric positive definite".into())
+    })?;
+    let r_inv = r_chol.inverse();
+    let s = b * &r_inv * b.transpose();
+
+    let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-&s));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+
+    let no_solution = || {
+        ModelError::NoSolution(
+            "the Riccati equation has no stabilising solution: (A, B) is not stabilisable or \
+             (A, Q) has unobservable modes on the imaginary axis"
+                .into(),
+        )
+    };
+    let mut z = h;
+    for _ in 0..100 {
+        let lu = z.clone().lu();
+        let det = lu.determinant().abs();
+        let zi = lu.try_inverse().ok_or_else(no_solution)?;
+        let c = if det.is_finite() && det > 0.0 { det.powf(-1.0 / (2 * n) as f64) } else { 1.0 };
+        let next = (&z * c + zi / c) * 0.5;
+        let change = (&next - &z).norm() / next.norm();
+        z = next;
+        if change < 1e-13 {
+            break;
+        }
+    }
+    // sign(H) = W: P solves [W12; W22 + I] P = −[W11 + I; W21] (least squares).
+    let eye = DMatrix::<f64>::identity(n, n);
+    let mut lhs = DMatrix::<f64>::zeros(2 * n, n);
+    lhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n)).copy_from(&(z.view((n, n), (n, n)) + &eye));
+    let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
+    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-z.view((n, 0), (n, n))));
+    let p = lhs.svd(true, true).solve(&rhs, 1e-14).map_err(|_| no_solution())?;
+    let mut p = (&p + p.transpose()) * 0.5;
+
+    // Newton-Kleinman refinement: (A − SP)ᵀ X + X (A − SP) = −(Q + P S P).
+    for _ in 0..3 {
+        let f = a - &s * &p;
+        let w = q + &p * &s * &p;
+        match lyapunov(&f, &w) {
+            Some(x) if x.iter().all(|v| v.is_finite()) => p = x,
+            _ => break,
+        }
+    }
+    let closed = a - &s * &p;
+    if closed.complex_eigenvalues().iter().any(|e| e.re >= 0.0) || !p.iter().all(|v| v.is_finite()) {
+        return Err(no_solution());
+    }
+    Ok(p)
+}
+
+/// LQR gain K = R⁻¹BᵀP for u = u_e − K(x − x_e).
+pub fn lqr(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, ModelError> {
+    let p = care(a, b, q, r)?;
+    let r_inv = r.clone().cholesky().expect("checked in care").inverse();
+    Ok(r_inv * b.transpose() * p)
+}

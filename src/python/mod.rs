@@ -1,0 +1,129 @@
+//! Python bindings (`swaygym._core`). They mirror the core one-to-one and hold no physics: each
+//! function converts and checks its arrays, calls the core, and converts back. Every core error
+//! becomes a `ValueError` naming the bad value; pyo3 turns a Rust panic into a Python exception.
+
+mod arrays;
+mod controllers;
+mod model;
+
+use numpy::{PyArray1, PyReadonlyArray2, ToPyArray};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::error::ModelError;
+use crate::params::{BodyParams, MuscleParams};
+
+pub(crate) fn to_py(e: ModelError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// K = R⁻¹BᵀP for u = u_e − K(x − x_e), from the CARE solved in Rust.
+#[pyfunction]
+fn lqr<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    q: PyReadonlyArray2<'py, f64>,
+    r: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let (a, b, q, r) = (arrays::dmatrix(&a), arrays::dmatrix(&b), arrays::dmatrix(&q), arrays::dmatrix(&r));
+    let k = py.detach(|| crate::lqr::lqr(&a, &b, &q, &r)).map_err(to_py)?;
+    Ok(arrays::from_dmatrix(py, &k))
+}
+
+/// The stabilising solution P of AᵀP + PA − PBR⁻¹BᵀP + Q = 0.
+#[pyfunction]
+fn care<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    q: PyReadonlyArray2<'py, f64>,
+    r: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let (a, b, q, r) = (arrays::dmatrix(&a), arrays::dmatrix(&b), arrays::dmatrix(&q), arrays::dmatrix(&r));
+    let p = py.detach(|| crate::lqr::care(&a, &b, &q, &r)).map_err(to_py)?;
+    Ok(arrays::from_dmatrix(py, &p))
+}
+
+/// Eigenvalues of a square matrix (complex128), from nalgebra's real Schur form.
+#[pyfunction]
+fn eigenvalues<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<numpy::Complex64>>> {
+    let a = arrays::dmatrix(&a);
+    if a.nrows() != a.ncols() {
+        return Err(PyValueError::new_err(format!(
+            "A has shape ({}, {}); eigenvalues need a square matrix",
+            a.nrows(),
+            a.ncols()
+        )));
+    }
+    arrays::check_finite("A", a.iter())?;
+    let ev: Vec<numpy::Complex64> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| numpy::Complex64::new(c.re, c.im))
+        .collect();
+    Ok(ev.to_pyarray(py))
+}
+
+/// Rank of the controllability matrix [B, AB, ..., A^{n−1}B].
+#[pyfunction]
+fn controllability_rank(a: PyReadonlyArray2<'_, f64>, b: PyReadonlyArray2<'_, f64>) -> PyResult<usize> {
+    let (a, b) = (arrays::dmatrix(&a), arrays::dmatrix(&b));
+    if a.nrows() != a.ncols() || b.nrows() != a.nrows() {
+        return Err(PyValueError::new_err(format!(
+            "A ({}, {}) and B ({}, {}) do not fit: A must be n x n and B n x m",
+            a.nrows(),
+            a.ncols(),
+            b.nrows(),
+            b.ncols()
+        )));
+    }
+    arrays::check_finite("A", a.iter())?;
+    arrays::check_finite("B", b.iter())?;
+    Ok(crate::linearize::controllability_rank(&a, &b))
+}
+
+/// Every parameter: name (as a `Model` keyword), unit, MG and SOL defaults, source and meaning.
+#[pyfunction]
+fn parameter_table(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    let mut rows = Vec::new();
+    for info in BodyParams::FIELDS {
+        let d = PyDict::new(py);
+        d.set_item("name", info.name)?;
+        d.set_item("unit", info.unit)?;
+        d.set_item("default", info.default)?;
+        d.set_item("source", info.source)?;
+        d.set_item("doc", info.doc)?;
+        rows.push(d);
+    }
+    let (mg, sol) = (MuscleParams::medial_gastrocnemius(), MuscleParams::soleus());
+    for info in MuscleParams::FIELDS {
+        let d = PyDict::new(py);
+        d.set_item("name", format!("mg_{0} / sol_{0}", info.name))?;
+        d.set_item("unit", info.unit)?;
+        d.set_item("default", (mg.get(info.name), sol.get(info.name)))?;
+        d.set_item("source", info.source)?;
+        d.set_item("doc", info.doc)?;
+        rows.push(d);
+    }
+    Ok(rows)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<model::PyModel>()?;
+    m.add_class::<model::PyEquilibrium>()?;
+    m.add_class::<controllers::PySwitchingLaw>()?;
+    m.add_class::<controllers::PyController>()?;
+    m.add_function(wrap_pyfunction!(lqr, m)?)?;
+    m.add_function(wrap_pyfunction!(care, m)?)?;
+    m.add_function(wrap_pyfunction!(eigenvalues, m)?)?;
+    m.add_function(wrap_pyfunction!(controllability_rank, m)?)?;
+    m.add_function(wrap_pyfunction!(parameter_table, m)?)?;
+    m.add("DEFAULT_DISTURBANCE_STD", crate::disturbance::DEFAULT_STD)?;
+    Ok(())
+}
