@@ -21,6 +21,10 @@ where
         if !r.iter().all(|v| v.is_finite()) {
             return None;
         }
+        if r.iter().all(|v| *v == 0.0) {
+            // An exact root (such as the tuned rest posture at a = 0, where J is singular).
+            return Some(x);
+        }
         let dx = j.lu().solve(&(-r))?;
         // Backtrack on the residual norm so that a poor start does not run away.
         let r0 = norm(&r);

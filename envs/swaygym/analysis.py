@@ -1,0 +1,474 @@
+"""The thesis's analysis reproduced: equilibria, linearisation, stability, LQR and switching.
+
+Run ``python -m swaygym.analysis`` (or ``swaygym-analysis``) to print Table 5.1, the MG-only
+maximum and Table 5.2 beside the thesis's values, the open-loop eigenvalues and LQR gains, the
+feedback ablations of §7.2.3 and the MG+SOL forward sway of Fig. 7.10. ``--plots DIR`` also
+writes Fig. 7.3, 7.6 and 7.10 style PNGs.
+
+Every number printed is computed here from :class:`swaygym.Model`; the thesis's values are read
+from the tables shipped in ``swaygym/data`` (copies of ``shared/data``) or quoted with their
+section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from swaygym._core import (
+    DEFAULT_DISTURBANCE_STD,
+    Controller,
+    Model,
+    SwitchingLaw,
+    eigenvalues,
+    lqr,
+)
+
+#: Open-loop eigenvalues the thesis reports at the SOL a = 0.8 equilibrium (§7.2.1).
+THESIS_OPEN_LOOP_EIGENVALUES = (-120.64, 3.16, -3.19, -29.33)
+#: LQR gains (Q = I, R = 1) of §7.2.2 in the thesis's form u = a_e + k_f (x - x_e).
+THESIS_SOL_GAINS = (-68.04, -21.28, -47.12, 0.28)
+#: Peak-to-peak random sway at the Fig. 7.10 target (§7.3), and Loram et al. (2005).
+THESIS_P2P_SWAY_DEG = 0.127
+LORAM_P2P_SWAY_DEG = (0.13, 0.23)
+#: Feedback delay (s) and the disturbance of §7.2.4.
+DELAY = 0.058
+
+ABLATIONS = {
+    "full state": [],
+    "no theta_dot": ["omega"],
+    "no theta": ["theta"],
+    "no l_m and a": ["l_", "a_"],
+}
+
+
+def read_table(name: str) -> list[dict[str, float]]:
+    """One of the thesis tables shipped in ``swaygym/data`` as a list of rows."""
+    text = resources.files("swaygym").joinpath("data", name).read_text()
+    lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(lines)]
+
+
+def lqr_at(model: Model, eq, q: float = 1.0, r: float = 1.0) -> np.ndarray:
+    """LQR gain at an equilibrium with Q = qI and R = rI (activation branch, as the thesis)."""
+    a, b = model.linearize(eq.state, eq.excitation, branch="activation")
+    return lqr(a, b, q * np.eye(a.shape[0]), r * np.eye(b.shape[1]))
+
+
+def mask_gain(model: Model, k: np.ndarray, dropped: list[str]) -> np.ndarray:
+    """K with the columns of the state components whose names start with `dropped` set to 0."""
+    k = k.copy()
+    for j, name in enumerate(model.state_names):
+        if any(name == d or (d.endswith("_") and name.startswith(d)) for d in dropped):
+            k[:, j] = 0.0
+    return k
+
+
+# --- Tables 5.1 and 5.2 ---------------------------------------------------------------------
+
+
+def table_5_1(model: Model | None = None) -> list[dict[str, float]]:
+    """SOL-only equilibria at the activations of Table 5.1, with the thesis's values."""
+    model = model or Model("SOL")
+    p = model.params
+    rows = []
+    for ref in read_table("table_5_1_sol_equilibria.csv"):
+        eq = model.equilibrium(ref["activation"])
+        lt = model.muscle_quantities(eq.state)["tendon_length"][0]
+        rows.append(
+            {
+                "activation": ref["activation"],
+                "theta_deg": np.degrees(eq.state[0]),
+                "dl_sol_mm": 1e3 * (eq.state[2] - p["sol_lm0"]),
+                "dlt_sol_mm": 1e3 * (lt - p["sol_lt0"]),
+                "torque_nm": eq.torque,
+                "thesis": ref,
+            }
+        )
+    return rows
+
+
+def mg_only_maximum() -> dict[str, float]:
+    """MG-only equilibrium at a = 1 (§5.1.3) beside the thesis's values."""
+    model = Model("MG")
+    eq = model.equilibrium(1.0)
+    ref = read_table("table_5_1_mg_only_max.csv")[0]
+    return {
+        "theta_deg": np.degrees(eq.state[0]),
+        "l_mg_m": eq.state[2],
+        "torque_nm": eq.torque,
+        "thesis": ref,
+    }
+
+
+def table_5_2() -> list[dict[str, float]]:
+    """MG+SOL equilibria (eq. 5.17) at Table 5.2's MG activations, with the thesis's values."""
+    model = Model("MG+SOL")
+    p = model.params
+    rows = []
+    for ref in read_table("table_5_2_two_muscle_equilibria.csv"):
+        if ref["a_mg"] == 0.0:
+            continue
+        try:
+            eq = model.equilibrium(ref["a_mg"])
+            how = "eq. 5.17"
+        except ValueError:
+            # Past a_SOL = 1 the thesis holds a_SOL at 1 (bold rows): solve with both given.
+            eq = model.equilibrium_activations(ref["a_mg"], ref["a_sol"])
+            how = "a_sol given"
+        rows.append(
+            {
+                "row": ref["row"],
+                "a_mg": ref["a_mg"],
+                "a_sol": eq.excitation[1],
+                "theta_deg": np.degrees(eq.state[0]),
+                "dl_mg_mm": 1e3 * (eq.state[2] - p["mg_lm0"]),
+                "dl_sol_mm": 1e3 * (eq.state[3] - p["sol_lm0"]),
+                "torque_nm": eq.torque,
+                "how": how,
+                "thesis": ref,
+            }
+        )
+    return rows
+
+
+# --- Linearisation and feedback ------------------------------------------------------------
+
+
+@dataclass
+class Ablation:
+    """Outcome of one feedback law on the SOL model moving from a = 0.2 to a = 0.8."""
+
+    name: str
+    vmax: float
+    max_real_eigenvalue: float
+    fell: bool
+    final_error_deg: float
+
+
+def sol_ablations(vmax: float, duration: float = 10.0) -> list[Ablation]:
+    """§7.2.2-7.2.3: LQR (Q = I, R = 1) at the a = 0.8 equilibrium with states dropped."""
+    model = Model("SOL", sol_vmax=vmax)
+    start, target = model.equilibrium(0.2), model.equilibrium(0.8)
+    a, b = model.linearize(target.state, target.excitation, branch="activation")
+    k = lqr_at(model, target)
+    out = []
+    for name, dropped in ABLATIONS.items():
+        km = mask_gain(model, k, dropped)
+        lam = np.linalg.eigvals(a - b @ km)
+        ctrl = Controller.linear(target.state, target.excitation, km)
+        res = model.simulate(ctrl, start.state, duration)
+        err = np.degrees(abs(res["state"][-1, 0] - target.state[0]))
+        out.append(Ablation(name, vmax, float(lam.real.max()), bool(res["fell"]), float(err)))
+    return out
+
+
+def condition_7_17_over_table() -> list[tuple[float, float, float]]:
+    """(a, θ in deg, LHS of condition 7.17 in N m/rad) over the SOL equilibria (Fig. 7.3)."""
+    model = Model("SOL")
+    rows = []
+    for a in np.linspace(0.05, 1.0, 20):
+        eq = model.equilibrium(float(a))
+        rows.append((float(a), float(np.degrees(eq.state[0])), model.condition_7_17(eq.state)))
+    return rows
+
+
+# --- Fig. 7.10: MG+SOL forward sway with switching ------------------------------------------
+
+
+@dataclass
+class ForwardSway:
+    """Fig. 7.10 over several seeds for one switching-law parameter set."""
+
+    law: str
+    falls: int
+    seeds: int
+    p2p_sway_deg: list[float] = field(default_factory=list)
+    duty_cycle: list[float] = field(default_factory=list)
+    final_theta_deg: list[float] = field(default_factory=list)
+    target_theta_deg: float = 0.0
+
+
+def forward_sway(
+    law_name: str = "ga_fit", seeds: int = 20, duration: float = 10.0, progress: bool = True
+) -> ForwardSway:
+    """From the a_MG = 0.12 to the a_MG = 0.47 equilibrium: LQR at the target, MG gated by eq. 6.1,
+    58 ms delay and the disturbance torque. Sway statistics over the last half of each run."""
+    model = Model("MG+SOL")
+    start, target = model.equilibrium(0.12), model.equilibrium(0.47)
+    k = lqr_at(model, target)
+    law = getattr(SwitchingLaw, law_name)()
+    ctrl = Controller.gated(target.state, target.excitation, k, law)
+    out = ForwardSway(law_name, 0, seeds, target_theta_deg=float(np.degrees(target.state[0])))
+    for seed in tqdm(range(seeds), desc=f"Fig. 7.10 ({law_name})", disable=not progress):
+        res = model.simulate(
+            ctrl,
+            start.state,
+            duration,
+            delay=DELAY,
+            disturbance_std=DEFAULT_DISTURBANCE_STD,
+            seed=seed,
+        )
+        if res["fell"]:
+            out.falls += 1
+            continue
+        hold = res["t"] >= duration / 2
+        theta = np.degrees(res["state"][hold, 0])
+        out.p2p_sway_deg.append(float(theta.max() - theta.min()))
+        out.duty_cycle.append(float(res["switch"][hold].mean()))
+        out.final_theta_deg.append(float(theta.mean()))
+    return out
+
+
+# --- Plots -----------------------------------------------------------------------------------
+
+
+def plot_fig_7_6(path: Path) -> None:
+    """SOL forward sway from a = 0.2 to a = 0.8 with LQR (Fig. 7.6)."""
+    import matplotlib.pyplot as plt
+
+    model = Model("SOL")
+    start, target = model.equilibrium(0.2), model.equilibrium(0.8)
+    res = model.simulate(
+        Controller.linear(target.state, target.excitation, lqr_at(model, target)), start.state, 5.0
+    )
+    t, y = res["t"], res["state"]
+    fig, ax = plt.subplots(3, 2, figsize=(10, 8), sharex=True)
+    ax[0, 0].plot(t, y[:, 3], label="a")
+    ax[0, 0].plot(t, res["excitation"][:, 0], "--", label="u")
+    ax[0, 0].set_ylabel("SOL activation")
+    ax[0, 0].legend()
+    ax[0, 1].plot(t, np.degrees(y[:, 0]))
+    ax[0, 1].set_ylabel("θ (deg)")
+    ax[1, 0].plot(t, np.degrees(y[:, 1]))
+    ax[1, 0].set_ylabel("θ̇ (deg/s)")
+    ax[1, 1].plot(t, 1e3 * res["tendon_length"][:, 0])
+    ax[1, 1].set_ylabel("l_t (mm)")
+    ax[2, 0].plot(t, 1e3 * y[:, 2])
+    ax[2, 0].set_ylabel("l_m (mm)")
+    ax[2, 1].plot(t, res["toppling_torque"], label="T_t (toppling)")
+    ax[2, 1].plot(t, res["ankle_torque"], "--", label="T_j (ankle)")
+    ax[2, 1].set_ylabel("torque (N m)")
+    ax[2, 1].legend()
+    for a in ax[-1]:
+        a.set_xlabel("t (s)")
+    fig.suptitle("SOL only, LQR (Q = I, R = 1) at the a = 0.8 equilibrium (cf. Fig. 7.6)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_fig_7_10(path: Path, seed: int = 0) -> None:
+    """MG+SOL forward sway with the switching law, delay and disturbance (Fig. 7.10)."""
+    import matplotlib.pyplot as plt
+
+    model = Model("MG+SOL")
+    start, target = model.equilibrium(0.12), model.equilibrium(0.47)
+    ctrl = Controller.gated(
+        target.state, target.excitation, lqr_at(model, target), SwitchingLaw.ga_fit()
+    )
+    res = model.simulate(
+        ctrl, start.state, 10.0, delay=DELAY, disturbance_std=DEFAULT_DISTURBANCE_STD, seed=seed
+    )
+    t, y = res["t"], res["state"]
+    fig, ax = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
+    ax[0, 0].plot(t, y[:, 4], label="a_MG")
+    ax[0, 0].plot(t, y[:, 5], label="a_SOL")
+    ax[0, 0].set_ylabel("activation")
+    ax[0, 0].legend()
+    ax[0, 1].plot(t, np.degrees(y[:, 0]))
+    ax[0, 1].axhline(np.degrees(target.state[0]), color="k", lw=0.5)
+    ax[0, 1].set_ylabel("θ (deg)")
+    ax[1, 0].plot(t, 1e3 * y[:, 2], label="l_MG")
+    ax[1, 0].plot(t, 1e3 * y[:, 3], label="l_SOL")
+    ax[1, 0].set_ylabel("fibre length (mm)")
+    ax[1, 0].legend()
+    ax[1, 1].step(t, res["switch"], where="post")
+    ax[1, 1].set_ylabel("switch H (eq. 6.1)")
+    ax[2, 0].plot(t, res["tendon_force"][:, 0], label="f_t,MG")
+    ax[2, 0].plot(t, res["tendon_force"][:, 1], label="f_t,SOL")
+    ax[2, 0].set_ylabel("tendon force (N)")
+    ax[2, 0].legend()
+    ax[2, 1].plot(t, 1e3 * res["moment_arm"][:, 0], label="r_MG")
+    ax[2, 1].plot(t, 1e3 * res["moment_arm"][:, 1], label="r_SOL")
+    ax[2, 1].set_ylabel("moment arm (mm)")
+    ax[2, 1].legend()
+    ax[3, 0].plot(t, res["toppling_torque"], label="T_t")
+    ax[3, 0].plot(t, res["ankle_torque"], lw=0.7, label="T_j")
+    ax[3, 0].set_ylabel("torque (N m)")
+    ax[3, 0].legend()
+    hold = t >= 5.0
+    ax[3, 1].plot(t[hold], np.degrees(y[hold, 0]))
+    ax[3, 1].set_ylabel("θ, last 5 s (deg)")
+    for a in ax[-1]:
+        a.set_xlabel("t (s)")
+    fig.suptitle(
+        f"MG+SOL forward sway, LQR + switching (Ch. 6 GA fit), 58 ms delay, seed {seed} "
+        "(cf. Fig. 7.10)"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_fig_7_3(path: Path) -> None:
+    """Condition 7.17 over the SOL equilibria (Fig. 7.3)."""
+    import matplotlib.pyplot as plt
+
+    rows = np.array(condition_7_17_over_table())
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(rows[:, 1], rows[:, 2], "o-")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("equilibrium θ (deg)")
+    ax.set_ylabel("∂(f_t r)/∂θ − ḡ cos θ (N m/rad)")
+    ax.set_title("Condition 7.17 over the SOL equilibria (cf. Fig. 7.3)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- Report ----------------------------------------------------------------------------------
+
+
+def _fmt_eigs(lam: np.ndarray) -> str:
+    lam = sorted(lam, key=lambda z: z.real)
+    return ", ".join(
+        f"{z.real:.2f}" + (f"{z.imag:+.2f}j" if abs(z.imag) > 1e-9 else "") for z in lam
+    )
+
+
+def report(seeds: int = 20, progress: bool = True) -> str:
+    """The whole analysis as text."""
+    out: list[str] = []
+    w = out.append
+    w("Table 5.1 - SOL-only equilibria (model | thesis)")
+    w(f"{'a':>5} {'theta (deg)':>16} {'dl_SOL (mm)':>16} {'dl_t (mm)':>16} {'T_e (N m)':>16}")
+    for r in table_5_1():
+        t = r["thesis"]
+        w(
+            f"{r['activation']:5.2f} {r['theta_deg']:7.3f} | {t['theta_deg']:5.2f} "
+            f"{r['dl_sol_mm']:7.3f} | {t['dl_sol_mm']:5.2f} {r['dlt_sol_mm']:7.3f} | "
+            f"{t['dlt_sol_mm']:5.2f} {r['torque_nm']:7.3f} | {t['torque_nm']:5.2f}"
+        )
+    mg = mg_only_maximum()
+    t = mg["thesis"]
+    w(
+        f"\nMG-only maximum (a = 1): theta {mg['theta_deg']:.3f} deg | {t['theta_deg']:.2f}, "
+        f"l_MG {mg['l_mg_m']:.4f} m | {t['l_mg_m']:.3f}, T_e {mg['torque_nm']:.3f} | "
+        f"{t['torque_nm']:.2f} N m"
+    )
+    w("\nTable 5.2 - MG+SOL equilibria, equal relative fibre length (model | thesis)")
+    w(f"{'row':>3} {'a_MG':>5} {'a_SOL':>13} {'theta (deg)':>15} {'T_e (N m)':>15}  solved with")
+    for r in table_5_2():
+        t = r["thesis"]
+        w(
+            f"{int(r['row']):3d} {r['a_mg']:5.2f} {r['a_sol']:6.3f} | {t['a_sol']:4.2f} "
+            f"{r['theta_deg']:6.3f} | {t['theta_deg']:5.2f} {r['torque_nm']:6.2f} | "
+            f"{t['torque_nm']:6.2f}  {r['how']}"
+        )
+
+    sol = Model("SOL")
+    eq8 = sol.equilibrium(0.8)
+    w("\nOpen-loop eigenvalues, SOL at the a = 0.8 equilibrium (1/s)")
+    for branch in ("activation", "deactivation"):
+        a, _ = sol.linearize(eq8.state, eq8.excitation, branch=branch)
+        w(f"  {branch:>12} branch: {_fmt_eigs(eigenvalues(a))}")
+    for vmax in (10.0,):
+        m10 = Model("SOL", sol_vmax=vmax)
+        e = m10.equilibrium(0.8)
+        a, _ = m10.linearize(e.state, e.excitation, branch="activation")
+        w(f"  with sol_vmax = {vmax:g}: {_fmt_eigs(eigenvalues(a))}")
+    w(
+        "  thesis (§7.2.1):            "
+        + ", ".join(f"{v:.2f}" for v in THESIS_OPEN_LOOP_EIGENVALUES)
+    )
+    eq2 = sol.equilibrium(0.2)
+    a, _ = sol.linearize(eq2.state, eq2.excitation, branch="activation")
+    n_unstable = int((eigenvalues(a).real > 0).sum())
+    w(f"  at a = 0.2: {_fmt_eigs(eigenvalues(a))}  ({n_unstable} with positive real part)")
+
+    k = lqr_at(sol, eq8)
+    w("\nLQR gains, SOL at a = 0.8, Q = I, R = 1 (u = u_e - K(x - x_e); thesis k_f = -K)")
+    w(f"  K      = {np.array2string(k[0], precision=3)}  [theta, omega, l_SOL, a_SOL]")
+    w(f"  thesis = {np.array2string(-np.array(THESIS_SOL_GAINS), precision=3)}")
+    pair = Model("MG+SOL")
+    eq47 = pair.equilibrium(0.47)
+    w("LQR gains, MG+SOL at a_MG = 0.47, Q = I, R = I")
+    for name, row in zip(pair.muscles, lqr_at(pair, eq47), strict=True):
+        w(f"  K[{name:>3}] = {np.array2string(row, precision=3)}")
+
+    w("\nCondition 7.17 over the SOL equilibria (N m/rad; > 0 needed to stand without theta_dot)")
+    rows = condition_7_17_over_table()
+    w(
+        f"  max over a in [0.05, 1]: {max(r[2] for r in rows):.1f} "
+        f"(holds at {sum(r[2] > 0 for r in rows)} of {len(rows)} equilibria)"
+    )
+
+    w("\nFeedback ablations, SOL from a = 0.2 to a = 0.8, LQR designed at a = 0.8 (10 s)")
+    w(f"  {'feedback':<14} {'sol_vmax':>8} {'max Re(eig)':>12} {'nonlinear loop':>16}")
+    for vmax in (2.0, 10.0):
+        for ab in sol_ablations(vmax):
+            verdict = (
+                "falls"
+                if ab.fell
+                else (
+                    "holds" if ab.final_error_deg < 0.05 else f"off by {ab.final_error_deg:.2f} deg"
+                )
+            )
+            w(f"  {ab.name:<14} {ab.vmax:8g} {ab.max_real_eigenvalue:12.3f} {verdict:>16}")
+
+    w(
+        f"\nFig. 7.10 - MG+SOL forward sway 0.12 -> 0.47, 58 ms delay, disturbance std "
+        f"{DEFAULT_DISTURBANCE_STD} N m, {seeds} seeds"
+    )
+    for law in ("ga_fit", "table_b3"):
+        fs = forward_sway(law, seeds, progress=progress)
+        if fs.p2p_sway_deg:
+            p2p = np.array(fs.p2p_sway_deg)
+            duty = np.array(fs.duty_cycle)
+            w(
+                f"  {law:>8}: {fs.falls}/{fs.seeds} fell; p2p sway (last 5 s) "
+                f"{p2p.mean():.3f} deg (min {p2p.min():.3f}, max {p2p.max():.3f}); "
+                f"MG duty cycle {duty.mean():.2f}; "
+                f"mean theta {np.mean(fs.final_theta_deg):.2f} deg "
+                f"(target {fs.target_theta_deg:.2f})"
+            )
+        else:
+            w(f"  {law:>8}: {fs.falls}/{fs.seeds} fell")
+    w(
+        f"  thesis: p2p {THESIS_P2P_SWAY_DEG} deg; Loram et al. 2005: {LORAM_P2P_SWAY_DEG[0]} "
+        f"(eyes open), {LORAM_P2P_SWAY_DEG[1]} (eyes closed)"
+    )
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="swaygym-analysis", description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--plots",
+        metavar="DIR",
+        type=Path,
+        help="write the Fig. 7.3, 7.6 and 7.10 style plots as PNG into DIR",
+    )
+    parser.add_argument("--seeds", type=int, default=20, help="seeds for Fig. 7.10 (default 20)")
+    parser.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error(f"--seeds must be >= 1, got {args.seeds}")
+    print(report(args.seeds, progress=not args.no_progress))
+    if args.plots:
+        args.plots.mkdir(parents=True, exist_ok=True)
+        plot_fig_7_3(args.plots / "fig_7_3_condition_7_17.png")
+        plot_fig_7_6(args.plots / "fig_7_6_sol_lqr.png")
+        plot_fig_7_10(args.plots / "fig_7_10_forward_sway.png")
+        print(f"\nplots written to {args.plots}/")
+
+
+if __name__ == "__main__":
+    main()
