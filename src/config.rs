@@ -127,8 +127,12 @@ impl ModelConfig {
         }
         if c.tune_foot_angle {
             let rest = c.mg.lt0 + c.mg.lm0 * c.mg.alpha0.cos();
-            c.body.foot_angle =
-                tune_foot_angle(b.insertion_distance, c.mg.origin_distance, b.origin_offset, rest)?;
+            c.body.foot_angle = tune_foot_angle(
+                b.insertion_distance,
+                c.mg.origin_distance,
+                b.origin_offset,
+                rest,
+            )?;
         }
         if c.tune_sol_tendon {
             let g = c.geometry(&c.sol);
@@ -147,12 +151,23 @@ impl ModelConfig {
 
     fn geometry(&self, m: &MuscleParams) -> MuscleGeometry {
         let b = &self.body;
-        MuscleGeometry::new(b.insertion_distance, m.origin_distance, b.origin_offset, b.foot_angle)
+        MuscleGeometry::new(
+            b.insertion_distance,
+            m.origin_distance,
+            b.origin_offset,
+            b.foot_angle,
+        )
     }
 
     fn unit(&self, m: &MuscleParams) -> MuscleTendonUnit {
         let b = &self.body;
-        MuscleTendonUnit::new(*m, self.geometry(m), self.force_length, b.fiber_damping, b.max_pennation)
+        MuscleTendonUnit::new(
+            *m,
+            self.geometry(m),
+            self.force_length,
+            b.fiber_damping,
+            b.max_pennation,
+        )
     }
 
     pub fn muscle(&self, prefix: &str) -> &MuscleParams {
@@ -173,6 +188,9 @@ impl ModelConfig {
     /// The MG+SOL model.
     pub fn build_pair(&self) -> Result<Model<2, 6>, ModelError> {
         let c = self.tuned()?;
-        Ok(Model::new(Body::new(&c.body), [c.unit(&c.mg), c.unit(&c.sol)]))
+        Ok(Model::new(
+            Body::new(&c.body),
+            [c.unit(&c.mg), c.unit(&c.sol)],
+        ))
     }
 }

@@ -27,9 +27,17 @@ pub struct SwitchingLaw {
 
 impl SwitchingLaw {
     /// Ch. 6's GA fit to Vieira et al. (2012): k_p = 1.264, k_d = 1.57, θ_0 = −0.0011 rad (§6.1.4).
-    pub const GA_FIT: SwitchingLaw = SwitchingLaw { kp: 1.264, kd: 1.57, theta0: -0.0011 };
+    pub const GA_FIT: SwitchingLaw = SwitchingLaw {
+        kp: 1.264,
+        kd: 1.57,
+        theta0: -0.0011,
+    };
     /// Table B.3's parameters: k_p = 0.92, k_d = 0.23 (θ_0 not given there; Ch. 6's is used).
-    pub const TABLE_B3: SwitchingLaw = SwitchingLaw { kp: 0.92, kd: 0.23, theta0: -0.0011 };
+    pub const TABLE_B3: SwitchingLaw = SwitchingLaw {
+        kp: 0.92,
+        kd: 0.23,
+        theta0: -0.0011,
+    };
 
     /// s ∈ {0, 1} at angle θ (rad) and velocity θ̇ (rad/s), about the reference angle θ_ref.
     #[inline]
@@ -71,7 +79,13 @@ impl<const M: usize, const N: usize> Controller<M, N> {
         match self {
             Controller::Constant(u) => (clip(*u), 1.0),
             Controller::Linear { x_e, u_e, k } => (clip(u_e - k * (x - x_e)), 1.0),
-            Controller::Gated { x_e, u_e, k, law, gated } => {
+            Controller::Gated {
+                x_e,
+                u_e,
+                k,
+                law,
+                gated,
+            } => {
                 let s = law.switch(x[THETA], x[OMEGA], x_e[THETA]);
                 let mut u = clip(u_e - k * (x - x_e));
                 u[*gated] *= s;

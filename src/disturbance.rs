@@ -35,7 +35,11 @@ pub struct Disturbance {
 impl Disturbance {
     /// A process started from its stationary distribution.
     pub fn stationary<R: Rng>(std: f64, tau: f64, rng: &mut R) -> Self {
-        let value = if std > 0.0 { std * standard_normal(rng) } else { 0.0 };
+        let value = if std > 0.0 {
+            std * standard_normal(rng)
+        } else {
+            0.0
+        };
         Disturbance { std, tau, value }
     }
 

@@ -58,7 +58,9 @@ impl Model<1, 4> {
                 )
             })
             .ok_or_else(|| {
-                ModelError::NoSolution(format!("no equilibrium (eqs. 5.6-5.7) found at activation {ak}"))
+                ModelError::NoSolution(format!(
+                    "no equilibrium (eqs. 5.6-5.7) found at activation {ak}"
+                ))
             })?;
         }
         let state = Vector4::new(x[0], 0.0, x[1], a);
@@ -125,7 +127,11 @@ impl Model<2, 6> {
     }
 
     /// eqs. 5.14-5.16 with both activations given (no eq. 5.17), as in Table 5.2's last rows.
-    pub fn equilibrium_activations(&self, a_mg: f64, a_sol: f64) -> Result<Equilibrium<2, 6>, ModelError> {
+    pub fn equilibrium_activations(
+        &self,
+        a_mg: f64,
+        a_sol: f64,
+    ) -> Result<Equilibrium<2, 6>, ModelError> {
         check_activation("a_mg", a_mg)?;
         check_activation("a_sol", a_sol)?;
         let [mg, sol] = &self.units;
@@ -139,7 +145,11 @@ impl Model<2, 6> {
                 let e1 = mg.eval(x[0], x[1], 0.0, a1);
                 let e2 = sol.eval(x[0], x[2], 0.0, a2);
                 (
-                    Vector3::new(-gbar * x[0].sin() + e1.torque + e2.torque, e1.residual, e2.residual),
+                    Vector3::new(
+                        -gbar * x[0].sin() + e1.torque + e2.torque,
+                        e1.residual,
+                        e2.residual,
+                    ),
                     Matrix3::new(
                         -gbar * x[0].cos() + e1.dtorque_dtheta + e2.dtorque_dtheta,
                         e1.dtorque_dl,

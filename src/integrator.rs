@@ -87,11 +87,12 @@ impl Method {
     }
 }
 
-/// Integrator settings. Defaults: SDIRK3, 5 ms steps (two per 10 ms control step).
+/// Integrator settings. Defaults: SDIRK3, 10 ms steps (one per 10 ms control step).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntegratorOptions {
     pub method: Method,
-    /// Largest step h (s). Default 0.005 s; see the README's accuracy table.
+    /// Largest step h (s). Default 0.01 s: over 5 s of the LQR closed loops θ stays within
+    /// 2.1e-4° of Radau at rtol 1e-10 (README, accuracy table).
     pub max_step: f64,
     /// Newton tolerance on the scaled stage increment (default 1e-9: θ to 1e-9 rad,
     /// θ̇ to 1e-8 rad/s, l_m to 1e-9 l_m0, a to 1e-9).
@@ -106,7 +107,7 @@ impl Default for IntegratorOptions {
     fn default() -> Self {
         IntegratorOptions {
             method: Method::Sdirk3,
-            max_step: 0.005,
+            max_step: 0.01,
             newton_tol: 1e-9,
             max_newton: 12,
             max_split: 10,

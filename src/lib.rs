@@ -24,6 +24,6 @@ pub mod newton;
 pub mod params;
 pub mod passive_force;
 pub mod pennation;
+pub mod python;
 pub mod simulate;
 pub mod tendon;
-pub mod python;

@@ -22,7 +22,9 @@ fn check_square(name: &str, m: &DMatrix<f64>, n: usize) -> Result<(), ModelError
 
 fn check_finite(name: &str, m: &DMatrix<f64>) -> Result<(), ModelError> {
     if let Some(v) = m.iter().find(|v| !v.is_finite()) {
-        return Err(ModelError::Input(format!("{name} holds a non-finite value ({v})")));
+        return Err(ModelError::Input(format!(
+            "{name} holds a non-finite value ({v})"
+        )));
     }
     Ok(())
 }
@@ -76,9 +78,13 @@ pub fn care(
     if q.symmetric_eigenvalues().min() < -1e-12 * q.amax().max(1.0) {
         return Err(ModelError::Input("Q must be positive semi-definite".into()));
     }
-    let r_chol = r.clone().cholesky().ok_or_else(|| {
-        ModelError::Input("R must be symmetric positive definite".into())
-    })?;
+    if (r - r.transpose()).amax() > 1e-12 * r.amax().max(1.0) {
+        return Err(ModelError::Input("R must be symmetric".into()));
+    }
+    let r_chol = r
+        .clone()
+        .cholesky()
+        .ok_or_else(|| ModelError::Input("R must be symmetric positive definite".into()))?;
     let r_inv = r_chol.inverse();
     let s = b * &r_inv * b.transpose();
 
@@ -100,7 +106,11 @@ pub fn care(
         let lu = z.clone().lu();
         let det = lu.determinant().abs();
         let zi = lu.try_inverse().ok_or_else(no_solution)?;
-        let c = if det.is_finite() && det > 0.0 { det.powf(-1.0 / (2 * n) as f64) } else { 1.0 };
+        let c = if det.is_finite() && det > 0.0 {
+            det.powf(-1.0 / (2 * n) as f64)
+        } else {
+            1.0
+        };
         let next = (&z * c + zi / c) * 0.5;
         let change = (&next - &z).norm() / next.norm();
         z = next;
@@ -111,12 +121,19 @@ pub fn care(
     // sign(H) = W: P solves [W12; W22 + I] P = −[W11 + I; W21] (least squares).
     let eye = DMatrix::<f64>::identity(n, n);
     let mut lhs = DMatrix::<f64>::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, n), (n, n)));
-    lhs.view_mut((n, 0), (n, n)).copy_from(&(z.view((n, n), (n, n)) + &eye));
+    lhs.view_mut((0, 0), (n, n))
+        .copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n))
+        .copy_from(&(z.view((n, n), (n, n)) + &eye));
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
-    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&(-z.view((n, 0), (n, n))));
-    let p = lhs.svd(true, true).solve(&rhs, 1e-14).map_err(|_| no_solution())?;
+    rhs.view_mut((0, 0), (n, n))
+        .copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
+    rhs.view_mut((n, 0), (n, n))
+        .copy_from(&(-z.view((n, 0), (n, n))));
+    let p = lhs
+        .svd(true, true)
+        .solve(&rhs, 1e-14)
+        .map_err(|_| no_solution())?;
     let mut p = (&p + p.transpose()) * 0.5;
 
     // Newton-Kleinman refinement: (A − SP)ᵀ X + X (A − SP) = −(Q + P S P).
@@ -129,7 +146,8 @@ pub fn care(
         }
     }
     let closed = a - &s * &p;
-    if closed.complex_eigenvalues().iter().any(|e| e.re >= 0.0) || !p.iter().all(|v| v.is_finite()) {
+    if closed.complex_eigenvalues().iter().any(|e| e.re >= 0.0) || !p.iter().all(|v| v.is_finite())
+    {
         return Err(no_solution());
     }
     Ok(p)

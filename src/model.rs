@@ -120,7 +120,11 @@ impl<const M: usize, const N: usize> Model<M, N> {
             f_y[(li, ai)] = e.dr_da;
 
             let p = &self.units[i].p;
-            let br = if branch == Branch::Auto || u[i] != y[ai] { Branch::Auto } else { branch };
+            let br = if branch == Branch::Auto || u[i] != y[ai] {
+                Branch::Auto
+            } else {
+                branch
+            };
             let ar = activation_rate(u[i], y[ai], p.tau_a, p.tau_d, br);
             f[ai] = k[ai] - ar.rate;
             f_k[(ai, ai)] = 1.0;
@@ -169,7 +173,8 @@ impl<const M: usize, const N: usize> Model<M, N> {
         (0..M)
             .map(|i| {
                 let u = &self.units[i];
-                u.p.fm0 * u.tendon_force_at(y[THETA], y[fiber::<M>(i)])
+                u.p.fm0
+                    * u.tendon_force_at(y[THETA], y[fiber::<M>(i)])
                     * u.geometry.lever(y[THETA]).moment_arm
             })
             .sum()

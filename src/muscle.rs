@@ -16,6 +16,9 @@ use crate::passive_force::passive_force;
 use crate::pennation::pennation;
 use crate::tendon::tendon_force;
 
+/// |R(0)| (normalised force) below which the fibre is taken to be at rest.
+pub const ZERO_VELOCITY_RESIDUAL: f64 = 1e-12;
+
 /// A muscle-tendon unit with its geometry and constants derived once at construction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuscleTendonUnit {
@@ -130,7 +133,9 @@ impl MuscleTendonUnit {
     pub fn fiber_velocity(&self, theta: f64, lm: f64, a: f64) -> Option<f64> {
         let r = |v: f64| self.eval(theta, lm, v, a);
         let r0 = r(0.0);
-        if r0.residual == 0.0 {
+        if r0.residual.abs() <= ZERO_VELOCITY_RESIDUAL {
+            // Balanced at rest (an equilibrium): l̇_m = 0 exactly, on eq. 4.12's shortening
+            // branch, so that the force-velocity kink at 0 is not chosen by round-off.
             return Some(0.0);
         }
         // Bracket: R decreases with v, so R(0) > 0 means the root lies at v > 0.
@@ -163,7 +168,7 @@ impl MuscleTendonUnit {
         let mut v = 0.5 * (lo + hi);
         for _ in 0..200 {
             let e = r(v);
-            if e.residual == 0.0 {
+            if e.residual.abs() < 1e-14 {
                 return Some(v);
             }
             if e.residual > 0.0 {
@@ -171,14 +176,19 @@ impl MuscleTendonUnit {
             } else {
                 hi = v;
             }
-            let newton = if e.dr_dv != 0.0 { v - e.residual / e.dr_dv } else { f64::NAN };
-            v = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
             if (hi - lo).abs() <= 1e-15 * (1.0 + v.abs()) {
                 break;
             }
-            if e.residual.abs() < 1e-14 {
-                return Some(v);
-            }
+            let newton = if e.dr_dv != 0.0 {
+                v - e.residual / e.dr_dv
+            } else {
+                f64::NAN
+            };
+            v = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
         }
         Some(v)
     }

@@ -56,18 +56,29 @@ impl Default for SimConfig {
 
 impl SimConfig {
     pub fn validate(&self) -> Result<(), ModelError> {
-        let pos = [("duration", self.duration), ("dt", self.dt), ("disturbance_tau", self.disturbance_tau)];
+        let pos = [
+            ("duration", self.duration),
+            ("dt", self.dt),
+            ("disturbance_tau", self.disturbance_tau),
+        ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
-                return Err(ModelError::Input(format!("{name} = {v} must be finite and > 0")));
+                return Err(ModelError::Input(format!(
+                    "{name} = {v} must be finite and > 0"
+                )));
             }
         }
-        for (name, v) in [("delay", self.delay), ("disturbance_std", self.disturbance_std)] {
+        for (name, v) in [
+            ("delay", self.delay),
+            ("disturbance_std", self.disturbance_std),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(ModelError::Input(format!("{name} = {v} must be finite and >= 0")));
+                return Err(ModelError::Input(format!(
+                    "{name} = {v} must be finite and >= 0"
+                )));
             }
         }
-        if !(self.fall_min < self.fall_max) {
+        if self.fall_min.is_nan() || self.fall_max.is_nan() || self.fall_min >= self.fall_max {
             return Err(ModelError::Input(format!(
                 "fall_min = {} must be below fall_max = {}",
                 self.fall_min, self.fall_max
@@ -119,7 +130,11 @@ where
             let y = z.y;
             let (u, s) = controller.excitation(&delay.delayed());
             self.record(&mut tr, n as f64 * cfg.dt, &y, &u, s, dist.value);
-            if n == steps || y[THETA] < cfg.fall_min || y[THETA] > cfg.fall_max || !y.iter().all(|v| v.is_finite()) {
+            if n == steps
+                || y[THETA] < cfg.fall_min
+                || y[THETA] > cfg.fall_max
+                || !y.iter().all(|v| v.is_finite())
+            {
                 tr.fell = !(cfg.fall_min..=cfg.fall_max).contains(&y[THETA]);
                 break;
             }
@@ -131,7 +146,15 @@ where
         Ok(tr)
     }
 
-    fn record(&self, tr: &mut Trajectory<M, N>, t: f64, y: &SVector<f64, N>, u: &SVector<f64, M>, s: f64, td: f64) {
+    fn record(
+        &self,
+        tr: &mut Trajectory<M, N>,
+        t: f64,
+        y: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        s: f64,
+        td: f64,
+    ) {
         let mut ft = SVector::<f64, M>::zeros();
         let mut r = SVector::<f64, M>::zeros();
         let mut lt = SVector::<f64, M>::zeros();

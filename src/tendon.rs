@@ -6,7 +6,14 @@
 
 /// Normalised tendon force and its derivative with respect to strain.
 #[inline]
-pub fn tendon_force(eps: f64, eps0: f64, toe_ratio: f64, ft_toe: f64, kt: f64, k_lin: f64) -> (f64, f64) {
+pub fn tendon_force(
+    eps: f64,
+    eps0: f64,
+    toe_ratio: f64,
+    ft_toe: f64,
+    kt: f64,
+    k_lin: f64,
+) -> (f64, f64) {
     if eps <= 0.0 {
         return (0.0, 0.0);
     }

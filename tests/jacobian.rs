@@ -439,21 +439,24 @@ fn activation_branch_jacobian_at_u_equals_a() {
 }
 
 /// `derivatives`, checked: each fibre velocity it returns must zero that unit's balance residual
-/// (|R| ≤ 1e-12; R is a force over f_m0). `None` where it does not: `fiber_velocity` can return
-/// the midpoint of its bracket instead of the root it converged to (see the ignored test
-/// `fiber_velocity_zeroes_the_balance_residual`).
+/// (|R| ≤ 1e-12; R is a force over f_m0). Panics where it does not.
 fn checked_derivatives<const M: usize, const N: usize>(
     m: &Model<M, N>,
     y: &SVector<f64, N>,
     u: &SVector<f64, M>,
 ) -> Option<SVector<f64, N>> {
     let k = m.derivatives(y, u, 0.0).unwrap();
-    (0..M)
-        .all(|i| {
-            let e = m.units[i].eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)]);
-            e.residual.abs() <= 1e-12
-        })
-        .then_some(k)
+    for i in 0..M {
+        let e = m.units[i].eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)]);
+        assert!(
+            e.residual.abs() <= 1e-12,
+            "derivatives: l̇_m[{i}] = {} leaves R = {:e} at y = {:?}",
+            k[fiber::<M>(i)],
+            e.residual,
+            y.as_slice()
+        );
+    }
+    Some(k)
 }
 
 /// Differences of a map along one direction with step h (in units of `scale`): central, and
@@ -646,10 +649,6 @@ fn central4_checked<const R: usize, const C: usize>(
 
 /// Away from equilibria and kinks, `linearize` against central differences of `derivatives`.
 ///
-/// Points where `derivatives` returns a fibre velocity that does not zero the balance residual
-/// (the `fiber_velocity` bug that the ignored test below shows, in about 7 % of the box) are
-/// skipped here and counted: this test is about the linearisation given a correct l̇_m.
-///
 /// `derivatives` stops its fibre-velocity solve at |R| < 1e-14, which puts noise of up to
 /// 1e-14/|∂R/∂l̇_m| on l̇_m; a fourth-order difference with a larger step (1e-4 of each scale,
 /// Richardson of h and 2h) keeps both that noise and the truncation error far below RTOL. The
@@ -736,7 +735,7 @@ fn check_linearize_random<const M: usize, const N: usize>(
     }
     eprintln!(
         "{name}: linearize at {samples} random states, worst error/tolerance = {worst:.3e}, \
-         {skipped} points skipped for a wrong fibre velocity"
+         {skipped} points skipped where a difference crossed l̇_m = 0"
     );
     cov.assert_all_pieces(name);
 }
@@ -753,71 +752,61 @@ fn pair_linearization_at_random_states_matches_central_differences() {
     check_linearize_random("MG+SOL", &m, 7, 300);
 }
 
-/// `fiber_velocity` returns the root of the balance residual R(l̇_m) = 0, over the whole box and
-/// with and without fibre damping; where it returns `None` (β = 0 only) R has no sign change over
-/// a velocity range far wider than any physical one.
-///
-/// Fails on src/muscle.rs as it stands: when the safeguarded Newton iteration has converged
-/// (|R(v)| < 1e-14) but its last correction is below one ulp, the Newton point equals the
-/// bracket end v, is rejected as "not strictly inside", and the bracket midpoint is returned
-/// instead of v (|R| up to 0.1, l̇_m off by up to 0.45 l̇_max, in about 7 % of the box).
+/// A (θ, l_m, a) drawn over the box, one in ten at a = 0.
+fn draw_fiber_state(rng: &mut ChaCha8Rng, unit: &MuscleTendonUnit, n: usize) -> (f64, f64, f64) {
+    let theta = rng.random_range(-0.2..0.4);
+    let lm = rng.random_range(0.4..1.8) * unit.p.lm0;
+    let a = if n.is_multiple_of(10) {
+        0.0
+    } else {
+        rng.random_range(0.0..1.0)
+    };
+    (theta, lm, a)
+}
+
+const FIBER_CASES: [(Variant, Option<f64>, u64); 4] = [
+    (Variant::Sol, None, 8),
+    (Variant::Mg, None, 9),
+    (Variant::Sol, Some(0.0), 10),
+    (Variant::Mg, Some(0.0), 11),
+];
+
+fn unit_model(variant: Variant, damping: Option<f64>) -> Model<1, 4> {
+    let mut c = ModelConfig::new(variant);
+    if let Some(b) = damping {
+        c.set("fiber_damping", b).unwrap();
+    }
+    c.build_single().unwrap()
+}
+
+/// `fiber_velocity` returns `Some` exactly where the balance R(l̇_m) = 0 has a root: R is
+/// non-increasing in l̇_m, so a root exists in [−V, V] iff R(−V) ≥ 0 ≥ R(V). With V = 10^6 l̇_max
+/// (far beyond any physical velocity) a `None` must have R(−V) and R(V) of one sign, and a `Some`
+/// needs fibre damping or a·f_l > 0 or R ≡ 0. With damping there is always a root.
 #[test]
-#[ignore = "fails: Model::fiber_velocity returns its bracket midpoint (bug in src/muscle.rs)"]
-fn fiber_velocity_zeroes_the_balance_residual() {
-    for (variant, damping, seed) in [
-        (Variant::Sol, None, 8),
-        (Variant::Mg, None, 9),
-        (Variant::Sol, Some(0.0), 10),
-        (Variant::Mg, Some(0.0), 11),
-    ] {
-        let mut c = ModelConfig::new(variant);
-        if let Some(b) = damping {
-            c.set("fiber_damping", b).unwrap();
-        }
-        let m = c.build_single().unwrap();
+fn fiber_velocity_is_none_only_without_a_root() {
+    for (variant, damping, seed) in FIBER_CASES {
+        let m = unit_model(variant, damping);
         let unit = &m.units[0];
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (mut some, mut none) = (0, 0);
         for n in 0..4000 {
-            let theta = rng.random_range(-0.2..0.4);
-            let lm = rng.random_range(0.4..1.8) * unit.p.lm0;
-            let a = if n % 10 == 0 {
-                0.0
-            } else {
-                rng.random_range(0.0..1.0)
-            };
+            let (theta, lm, a) = draw_fiber_state(&mut rng, unit, n);
             let r = |v: f64| unit.eval(theta, lm, v, a).residual;
+            let wide = 1e6 * unit.vmax_abs;
+            let (lo, hi) = (r(-wide), r(wide));
             match unit.fiber_velocity(theta, lm, a) {
                 Some(v) => {
                     some += 1;
-                    assert!(v.is_finite());
-                    // R is of order 1 (forces / f_m0): the root must zero it to round-off.
-                    let scale = 1.0 + unit.eval(theta, lm, v, a).tendon_force / unit.p.fm0;
-                    assert!(
-                        r(v).abs() <= 1e-12 * scale,
-                        "{variant:?} β = {damping:?}: R({v}) = {:e} at θ = {theta}, l_m = {lm}, \
-                         a = {a}",
-                        r(v)
-                    );
-                    // And it is the root: R changes sign across it (R is non-increasing in v).
-                    let dv = 1e-9 * unit.vmax_abs.max(v.abs());
-                    if unit.fiber_damping > 0.0
-                        || a * unit.force_length.eval(lm / unit.p.lm0).0 > 0.0
-                    {
-                        assert!(r(v - dv) >= r(v) && r(v) >= r(v + dv));
-                        assert!(r(v - dv) > -1e-12 && r(v + dv) < 1e-12);
-                    }
+                    assert!(v.is_finite() && v.abs() < wide);
+                    assert!(lo >= 0.0 && hi <= 0.0, "Some({v}) but R(±V) = {lo}, {hi}");
                 }
                 None => {
                     none += 1;
                     assert_eq!(damping, Some(0.0), "None with fibre damping > 0");
-                    let wide = 1e6 * unit.vmax_abs;
-                    let (lo, hi) = (r(-wide), r(wide));
                     assert!(
                         lo * hi > 0.0,
-                        "None at θ = {theta}, l_m = {lm}, a = {a}, but R({}) = {lo}, R({}) = {hi}",
-                        -wide,
-                        wide
+                        "None at θ = {theta}, l_m = {lm}, a = {a}, but R(±V) = {lo}, {hi}"
                     );
                 }
             }
@@ -827,11 +816,39 @@ fn fiber_velocity_zeroes_the_balance_residual() {
             "{variant:?} β = {damping:?}: only {some} roots"
         );
         if damping.is_some() {
-            // Without damping the balance has no root at a = 0 with a taut tendon and no passive
-            // force: both outcomes must have been exercised.
+            // Without damping the balance has no root where the tendon pulls harder than the
+            // fibre can (a = 0, say, with no passive force): both outcomes must be exercised.
             assert!(
                 none > 0,
                 "{variant:?} β = 0: no state without a root was drawn"
+            );
+        }
+    }
+}
+
+/// `fiber_velocity`'s root zeroes the balance residual R(l̇_m), over the whole box and with and
+/// without fibre damping.
+///
+/// Regression: the safeguarded Newton once returned its bracket midpoint instead of the root it
+/// had converged to (|R| up to 0.1 in about 7 % of the box).
+#[test]
+fn fiber_velocity_zeroes_the_balance_residual() {
+    for (variant, damping, seed) in FIBER_CASES {
+        let m = unit_model(variant, damping);
+        let unit = &m.units[0];
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for n in 0..4000 {
+            let (theta, lm, a) = draw_fiber_state(&mut rng, unit, n);
+            let r = |v: f64| unit.eval(theta, lm, v, a).residual;
+            let Some(v) = unit.fiber_velocity(theta, lm, a) else {
+                continue;
+            };
+            // R is a force over f_m0: the root must zero it to round-off.
+            let scale = 1.0 + unit.eval(theta, lm, v, a).tendon_force / unit.p.fm0;
+            assert!(
+                r(v).abs() <= 1e-12 * scale,
+                "{variant:?} β = {damping:?}: R({v}) = {:e} at θ = {theta}, l_m = {lm}, a = {a}",
+                r(v)
             );
         }
     }

@@ -17,13 +17,14 @@ use swaygym::integrator::{Integrand, IntegratorOptions, StepStats, MIN_FIBER_RAT
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
 use swaygym::muscle::MuscleTendonUnit;
 
-/// Samples per model with the default fibre damping. The brief asks for 10^5; in the debug
-/// profile one control step costs about 0.1 ms (SOL, MG) to 0.2 ms (MG+SOL) of CPU time, so the
-/// three models at 10^5 would take about 40 s on one core. This many keep the whole file near
-/// 30 s of CPU time (the test harness runs the four tests on parallel threads).
-const SAMPLES: usize = 10_000;
-/// Well-posed points per model for the fibre_damping = 0 runs.
-const SAMPLES_UNDAMPED: usize = 10_000;
+/// Samples per model with the default fibre damping. The brief asks for 10^5. In the debug
+/// profile one control step costs about 0.3 ms (SOL), 0.5 ms (MG) and 1.0 ms (MG+SOL) of one
+/// core, so 10^5 per model would take about 3 min here (and the undamped runs 2 min more); these
+/// counts keep the file near 30 s on one core. 10^5 of each was run once in the release profile
+/// (about 15 s) with no failure.
+const SAMPLES: usize = 100_000;
+/// Well-posed points per model for the fibre_damping = 0 runs (debug: 0.3-0.7 ms each).
+const SAMPLES_UNDAMPED: usize = 100_000;
 const CONTROL_STEP: f64 = 0.01;
 
 /// Tendon length l_mt(θ) − l_m cos α of a unit (m).
@@ -54,12 +55,17 @@ struct Counts {
     slack: usize,
 }
 
-/// A unit-wise acceptance test on (unit, θ, l_m, a).
-type UnitFilter = fn(&MuscleTendonUnit, f64, f64, f64) -> bool;
-
-fn any_state(_: &MuscleTendonUnit, _: f64, _: f64, _: f64) -> bool {
-    true
+/// A unit-wise acceptance test on (unit, θ, l_m, a), and whether it admits slack tendons.
+#[derive(Clone, Copy)]
+struct UnitFilter {
+    accept: fn(&MuscleTendonUnit, f64, f64, f64) -> bool,
+    slack: bool,
 }
+
+const ANY_STATE: UnitFilter = UnitFilter {
+    accept: |_, _, _, _| true,
+    slack: true,
+};
 
 /// A fibre length drawn over [0.4, 1.8] l_m0, one in twenty exactly at each end and at 0.46.
 fn draw_fiber(rng: &mut ChaCha8Rng, lm0: f64) -> f64 {
@@ -90,10 +96,13 @@ fn sample<const M: usize, const N: usize>(
 ) -> (SVector<f64, N>, SVector<f64, M>, f64) {
     let mut y = SVector::<f64, N>::zeros();
     let mut u = SVector::<f64, M>::zeros();
-    // One sample in six puts the tendon of one unit slack.
-    let force_slack = rng.random_bool(1.0 / 6.0);
+    // One sample in six puts the tendon of one unit slack (where the filter admits slack).
+    let force_slack = unit_ok.slack && rng.random_bool(1.0 / 6.0);
     let slack_unit = rng.random_range(0..M);
+    let mut attempts = 0;
     'draw: loop {
+        attempts += 1;
+        assert!(attempts < 100_000, "no acceptable state drawn");
         y[THETA] = rng.random_range(-0.2..0.4);
         let slack_unit_lm0 = m.units[slack_unit].p.lm0;
         if force_slack && slack_fiber_length(&m.units[slack_unit], y[THETA]) > 1.79 * slack_unit_lm0
@@ -111,7 +120,7 @@ fn sample<const M: usize, const N: usize>(
                     y[fiber::<M>(i)] = rng.random_range(lo..=1.8 * lm0);
                 }
                 y[act::<M>(i)] = draw_unit_interval(rng);
-                if unit_ok(unit, y[THETA], y[fiber::<M>(i)], y[act::<M>(i)]) {
+                if (unit_ok.accept)(unit, y[THETA], y[fiber::<M>(i)], y[act::<M>(i)]) {
                     break;
                 }
                 tries += 1;
@@ -199,8 +208,9 @@ where
         "{name}: {samples} points, {:.2} s, {total:?}, {counts:?}",
         start.elapsed().as_secs_f64()
     );
-    // Two 5 ms steps per 10 ms control step.
-    assert_eq!(total.steps, 2 * samples as u64);
+    // ⌈10 ms / max_step⌉ integration steps per control step.
+    let per_control = (0.01 / IntegratorOptions::default().max_step - 1e-9).ceil() as u64;
+    assert_eq!(total.steps, per_control * samples as u64);
     assert_eq!(
         total.failures, 0,
         "{name}: integrator failures, e.g. {failed:#?}"
@@ -224,7 +234,7 @@ fn check_default<const M: usize, const N: usize>(name: &str, m: &Model<M, N>, se
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    let (_, counts) = run_box(name, m, seed, SAMPLES, any_state);
+    let (_, counts) = run_box(name, m, seed, SAMPLES, ANY_STATE);
     check_counts(name, &counts, M);
 }
 
@@ -254,7 +264,7 @@ fn pair_one_step_from_anywhere_in_the_box() {
 /// tendon pulling harder than (a f_l f̄_l + f_p) cos α has no consistent state: about 70 % of
 /// the states with a > 0.05 and a taut tendon are of that kind, and the integrator fails
 /// (holds the state) on most of them.
-fn well_posed(unit: &MuscleTendonUnit, theta: f64, lm: f64, a: f64) -> bool {
+fn well_posed_unit(unit: &MuscleTendonUnit, theta: f64, lm: f64, a: f64) -> bool {
     let fl = unit.force_length.eval(lm / unit.p.lm0).0;
     let v = 1000.0 * unit.vmax_abs;
     let r = |v: f64| unit.eval(theta, lm, v, a).residual;
@@ -264,6 +274,11 @@ fn well_posed(unit: &MuscleTendonUnit, theta: f64, lm: f64, a: f64) -> bool {
         && r(-v) > 0.0
         && r(v) < 0.0
 }
+
+const WELL_POSED: UnitFilter = UnitFilter {
+    accept: well_posed_unit,
+    slack: false,
+};
 
 #[test]
 fn undamped_one_step_from_well_posed_states() {
@@ -277,10 +292,10 @@ fn undamped_one_step_from_well_posed_states() {
         let name = format!("{}, fiber_damping = 0", variant.name());
         if variant == Variant::MgSol {
             let m = c.build_pair().unwrap();
-            run_box(&name, &m, seed, SAMPLES_UNDAMPED, well_posed);
+            run_box(&name, &m, seed, SAMPLES_UNDAMPED, WELL_POSED);
         } else {
             let m = c.build_single().unwrap();
-            run_box(&name, &m, seed, SAMPLES_UNDAMPED, well_posed);
+            run_box(&name, &m, seed, SAMPLES_UNDAMPED, WELL_POSED);
         }
     }
 }

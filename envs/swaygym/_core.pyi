@@ -49,7 +49,7 @@ class Model:
         *,
         force_length: str = "asymmetric_gaussian",
         method: str = "sdirk3",
-        max_step: float = 0.005,
+        max_step: float = 0.01,
         **params: float,
     ) -> None: ...
     @property

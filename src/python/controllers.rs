@@ -2,15 +2,19 @@
 //! fixed-size `Controller` (with shape checks) when a model simulates it.
 
 use nalgebra::{SMatrix, SVector};
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use super::arrays::check_finite;
+use super::arrays::{check_finite, vec1, In};
 use crate::control::{Controller, SwitchingLaw};
 
 /// The switching law of eq. 6.1: s = H(k_p(θ − θ_ref − θ_0) + k_d θ̇).
-#[pyclass(name = "SwitchingLaw", module = "swaygym._core", frozen, from_py_object)]
+#[pyclass(
+    name = "SwitchingLaw",
+    module = "swaygym._core",
+    frozen,
+    from_py_object
+)]
 #[derive(Clone, Copy)]
 pub struct PySwitchingLaw {
     pub law: SwitchingLaw,
@@ -22,19 +26,25 @@ impl PySwitchingLaw {
     #[pyo3(signature = (kp, kd, theta0))]
     fn new(kp: f64, kd: f64, theta0: f64) -> PyResult<Self> {
         check_finite("(kp, kd, theta0)", [kp, kd, theta0].iter())?;
-        Ok(PySwitchingLaw { law: SwitchingLaw { kp, kd, theta0 } })
+        Ok(PySwitchingLaw {
+            law: SwitchingLaw { kp, kd, theta0 },
+        })
     }
 
     /// Ch. 6's GA fit: k_p = 1.264, k_d = 1.57, θ_0 = −0.0011 rad (§6.1.4).
     #[staticmethod]
     fn ga_fit() -> Self {
-        PySwitchingLaw { law: SwitchingLaw::GA_FIT }
+        PySwitchingLaw {
+            law: SwitchingLaw::GA_FIT,
+        }
     }
 
     /// Table B.3's parameters: k_p = 0.92, k_d = 0.23, with Ch. 6's θ_0.
     #[staticmethod]
     fn table_b3() -> Self {
-        PySwitchingLaw { law: SwitchingLaw::TABLE_B3 }
+        PySwitchingLaw {
+            law: SwitchingLaw::TABLE_B3,
+        }
     }
 
     #[getter]
@@ -57,7 +67,10 @@ impl PySwitchingLaw {
     }
 
     fn __repr__(&self) -> String {
-        format!("SwitchingLaw(kp={}, kd={}, theta0={})", self.law.kp, self.law.kd, self.law.theta0)
+        format!(
+            "SwitchingLaw(kp={}, kd={}, theta0={})",
+            self.law.kp, self.law.kd, self.law.theta0
+        )
     }
 }
 
@@ -80,17 +93,7 @@ pub struct PyController {
     k: Vec<f64>,
 }
 
-fn vec1(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
-    let v: Vec<f64> = a.as_array().iter().copied().collect();
-    check_finite(name, v.iter())?;
-    Ok(v)
-}
-
-fn linear_parts(
-    x_e: PyReadonlyArray1<'_, f64>,
-    u_e: PyReadonlyArray1<'_, f64>,
-    k: PyReadonlyArray2<'_, f64>,
-) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+fn linear_parts(x_e: In<'_>, u_e: In<'_>, k: In<'_>) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let (x_e, u_e) = (vec1("x_e", &x_e)?, vec1("u_e", &u_e)?);
     let kv = k.as_array();
     if kv.shape() != [u_e.len(), x_e.len()] {
@@ -111,24 +114,34 @@ fn linear_parts(
 impl PyController {
     /// Constant excitation u (open loop).
     #[staticmethod]
-    fn constant(u: PyReadonlyArray1<'_, f64>) -> PyResult<Self> {
-        Ok(PyController { kind: Kind::Constant, x_e: vec![], u_e: vec1("u", &u)?, k: vec![] })
+    fn constant(u: In<'_>) -> PyResult<Self> {
+        Ok(PyController {
+            kind: Kind::Constant,
+            x_e: vec![],
+            u_e: vec1("u", &u)?,
+            k: vec![],
+        })
     }
 
     /// u = u_e − K(x − x_e), clipped to [0, 1].
     #[staticmethod]
-    fn linear(x_e: PyReadonlyArray1<'_, f64>, u_e: PyReadonlyArray1<'_, f64>, k: PyReadonlyArray2<'_, f64>) -> PyResult<Self> {
+    fn linear(x_e: In<'_>, u_e: In<'_>, k: In<'_>) -> PyResult<Self> {
         let (x_e, u_e, k) = linear_parts(x_e, u_e, k)?;
-        Ok(PyController { kind: Kind::Linear, x_e, u_e, k })
+        Ok(PyController {
+            kind: Kind::Linear,
+            x_e,
+            u_e,
+            k,
+        })
     }
 
     /// Linear feedback with muscle `gated`'s excitation switched by `law` about θ_ref = x_e[0].
     #[staticmethod]
     #[pyo3(signature = (x_e, u_e, k, law, gated=0))]
     fn gated(
-        x_e: PyReadonlyArray1<'_, f64>,
-        u_e: PyReadonlyArray1<'_, f64>,
-        k: PyReadonlyArray2<'_, f64>,
+        x_e: In<'_>,
+        u_e: In<'_>,
+        k: In<'_>,
         law: PySwitchingLaw,
         gated: usize,
     ) -> PyResult<Self> {
@@ -139,7 +152,12 @@ impl PyController {
                 u_e.len()
             )));
         }
-        Ok(PyController { kind: Kind::Gated(law.law, gated), x_e, u_e, k })
+        Ok(PyController {
+            kind: Kind::Gated(law.law, gated),
+            x_e,
+            u_e,
+            k,
+        })
     }
 }
 
@@ -162,7 +180,13 @@ impl PyController {
         Ok(match self.kind {
             Kind::Constant => unreachable!(),
             Kind::Linear => Controller::Linear { x_e, u_e, k },
-            Kind::Gated(law, gated) => Controller::Gated { x_e, u_e, k, law, gated },
+            Kind::Gated(law, gated) => Controller::Gated {
+                x_e,
+                u_e,
+                k,
+                law,
+                gated,
+            },
         })
     }
 }

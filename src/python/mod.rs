@@ -6,7 +6,7 @@ mod arrays;
 mod controllers;
 mod model;
 
-use numpy::{PyArray1, PyReadonlyArray2, ToPyArray};
+use numpy::{PyArray1, ToPyArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -22,13 +22,20 @@ pub(crate) fn to_py(e: ModelError) -> PyErr {
 #[pyfunction]
 fn lqr<'py>(
     py: Python<'py>,
-    a: PyReadonlyArray2<'py, f64>,
-    b: PyReadonlyArray2<'py, f64>,
-    q: PyReadonlyArray2<'py, f64>,
-    r: PyReadonlyArray2<'py, f64>,
-) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let (a, b, q, r) = (arrays::dmatrix(&a), arrays::dmatrix(&b), arrays::dmatrix(&q), arrays::dmatrix(&r));
-    let k = py.detach(|| crate::lqr::lqr(&a, &b, &q, &r)).map_err(to_py)?;
+    a: arrays::In<'py>,
+    b: arrays::In<'py>,
+    q: arrays::In<'py>,
+    r: arrays::In<'py>,
+) -> PyResult<arrays::Mat<'py>> {
+    let (a, b, q, r) = (
+        arrays::dmatrix("A", &a)?,
+        arrays::dmatrix("B", &b)?,
+        arrays::dmatrix("Q", &q)?,
+        arrays::dmatrix("R", &r)?,
+    );
+    let k = py
+        .detach(|| crate::lqr::lqr(&a, &b, &q, &r))
+        .map_err(to_py)?;
     Ok(arrays::from_dmatrix(py, &k))
 }
 
@@ -36,13 +43,20 @@ fn lqr<'py>(
 #[pyfunction]
 fn care<'py>(
     py: Python<'py>,
-    a: PyReadonlyArray2<'py, f64>,
-    b: PyReadonlyArray2<'py, f64>,
-    q: PyReadonlyArray2<'py, f64>,
-    r: PyReadonlyArray2<'py, f64>,
-) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let (a, b, q, r) = (arrays::dmatrix(&a), arrays::dmatrix(&b), arrays::dmatrix(&q), arrays::dmatrix(&r));
-    let p = py.detach(|| crate::lqr::care(&a, &b, &q, &r)).map_err(to_py)?;
+    a: arrays::In<'py>,
+    b: arrays::In<'py>,
+    q: arrays::In<'py>,
+    r: arrays::In<'py>,
+) -> PyResult<arrays::Mat<'py>> {
+    let (a, b, q, r) = (
+        arrays::dmatrix("A", &a)?,
+        arrays::dmatrix("B", &b)?,
+        arrays::dmatrix("Q", &q)?,
+        arrays::dmatrix("R", &r)?,
+    );
+    let p = py
+        .detach(|| crate::lqr::care(&a, &b, &q, &r))
+        .map_err(to_py)?;
     Ok(arrays::from_dmatrix(py, &p))
 }
 
@@ -50,9 +64,9 @@ fn care<'py>(
 #[pyfunction]
 fn eigenvalues<'py>(
     py: Python<'py>,
-    a: PyReadonlyArray2<'py, f64>,
+    a: arrays::In<'py>,
 ) -> PyResult<Bound<'py, PyArray1<numpy::Complex64>>> {
-    let a = arrays::dmatrix(&a);
+    let a = arrays::dmatrix("A", &a)?;
     if a.nrows() != a.ncols() {
         return Err(PyValueError::new_err(format!(
             "A has shape ({}, {}); eigenvalues need a square matrix",
@@ -60,7 +74,6 @@ fn eigenvalues<'py>(
             a.ncols()
         )));
     }
-    arrays::check_finite("A", a.iter())?;
     let ev: Vec<numpy::Complex64> = a
         .complex_eigenvalues()
         .iter()
@@ -71,8 +84,8 @@ fn eigenvalues<'py>(
 
 /// Rank of the controllability matrix [B, AB, ..., A^{n−1}B].
 #[pyfunction]
-fn controllability_rank(a: PyReadonlyArray2<'_, f64>, b: PyReadonlyArray2<'_, f64>) -> PyResult<usize> {
-    let (a, b) = (arrays::dmatrix(&a), arrays::dmatrix(&b));
+fn controllability_rank(a: arrays::In<'_>, b: arrays::In<'_>) -> PyResult<usize> {
+    let (a, b) = (arrays::dmatrix("A", &a)?, arrays::dmatrix("B", &b)?);
     if a.nrows() != a.ncols() || b.nrows() != a.nrows() {
         return Err(PyValueError::new_err(format!(
             "A ({}, {}) and B ({}, {}) do not fit: A must be n x n and B n x m",
@@ -82,8 +95,6 @@ fn controllability_rank(a: PyReadonlyArray2<'_, f64>, b: PyReadonlyArray2<'_, f6
             b.ncols()
         )));
     }
-    arrays::check_finite("A", a.iter())?;
-    arrays::check_finite("B", b.iter())?;
     Ok(crate::linearize::controllability_rank(&a, &b))
 }
 

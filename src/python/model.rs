@@ -1,12 +1,12 @@
 //! `swaygym.Model`: the three variants behind one class.
 
 use nalgebra::{Const, DimMin, SVector};
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::arrays::{self, from_smatrix, from_svector, rows, svector};
+use super::arrays::{self, from_smatrix, from_svector, rows, svector, In, Mat};
 use super::controllers::PyController;
 use super::to_py;
 use crate::activation::Branch;
@@ -19,8 +19,8 @@ use crate::params::{BodyParams, MuscleParams};
 use crate::simulate::SimConfig;
 
 enum Any {
-    Single(Model<1, 4>),
-    Pair(Model<2, 6>),
+    Single(Box<Model<1, 4>>),
+    Pair(Box<Model<2, 6>>),
 }
 
 /// Run `$body` with `$m` bound to the concrete model and `$M`, `$N` to its sizes.
@@ -121,7 +121,7 @@ fn simulate_with<'py, const M: usize, const N: usize>(
     py: Python<'py>,
     m: &Model<M, N>,
     controller: &PyController,
-    y0: &PyReadonlyArray1<'py, f64>,
+    y0: &In<'py>,
     cfg: &SimConfig,
 ) -> PyResult<Bound<'py, PyDict>>
 where
@@ -135,9 +135,18 @@ where
     d.set_item("state", rows(py, &tr.state))?;
     d.set_item("excitation", rows(py, &tr.excitation))?;
     d.set_item("switch", numpy::IntoPyArray::into_pyarray(tr.switch, py))?;
-    d.set_item("ankle_torque", numpy::IntoPyArray::into_pyarray(tr.ankle_torque, py))?;
-    d.set_item("toppling_torque", numpy::IntoPyArray::into_pyarray(tr.toppling_torque, py))?;
-    d.set_item("disturbance", numpy::IntoPyArray::into_pyarray(tr.disturbance, py))?;
+    d.set_item(
+        "ankle_torque",
+        numpy::IntoPyArray::into_pyarray(tr.ankle_torque, py),
+    )?;
+    d.set_item(
+        "toppling_torque",
+        numpy::IntoPyArray::into_pyarray(tr.toppling_torque, py),
+    )?;
+    d.set_item(
+        "disturbance",
+        numpy::IntoPyArray::into_pyarray(tr.disturbance, py),
+    )?;
     d.set_item("tendon_force", rows(py, &tr.tendon_force))?;
     d.set_item("moment_arm", rows(py, &tr.moment_arm))?;
     d.set_item("tendon_length", rows(py, &tr.tendon_length))?;
@@ -149,7 +158,7 @@ where
 #[pymethods]
 impl PyModel {
     #[new]
-    #[pyo3(signature = (variant="MG+SOL", *, force_length="asymmetric_gaussian", method="sdirk3", max_step=0.005, **params))]
+    #[pyo3(signature = (variant="MG+SOL", *, force_length="asymmetric_gaussian", method="sdirk3", max_step=0.01, **params))]
     fn new(
         variant: &str,
         force_length: &str,
@@ -170,24 +179,34 @@ impl PyModel {
             ))
         })?;
         if !(max_step.is_finite() && max_step > 0.0) {
-            return Err(PyValueError::new_err(format!("max_step = {max_step} must be finite and > 0")));
+            return Err(PyValueError::new_err(format!(
+                "max_step = {max_step} must be finite and > 0"
+            )));
         }
         if let Some(params) = params {
             for (k, v) in params.iter() {
                 let name: String = k.extract()?;
-                let value: f64 = v.extract().map_err(|_| {
-                    PyValueError::new_err(format!("{name} = {v} is not a number"))
-                })?;
+                let value: f64 = v
+                    .extract()
+                    .map_err(|_| PyValueError::new_err(format!("{name} = {v} is not a number")))?;
                 config.set(&name, value).map_err(to_py)?;
             }
         }
         let model = match variant {
-            Variant::MgSol => Any::Pair(config.build_pair().map_err(to_py)?),
-            _ => Any::Single(config.build_single().map_err(to_py)?),
+            Variant::MgSol => Any::Pair(Box::new(config.build_pair().map_err(to_py)?)),
+            _ => Any::Single(Box::new(config.build_single().map_err(to_py)?)),
         };
         let config = config.tuned().map_err(to_py)?;
-        let options = IntegratorOptions { method, max_step, ..IntegratorOptions::default() };
-        Ok(PyModel { model, config, options })
+        let options = IntegratorOptions {
+            method,
+            max_step,
+            ..IntegratorOptions::default()
+        };
+        Ok(PyModel {
+            model,
+            config,
+            options,
+        })
     }
 
     #[getter]
@@ -245,8 +264,8 @@ impl PyModel {
     fn derivatives<'py>(
         &self,
         py: Python<'py>,
-        y: PyReadonlyArray1<'py, f64>,
-        u: PyReadonlyArray1<'py, f64>,
+        y: In<'py>,
+        u: In<'py>,
         disturbance: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         arrays::check_finite("disturbance", [disturbance].iter())?;
@@ -264,9 +283,9 @@ impl PyModel {
     fn residual<'py>(
         &self,
         py: Python<'py>,
-        ydot: PyReadonlyArray1<'py, f64>,
-        y: PyReadonlyArray1<'py, f64>,
-        u: PyReadonlyArray1<'py, f64>,
+        ydot: In<'py>,
+        y: In<'py>,
+        u: In<'py>,
         disturbance: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         dispatch!(self, m, M, N => {
@@ -283,11 +302,11 @@ impl PyModel {
     fn residual_jacobian<'py>(
         &self,
         py: Python<'py>,
-        ydot: PyReadonlyArray1<'py, f64>,
-        y: PyReadonlyArray1<'py, f64>,
-        u: PyReadonlyArray1<'py, f64>,
+        ydot: In<'py>,
+        y: In<'py>,
+        u: In<'py>,
         branch: &str,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<(Mat<'py>, Mat<'py>, Mat<'py>)> {
         let branch = parse_branch(branch)?;
         dispatch!(self, m, M, N => {
             let k = svector::<N>("ydot", &ydot)?;
@@ -311,7 +330,10 @@ impl PyModel {
     /// MG+SOL equilibrium with both activations given (eqs. 5.14-5.16, no eq. 5.17).
     fn equilibrium_activations(&self, a_mg: f64, a_sol: f64) -> PyResult<PyEquilibrium> {
         match &self.model {
-            Any::Pair(m) => Ok(m.equilibrium_activations(a_mg, a_sol).map_err(to_py)?.into()),
+            Any::Pair(m) => Ok(m
+                .equilibrium_activations(a_mg, a_sol)
+                .map_err(to_py)?
+                .into()),
             Any::Single(_) => Err(PyValueError::new_err(
                 "equilibrium_activations needs the \"MG+SOL\" variant",
             )),
@@ -324,10 +346,10 @@ impl PyModel {
     fn linearize<'py>(
         &self,
         py: Python<'py>,
-        y: PyReadonlyArray1<'py, f64>,
-        u: PyReadonlyArray1<'py, f64>,
+        y: In<'py>,
+        u: In<'py>,
         branch: &str,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<(Mat<'py>, Mat<'py>)> {
         let branch = parse_branch(branch)?;
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
@@ -340,7 +362,7 @@ impl PyModel {
 
     /// Left-hand side of condition 7.17, ∂(Σ f_t r)/∂θ − ḡ cos θ at fixed fibre lengths (N m/rad):
     /// positive where a static feedback without θ̇ could stabilise the equilibrium at state y.
-    fn condition_7_17(&self, y: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+    fn condition_7_17(&self, y: In<'_>) -> PyResult<f64> {
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
             let r = m.residual_jacobian(&SVector::zeros(), &y, &SVector::<f64, M>::zeros(), 0.0, Branch::Auto);
@@ -350,7 +372,7 @@ impl PyModel {
     }
 
     /// Ankle torque Σ f_m0 f_t r (N m) at state y.
-    fn ankle_torque(&self, y: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+    fn ankle_torque(&self, y: In<'_>) -> PyResult<f64> {
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
             Ok(m.ankle_torque(&y))
@@ -358,7 +380,7 @@ impl PyModel {
     }
 
     /// Tendon force (N), moment arm (m), tendon and muscle-tendon lengths (m) per muscle at y.
-    fn muscle_quantities<'py>(&self, py: Python<'py>, y: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+    fn muscle_quantities<'py>(&self, py: Python<'py>, y: In<'py>) -> PyResult<Bound<'py, PyDict>> {
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
             let d = PyDict::new(py);
@@ -377,13 +399,15 @@ impl PyModel {
     fn integrate<'py>(
         &self,
         py: Python<'py>,
-        y0: PyReadonlyArray1<'py, f64>,
-        u: PyReadonlyArray2<'py, f64>,
+        y0: In<'py>,
+        u: In<'py>,
         dt: f64,
-        disturbance: Option<PyReadonlyArray1<'py, f64>>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyDict>)> {
+        disturbance: Option<In<'py>>,
+    ) -> PyResult<(Mat<'py>, Bound<'py, PyDict>)> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(PyValueError::new_err(format!("dt = {dt} must be finite and > 0")));
+            return Err(PyValueError::new_err(format!(
+                "dt = {dt} must be finite and > 0"
+            )));
         }
         let opts = self.options;
         dispatch!(self, m, M, N => {
@@ -402,13 +426,12 @@ impl PyModel {
             }
             let td: Vec<f64> = match &disturbance {
                 Some(d) => {
-                    let d: Vec<f64> = d.as_array().iter().copied().collect();
+                    let d = arrays::vec1("disturbance", d)?;
                     if d.len() != us.len() {
                         return Err(PyValueError::new_err(format!(
                             "disturbance has length {}, expected {}", d.len(), us.len()
                         )));
                     }
-                    arrays::check_finite("disturbance", d.iter())?;
                     d
                 }
                 None => vec![0.0; us.len()],
@@ -436,7 +459,7 @@ impl PyModel {
         &self,
         py: Python<'py>,
         controller: &PyController,
-        y0: PyReadonlyArray1<'py, f64>,
+        y0: In<'py>,
         duration: f64,
         dt: f64,
         delay: f64,

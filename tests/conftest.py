@@ -1,0 +1,75 @@
+"""Shared helpers for the swaygym model-core tests.
+
+The thesis tables live in ``tests/data`` (copies of ``shared/data``): plain CSV files whose lines
+starting with ``#`` are comments. Every reference value the tests compare against comes from these
+tables, from the thesis text, or from an independent computation (scipy, numpy).
+"""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+import swaygym
+
+DATA_DIR = Path(__file__).parent / "data"
+
+
+def read_table(name):
+    """Rows of ``tests/data/<name>`` as dicts; numeric cells become floats, empty cells None."""
+    with open(DATA_DIR / name, newline="") as fh:
+        lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
+    rows = []
+    for row in csv.DictReader(lines):
+        parsed = {}
+        for key, value in row.items():
+            value = value.strip()
+            if value == "":
+                parsed[key] = None
+                continue
+            try:
+                parsed[key] = float(value)
+            except ValueError:
+                parsed[key] = value
+        rows.append(parsed)
+    return rows
+
+
+@pytest.fixture(scope="session")
+def table_5_1():
+    """Thesis Table 5.1 (SOL-only equilibria), keyed by activation."""
+    return {row["activation"]: row for row in read_table("table_5_1_sol_equilibria.csv")}
+
+
+@pytest.fixture(scope="session")
+def table_5_1_mg_max():
+    """Thesis §5.1.3: the MG-only system at activation 1."""
+    (row,) = read_table("table_5_1_mg_only_max.csv")
+    return row
+
+
+@pytest.fixture(scope="session")
+def table_5_2():
+    """Thesis Table 5.2 (MG+SOL equilibria with equal relative fibre length), keyed by row."""
+    return {int(row["row"]): row for row in read_table("table_5_2_two_muscle_equilibria.csv")}
+
+
+@pytest.fixture(scope="session")
+def sol():
+    return swaygym.Model("SOL")
+
+
+@pytest.fixture(scope="session")
+def mg_sol():
+    return swaygym.Model("MG+SOL")
+
+
+def lqr_gain(model, eq, branch="activation"):
+    """(A, B, K) at equilibrium ``eq`` with K = swaygym.lqr(A, B, I, I)."""
+    a_mat, b_mat = model.linearize(eq.state, eq.excitation, branch=branch)
+    n, m = b_mat.shape
+    return a_mat, b_mat, swaygym.lqr(a_mat, b_mat, np.eye(n), np.eye(m))
+
+
+def max_real_part(matrix):
+    return float(np.max(np.linalg.eigvals(matrix).real))
