@@ -17,13 +17,10 @@ use swaygym::integrator::{Integrand, IntegratorOptions, StepStats, MIN_FIBER_RAT
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
 use swaygym::muscle::MuscleTendonUnit;
 
-/// Samples per model with the default fibre damping. The brief asks for 10^5. In the debug
-/// profile one control step costs about 0.3 ms (SOL), 0.5 ms (MG) and 1.0 ms (MG+SOL) of one
-/// core, so 10^5 per model would take about 3 min here (and the undamped runs 2 min more); these
-/// counts keep the file near 30 s on one core. 10^5 of each was run once in the release profile
-/// (about 15 s) with no failure.
+/// Samples per model with the default fibre damping (the test profile is optimised, see
+/// Cargo.toml, so 10^5 per model take a few seconds).
 const SAMPLES: usize = 100_000;
-/// Well-posed points per model for the fibre_damping = 0 runs (debug: 0.3-0.7 ms each).
+/// Well-posed points per model for the fibre_damping = 0 runs.
 const SAMPLES_UNDAMPED: usize = 100_000;
 const CONTROL_STEP: f64 = 0.01;
 
