@@ -38,7 +38,7 @@ fn bench_step(c: &mut Criterion) {
     let z0 = Integrand::new(y);
 
     // One control step, always from the same state (the Newton start included).
-    c.bench_function("advance 10 ms (MG+SOL, SDIRK3, h = 5 ms)", |b| {
+    c.bench_function("advance 10 ms (MG+SOL, default integrator)", |b| {
         b.iter(|| {
             let mut z = black_box(z0);
             let mut stats = StepStats::default();
