@@ -5,6 +5,7 @@
 //! Modules are named after the physics they hold; each thesis equation lives in one of them.
 
 pub mod activation;
+pub mod batch;
 pub mod body;
 pub mod config;
 pub mod control;
@@ -26,4 +27,5 @@ pub mod passive_force;
 pub mod pennation;
 pub mod python;
 pub mod simulate;
+pub mod task;
 pub mod tendon;

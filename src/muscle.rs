@@ -10,11 +10,11 @@
 
 use crate::force_length::ForceLength;
 use crate::force_velocity::force_velocity;
-use crate::geometry::{Lever, MuscleGeometry};
+use crate::geometry::MuscleGeometry;
 use crate::params::MuscleParams;
-use crate::passive_force::passive_force;
-use crate::pennation::pennation;
-use crate::tendon::tendon_force;
+use crate::passive_force::PassiveForce;
+use crate::pennation::Pennation;
+use crate::tendon::Tendon;
 
 /// |R(0)| (normalised force) below which the fibre is taken to be at rest.
 pub const ZERO_VELOCITY_RESIDUAL: f64 = 1e-12;
@@ -29,6 +29,9 @@ pub struct MuscleTendonUnit {
     pub vmax_abs: f64,
     pub fiber_damping: f64,
     pub max_pennation: f64,
+    tendon: Tendon,
+    passive: PassiveForce,
+    pennation: Pennation,
 }
 
 /// Everything a unit contributes at one (θ, l_m, l̇_m, a): the balance residual R, the ankle torque
@@ -67,19 +70,10 @@ impl MuscleTendonUnit {
             vmax_abs: p.vmax * p.lm0,
             fiber_damping,
             max_pennation,
+            tendon: Tendon::new(p.eps0, p.toe_ratio, p.ft_toe, p.kt, p.k_lin),
+            passive: PassiveForce::new(p.kpf, p.eps_m),
+            pennation: Pennation::new(p.lm0, p.alpha0, max_pennation),
         }
-    }
-
-    /// Tendon length l_t = l_mt − l_m cos α (eq. 4.10), tendon force f_t (normalised, eq. 4.7)
-    /// and df_t/dε.
-    #[inline]
-    fn tendon(&self, lever: &Lever, lm: f64) -> (f64, f64, f64, f64) {
-        let pen = pennation(lm, self.p.lm0, self.p.alpha0, self.max_pennation);
-        let lt = lever.length - lm * pen.cos;
-        let eps = lt / self.p.lt0 - 1.0;
-        let p = &self.p;
-        let (ft, dft) = tendon_force(eps, p.eps0, p.toe_ratio, p.ft_toe, p.kt, p.k_lin);
-        (lt, ft, dft, pen.dproj_dl)
     }
 
     /// Full evaluation at ankle angle θ, fibre length l_m, fibre velocity v = l̇_m and activation a.
@@ -87,16 +81,16 @@ impl MuscleTendonUnit {
     pub fn eval(&self, theta: f64, lm: f64, v: f64, a: f64) -> UnitEval {
         let p = &self.p;
         let lever = self.geometry.lever(theta);
-        let pen = pennation(lm, p.lm0, p.alpha0, self.max_pennation);
+        let pen = self.pennation.at(lm);
         let lt = lever.length - lm * pen.cos;
         let eps = lt / p.lt0 - 1.0;
-        let (ft, dft) = tendon_force(eps, p.eps0, p.toe_ratio, p.ft_toe, p.kt, p.k_lin);
+        let (ft, dft) = self.tendon.force(eps);
         let deps_dtheta = lever.moment_arm / p.lt0;
         let deps_dl = -pen.dproj_dl / p.lt0;
 
         let ln = lm / p.lm0;
         let (fl, dfl) = self.force_length.eval(ln);
-        let (fp, dfp) = passive_force(ln, p.kpf, p.eps_m);
+        let (fp, dfp) = self.passive.force(ln);
         let fv = force_velocity(v, a, self.vmax_abs, p.af, p.flen);
         let beta = self.fiber_damping / self.vmax_abs;
         let fiber = a * fl * fv.f + fp + beta * v;
@@ -123,7 +117,8 @@ impl MuscleTendonUnit {
     #[inline]
     pub fn tendon_force_at(&self, theta: f64, lm: f64) -> f64 {
         let lever = self.geometry.lever(theta);
-        self.tendon(&lever, lm).1
+        let lt = lever.length - lm * self.pennation.at(lm).cos;
+        self.tendon.force(lt / self.p.lt0 - 1.0).0
     }
 
     /// Solve the balance R(v) = 0 for the fibre velocity v at fixed (θ, l_m, a).

@@ -3,6 +3,7 @@
 //! becomes a `ValueError` naming the bad value; pyo3 turns a Rust panic into a Python exception.
 
 mod arrays;
+mod batch;
 mod controllers;
 mod model;
 
@@ -127,6 +128,7 @@ fn parameter_table(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyModel>()?;
+    m.add_class::<batch::PyBatch>()?;
     m.add_class::<model::PyEquilibrium>()?;
     m.add_class::<controllers::PySwitchingLaw>()?;
     m.add_class::<controllers::PyController>()?;

@@ -1,0 +1,692 @@
+//! A batch of N environments stepped in parallel on a rayon pool.
+//!
+//! Per-env state is held field by field (struct of arrays): states, models, generators, delay
+//! lines and outputs each in their own vector. Each env draws from its own ChaCha8 stream seeded
+//! from `seed + index`, so results are identical whatever the thread count or the batch size, and
+//! a batch of one seeded with `seed + i` reproduces slot i of a larger batch.
+//!
+//! The pool is rebuilt when the process id changes, so a batch inherited through `fork` (SB3's
+//! SubprocVecEnv, multiprocessing) never waits on the parent's dead worker threads.
+
+use nalgebra::{Const, DimMin, SVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::config::ModelConfig;
+use crate::delay::DelayLine;
+use crate::disturbance::{standard_normal, Disturbance, DEFAULT_STD, DEFAULT_TAU};
+use crate::equilibrium::Equilibrium;
+use crate::error::ModelError;
+use crate::integrator::{Integrand, IntegratorOptions, StepStats};
+use crate::model::{act, fiber, Model, OMEGA, THETA};
+use crate::task::{Reward, Task, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD};
+
+/// Largest observation length (6 states + target).
+pub const MAX_OBS: usize = 7;
+
+/// Fall band (rad): −2° (there is no dorsiflexor, §5.1) to 15° (Robinovitch et al. 2002's static
+/// recovery limit, 14.9°).
+pub const FALL_MIN: f64 = -0.035;
+pub const FALL_MAX: f64 = 0.26;
+
+/// Observation bounds per kind of component (SI units). Observations are clipped into them; the
+/// state itself is not.
+pub const OBS_THETA: (f64, f64) = (-0.5, 0.5);
+pub const OBS_OMEGA: (f64, f64) = (-10.0, 10.0);
+pub const OBS_FIBER: (f64, f64) = (0.0, 0.25);
+pub const OBS_ACT: (f64, f64) = (0.0, 1.0);
+
+/// What happens after an episode ends (Gymnasium's autoreset modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autoreset {
+    NextStep,
+    SameStep,
+    Disabled,
+}
+
+impl Autoreset {
+    pub fn by_name(name: &str) -> Result<Self, ModelError> {
+        match name {
+            "next_step" | "NextStep" => Ok(Autoreset::NextStep),
+            "same_step" | "SameStep" => Ok(Autoreset::SameStep),
+            "disabled" | "Disabled" => Ok(Autoreset::Disabled),
+            _ => Err(ModelError::Parameter(format!(
+                "autoreset = {name:?} is not one of \"next_step\", \"same_step\", \"disabled\""
+            ))),
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Autoreset::NextStep => "next_step",
+            Autoreset::SameStep => "same_step",
+            Autoreset::Disabled => "disabled",
+        }
+    }
+}
+
+/// A per-env parameter range sampled at each reset: a `Model` keyword, or `obs_delay` (s) or
+/// `disturbance_std` (N m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Range {
+    pub name: String,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// Default ranges for "virtual subjects": min and max over the thesis's anatomical survey
+/// (App. C, `shared/data/anatomical_survey.csv`), ε_0 over 2-9% (§5.1.4, Zajac 1989), and the body
+/// over Robinovitch et al. (2002)'s subjects (54-106 kg, 1.51-1.97 m). The SOL's l_t0 is not
+/// sampled: the §4.3.1.5 tuning solves it for each subject.
+pub fn default_ranges() -> Vec<Range> {
+    let deg = std::f64::consts::PI / 180.0;
+    [
+        ("mass", 54.0, 106.0),
+        ("stature", 1.51, 1.97),
+        ("mg_lm0", 0.032, 0.062),
+        ("mg_alpha0", 6.5 * deg, 25.0 * deg),
+        ("mg_fm0", 1115.0, 2372.0),
+        ("mg_lt0", 0.401, 0.447),
+        ("sol_lm0", 0.019, 0.049),
+        ("sol_alpha0", 19.0 * deg, 34.0 * deg),
+        ("sol_fm0", 2830.0, 4235.0),
+        ("mg_eps0", 0.02, 0.09),
+        ("sol_eps0", 0.02, 0.09),
+    ]
+    .iter()
+    .map(|&(n, lo, hi)| Range {
+        name: n.to_string(),
+        low: lo,
+        high: hi,
+    })
+    .collect()
+}
+
+/// Everything a batch is built from.
+#[derive(Debug, Clone)]
+pub struct BatchConfig {
+    pub task: Task,
+    pub num_envs: usize,
+    pub num_threads: usize,
+    /// Control step (s).
+    pub dt: f64,
+    /// Episode length in control steps before truncation.
+    pub max_steps: u32,
+    /// Observation delay (s); the thesis's feedback delay is 0.058.
+    pub obs_delay: f64,
+    /// Sensor-noise standard deviation per observation component (SI units).
+    pub obs_noise: Vec<f64>,
+    /// Stationary std of the disturbance torque (N m).
+    pub disturbance_std: f64,
+    /// Actions in [−1, 1] mapped onto [0, 1].
+    pub symmetric: bool,
+    pub autoreset: Autoreset,
+    /// Parameters sampled per env at each reset (empty: every env is the base subject).
+    pub randomize: Vec<Range>,
+    /// The base subject.
+    pub model: ModelConfig,
+    pub integrator: IntegratorOptions,
+}
+
+/// Quantities reported in `info` for one env.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvInfo<const M: usize> {
+    pub ankle_torque: f64,
+    pub toppling_torque: f64,
+    pub disturbance: f64,
+    pub tendon_force: [f64; M],
+    pub moment_arm: [f64; M],
+    pub tendon_length: [f64; M],
+    pub excitation: [f64; M],
+    pub theta_ref: f64,
+    pub reward: Reward,
+    pub episode_step: u32,
+}
+
+impl<const M: usize> Default for EnvInfo<M> {
+    fn default() -> Self {
+        EnvInfo {
+            ankle_torque: 0.0,
+            toppling_torque: 0.0,
+            disturbance: 0.0,
+            tendon_force: [0.0; M],
+            moment_arm: [0.0; M],
+            tendon_length: [0.0; M],
+            excitation: [0.0; M],
+            theta_ref: 0.0,
+            reward: Reward::default(),
+            episode_step: 0,
+        }
+    }
+}
+
+/// One env's outputs of the last call.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EnvOut<const M: usize> {
+    pub obs: [f32; MAX_OBS],
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: EnvInfo<M>,
+    /// Same-step autoreset: whether the episode ended in this step, with its last obs and info.
+    pub ended: bool,
+    pub final_obs: [f32; MAX_OBS],
+    pub final_info: EnvInfo<M>,
+}
+
+/// One subject: its model and the equilibria its task uses.
+#[derive(Debug, Clone)]
+pub struct Subject<const M: usize, const N: usize> {
+    pub model: Model<M, N>,
+    pub config: ModelConfig,
+    pub reference: Equilibrium<M, N>,
+    pub start: Equilibrium<M, N>,
+    pub obs_delay: f64,
+    pub disturbance_std: f64,
+}
+
+/// Builds models from configs; implemented for the two model sizes.
+pub trait BuildModel<const M: usize, const N: usize> {
+    fn build(config: &ModelConfig) -> Result<Model<M, N>, ModelError>;
+    fn equilibrium(model: &Model<M, N>, a: f64) -> Result<Equilibrium<M, N>, ModelError>;
+}
+
+impl BuildModel<1, 4> for Model<1, 4> {
+    fn build(config: &ModelConfig) -> Result<Model<1, 4>, ModelError> {
+        config.build_single()
+    }
+    fn equilibrium(model: &Model<1, 4>, a: f64) -> Result<Equilibrium<1, 4>, ModelError> {
+        model.equilibrium(a)
+    }
+}
+
+impl BuildModel<2, 6> for Model<2, 6> {
+    fn build(config: &ModelConfig) -> Result<Model<2, 6>, ModelError> {
+        config.build_pair()
+    }
+    fn equilibrium(model: &Model<2, 6>, a: f64) -> Result<Equilibrium<2, 6>, ModelError> {
+        model.equilibrium(a)
+    }
+}
+
+/// Tries per reset to draw a subject whose task equilibria exist, before using the base subject.
+const SUBJECT_TRIES: usize = 32;
+
+/// The batch: N envs of one task with M muscles and N states.
+pub struct Batch<const M: usize, const N: usize> {
+    pub cfg: BatchConfig,
+    base: Subject<M, N>,
+    pub subjects: Vec<Subject<M, N>>,
+    pub z: Vec<Integrand<N>>,
+    pub dist: Vec<Disturbance>,
+    pub rng: Vec<ChaCha8Rng>,
+    pub obs_line: Vec<DelayLine<N>>,
+    pub step_count: Vec<u32>,
+    pub needs_reset: Vec<bool>,
+    pub out: Vec<EnvOut<M>>,
+    pub stats: Vec<StepStats>,
+    pool: Option<(u32, rayon::ThreadPool)>,
+}
+
+impl<const M: usize, const N: usize> Batch<M, N>
+where
+    Model<M, N>: BuildModel<M, N>,
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    pub fn obs_dim(&self) -> usize {
+        N + usize::from(self.cfg.task.observes_target())
+    }
+
+    /// Observation bounds, in order.
+    pub fn obs_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut lo = vec![OBS_THETA.0, OBS_OMEGA.0];
+        let mut hi = vec![OBS_THETA.1, OBS_OMEGA.1];
+        for _ in 0..M {
+            lo.push(OBS_FIBER.0);
+            hi.push(OBS_FIBER.1);
+        }
+        for _ in 0..M {
+            lo.push(OBS_ACT.0);
+            hi.push(OBS_ACT.1);
+        }
+        if self.cfg.task.observes_target() {
+            lo.push(OBS_THETA.0);
+            hi.push(OBS_THETA.1);
+        }
+        (lo, hi)
+    }
+
+    fn make_subject(
+        cfg: &BatchConfig,
+        config: ModelConfig,
+        obs_delay: f64,
+        dstd: f64,
+    ) -> Result<Subject<M, N>, ModelError> {
+        let model = <Model<M, N> as BuildModel<M, N>>::build(&config)?;
+        let reference = <Model<M, N> as BuildModel<M, N>>::equilibrium(
+            &model,
+            cfg.task.reference_activation(),
+        )?;
+        let start =
+            <Model<M, N> as BuildModel<M, N>>::equilibrium(&model, cfg.task.start_activation())?;
+        Ok(Subject {
+            model,
+            config,
+            reference,
+            start,
+            obs_delay,
+            disturbance_std: dstd,
+        })
+    }
+
+    pub fn new(cfg: BatchConfig) -> Result<Self, ModelError> {
+        if cfg.num_envs == 0 {
+            return Err(ModelError::Parameter(
+                "num_envs = 0: a batch needs at least one env".into(),
+            ));
+        }
+        for (name, v) in [
+            ("dt", cfg.dt),
+            ("obs_delay", cfg.obs_delay),
+            ("disturbance_std", cfg.disturbance_std),
+        ] {
+            if !v.is_finite() || v < 0.0 || (name == "dt" && v == 0.0) {
+                return Err(ModelError::Parameter(format!(
+                    "{name} = {v} must be finite and {}",
+                    if name == "dt" { "> 0" } else { ">= 0" }
+                )));
+            }
+        }
+        if cfg.max_steps == 0 {
+            return Err(ModelError::Parameter("max_steps = 0 must be >= 1".into()));
+        }
+        for r in &cfg.randomize {
+            if !(r.low.is_finite() && r.high.is_finite() && r.low <= r.high) {
+                return Err(ModelError::Parameter(format!(
+                    "randomize[{:?}] = ({}, {}) must be finite with low <= high",
+                    r.name, r.low, r.high
+                )));
+            }
+            // Check the name and both ends now, so a bad range fails at construction.
+            for v in [r.low, r.high] {
+                if r.name != "obs_delay" && r.name != "disturbance_std" {
+                    cfg.model.clone().set(&r.name, v)?;
+                } else if v < 0.0 {
+                    return Err(ModelError::Parameter(format!(
+                        "randomize[{:?}]: {v} must be >= 0",
+                        r.name
+                    )));
+                }
+            }
+        }
+        let base = Self::make_subject(&cfg, cfg.model.clone(), cfg.obs_delay, cfg.disturbance_std)?;
+        let n = cfg.num_envs;
+        let batch = Batch {
+            subjects: vec![base.clone(); n],
+            z: vec![Integrand::new(base.reference.state); n],
+            dist: vec![
+                Disturbance {
+                    std: cfg.disturbance_std,
+                    tau: DEFAULT_TAU,
+                    value: 0.0
+                };
+                n
+            ],
+            rng: (0..n)
+                .map(|i| ChaCha8Rng::seed_from_u64(i as u64))
+                .collect(),
+            obs_line: vec![DelayLine::new(cfg.obs_delay, cfg.dt, base.reference.state); n],
+            step_count: vec![0; n],
+            needs_reset: vec![true; n],
+            out: vec![EnvOut::default(); n],
+            stats: vec![StepStats::default(); n],
+            base,
+            pool: None,
+            cfg,
+        };
+        if batch.obs_dim() != batch.cfg.obs_noise.len() {
+            return Err(ModelError::Parameter(format!(
+                "obs_noise has {} components, expected {} (one per observation) or a scalar",
+                batch.cfg.obs_noise.len(),
+                batch.obs_dim()
+            )));
+        }
+        if let Some(v) = batch
+            .cfg
+            .obs_noise
+            .iter()
+            .find(|v| !(v.is_finite() && **v >= 0.0))
+        {
+            return Err(ModelError::Parameter(format!(
+                "obs_noise component {v} must be finite and >= 0"
+            )));
+        }
+        Ok(batch)
+    }
+
+    /// Whether a subject with these parameters exists (tuning and task equilibria solve).
+    pub fn check_subject(&self, config: &ModelConfig) -> Result<(), ModelError> {
+        Self::make_subject(
+            &self.cfg,
+            config.clone(),
+            self.cfg.obs_delay,
+            self.cfg.disturbance_std,
+        )
+        .map(|_| ())
+    }
+
+    /// Seed env i's stream from `seed + i` (Gymnasium's and envpool's convention).
+    pub fn seed(&mut self, seed: u64) {
+        for (i, r) in self.rng.iter_mut().enumerate() {
+            *r = ChaCha8Rng::seed_from_u64(seed.wrapping_add(i as u64));
+        }
+    }
+
+    /// Reset the envs where `mask` is set (all when `None`); other envs keep their outputs.
+    pub fn reset(&mut self, mask: Option<&[bool]>, fixed: Option<&ModelConfig>) {
+        let cfg = self.cfg.clone();
+        let base = match fixed {
+            Some(c) => Self::make_subject(&cfg, c.clone(), cfg.obs_delay, cfg.disturbance_std).ok(),
+            None => None,
+        };
+        let base = base.unwrap_or_else(|| self.base.clone());
+        let n = self.cfg.num_envs;
+        for i in 0..n {
+            if mask.is_some_and(|m| !m[i]) {
+                continue;
+            }
+            let mut env = EnvView::new(self, i);
+            env.reset(&cfg, &base);
+            let o = &mut self.out[i];
+            o.reward = 0.0;
+            o.terminated = false;
+            o.truncated = false;
+            o.ended = false;
+        }
+    }
+
+    /// Step every env with its row of `actions` (n × M, already checked finite).
+    pub fn step(&mut self, actions: &[f64]) {
+        let cfg = self.cfg.clone();
+        let base = self.base.clone();
+        let work = |(((((((subject, z), dist), rng), line), count), needs), (out, (stats, u))): EnvTuple<'_, M, N>| {
+            let mut env = EnvView { subject, z, dist, rng, line, count, needs_reset: needs, out, stats };
+            env.step(&cfg, &base, u);
+        };
+        let subjects = &mut self.subjects;
+        let iter_parts = (
+            &mut self.z,
+            &mut self.dist,
+            &mut self.rng,
+            &mut self.obs_line,
+            &mut self.step_count,
+            &mut self.needs_reset,
+            &mut self.out,
+            &mut self.stats,
+        );
+        let (z, dist, rng, line, count, needs, out, stats) = iter_parts;
+        // The pool is rebuilt when the process id changed (after a fork).
+        let pool = if self.cfg.num_threads > 1 {
+            let pid = std::process::id();
+            if self.pool.as_ref().map(|(p, _)| *p) != Some(pid) {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(self.cfg.num_threads)
+                    .build()
+                    .expect("rayon pool");
+                self.pool = Some((pid, pool));
+            }
+            self.pool.as_ref().map(|(_, p)| p)
+        } else {
+            None
+        };
+        // Enough envs per task to amortise scheduling, few enough tasks to balance the threads.
+        let min_len = (self.cfg.num_envs / (4 * self.cfg.num_threads.max(1))).max(16);
+        match pool {
+            Some(pool) => pool.install(|| {
+                subjects
+                    .par_iter_mut()
+                    .zip(z.par_iter_mut())
+                    .zip(dist.par_iter_mut())
+                    .zip(rng.par_iter_mut())
+                    .zip(line.par_iter_mut())
+                    .zip(count.par_iter_mut())
+                    .zip(needs.par_iter_mut())
+                    .zip(
+                        out.par_iter_mut()
+                            .zip(stats.par_iter_mut().zip(actions.par_chunks(M))),
+                    )
+                    .with_min_len(min_len)
+                    .for_each(work)
+            }),
+            None => subjects
+                .iter_mut()
+                .zip(z.iter_mut())
+                .zip(dist.iter_mut())
+                .zip(rng.iter_mut())
+                .zip(line.iter_mut())
+                .zip(count.iter_mut())
+                .zip(needs.iter_mut())
+                .zip(out.iter_mut().zip(stats.iter_mut().zip(actions.chunks(M))))
+                .for_each(work),
+        }
+    }
+}
+
+type EnvTuple<'a, const M: usize, const N: usize> = (
+    (
+        (
+            (
+                (
+                    (
+                        (&'a mut Subject<M, N>, &'a mut Integrand<N>),
+                        &'a mut Disturbance,
+                    ),
+                    &'a mut ChaCha8Rng,
+                ),
+                &'a mut DelayLine<N>,
+            ),
+            &'a mut u32,
+        ),
+        &'a mut bool,
+    ),
+    (&'a mut EnvOut<M>, (&'a mut StepStats, &'a [f64])),
+);
+
+/// Mutable view of one env's fields.
+struct EnvView<'a, const M: usize, const N: usize> {
+    subject: &'a mut Subject<M, N>,
+    z: &'a mut Integrand<N>,
+    dist: &'a mut Disturbance,
+    rng: &'a mut ChaCha8Rng,
+    line: &'a mut DelayLine<N>,
+    count: &'a mut u32,
+    needs_reset: &'a mut bool,
+    out: &'a mut EnvOut<M>,
+    stats: &'a mut StepStats,
+}
+
+impl<'a, const M: usize, const N: usize> EnvView<'a, M, N>
+where
+    Model<M, N>: BuildModel<M, N>,
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    fn new(b: &'a mut Batch<M, N>, i: usize) -> Self {
+        EnvView {
+            subject: &mut b.subjects[i],
+            z: &mut b.z[i],
+            dist: &mut b.dist[i],
+            rng: &mut b.rng[i],
+            line: &mut b.obs_line[i],
+            count: &mut b.step_count[i],
+            needs_reset: &mut b.needs_reset[i],
+            out: &mut b.out[i],
+            stats: &mut b.stats[i],
+        }
+    }
+
+    /// Draw a subject (when randomising), the initial state and the disturbance.
+    fn reset(&mut self, cfg: &BatchConfig, base: &Subject<M, N>) {
+        *self.subject = if cfg.randomize.is_empty() {
+            base.clone()
+        } else {
+            self.draw_subject(cfg, base)
+        };
+        let s = &*self.subject;
+        let mut y = s.start.state;
+        match cfg.task {
+            Task::PushRecovery => {
+                let lo = s.reference.state[THETA];
+                y[THETA] = lo + (PUSH_MAX_THETA - lo).max(0.0) * self.rng.random::<f64>();
+                y[OMEGA] = PUSH_OMEGA.0 + (PUSH_OMEGA.1 - PUSH_OMEGA.0) * self.rng.random::<f64>();
+            }
+            _ => y[THETA] += START_THETA_STD * standard_normal(self.rng),
+        }
+        *self.z = Integrand::new(y);
+        *self.dist = Disturbance::stationary(s.disturbance_std, DEFAULT_TAU, self.rng);
+        *self.line = DelayLine::new(s.obs_delay, cfg.dt, y);
+        *self.count = 0;
+        *self.needs_reset = false;
+        self.out.obs = self.observe(cfg);
+        self.out.info = self.info(&[0.0; M], Reward::default());
+    }
+
+    fn draw_subject(&mut self, cfg: &BatchConfig, base: &Subject<M, N>) -> Subject<M, N> {
+        for _ in 0..SUBJECT_TRIES {
+            let mut c = base.config.clone();
+            let (mut delay, mut dstd) = (base.obs_delay, base.disturbance_std);
+            let mut ok = true;
+            for r in &cfg.randomize {
+                let v = r.low + (r.high - r.low) * self.rng.random::<f64>();
+                match r.name.as_str() {
+                    "obs_delay" => delay = v,
+                    "disturbance_std" => dstd = v,
+                    name => ok &= c.set(name, v).is_ok(),
+                }
+            }
+            if !ok {
+                continue;
+            }
+            // Every subject is tuned afresh (§4.3.1.5) from its own MG parameters.
+            c.tune_foot_angle = base.config.tune_foot_angle || cfg.model.tune_foot_angle;
+            c.tune_sol_tendon = cfg.model.tune_sol_tendon;
+            if let Ok(s) = Batch::<M, N>::make_subject(cfg, c, delay, dstd) {
+                return s;
+            }
+        }
+        base.clone()
+    }
+
+    /// The (delayed, noisy, clipped) observation.
+    fn observe(&mut self, cfg: &BatchConfig) -> [f32; MAX_OBS] {
+        let x = self.line.delayed();
+        let mut o = [0.0f32; MAX_OBS];
+        let dim = N + usize::from(cfg.task.observes_target());
+        for j in 0..dim {
+            let mut v = if j < N {
+                x[j]
+            } else {
+                self.subject.reference.state[THETA]
+            };
+            if cfg.obs_noise[j] > 0.0 {
+                v += cfg.obs_noise[j] * standard_normal(self.rng);
+            }
+            let (lo, hi) = bound::<M>(j, N);
+            o[j] = (if v.is_finite() { v } else { 0.0 }).clamp(lo, hi) as f32;
+        }
+        o
+    }
+
+    fn info(&self, u: &[f64; M], reward: Reward) -> EnvInfo<M> {
+        let y = &self.z.y;
+        let m = &self.subject.model;
+        let mut info = EnvInfo::<M> {
+            toppling_torque: m.body.toppling_torque(y[THETA]),
+            disturbance: self.dist.value,
+            excitation: *u,
+            theta_ref: self.subject.reference.state[THETA],
+            reward,
+            episode_step: *self.count,
+            ..Default::default()
+        };
+        for i in 0..M {
+            let e = m.units[i].eval(y[THETA], y[fiber::<M>(i)], 0.0, y[act::<M>(i)]);
+            info.ankle_torque += e.torque;
+            info.tendon_force[i] = e.tendon_force;
+            info.moment_arm[i] = e.moment_arm;
+            info.tendon_length[i] = e.tendon_length;
+        }
+        info
+    }
+
+    fn step(&mut self, cfg: &BatchConfig, base: &Subject<M, N>, action: &[f64]) {
+        if *self.needs_reset {
+            self.reset(cfg, base);
+            self.out.reward = 0.0;
+            self.out.terminated = false;
+            self.out.truncated = false;
+            self.out.ended = false;
+            return;
+        }
+        let mut u = [0.0; M];
+        for i in 0..M {
+            let a = if cfg.symmetric {
+                0.5 * (action[i] + 1.0)
+            } else {
+                action[i]
+            };
+            u[i] = a.clamp(0.0, 1.0);
+        }
+        let uv = SVector::<f64, M>::from_column_slice(&u);
+        let td = self.dist.value;
+        self.subject
+            .model
+            .advance(self.z, &uv, td, cfg.dt, &cfg.integrator, self.stats);
+        self.dist.advance(cfg.dt, self.rng);
+        self.line.push(self.z.y);
+        *self.count += 1;
+        let theta = self.z.y[THETA];
+        let finite = self.z.y.iter().all(|v| v.is_finite());
+        let fallen = !finite || !(FALL_MIN..=FALL_MAX).contains(&theta);
+        let reward = Reward::new(fallen, theta, self.subject.reference.state[THETA], &u);
+        let truncated = !fallen && *self.count >= cfg.max_steps;
+        self.out.reward = reward.total();
+        self.out.terminated = fallen;
+        self.out.truncated = truncated;
+        self.out.obs = self.observe(cfg);
+        self.out.info = self.info(&u, reward);
+        self.out.ended = false;
+        if fallen || truncated {
+            match cfg.autoreset {
+                Autoreset::NextStep => *self.needs_reset = true,
+                Autoreset::SameStep => {
+                    self.out.final_obs = self.out.obs;
+                    self.out.final_info = self.out.info;
+                    let keep = (self.out.reward, self.out.terminated, self.out.truncated);
+                    self.reset(cfg, base);
+                    (self.out.reward, self.out.terminated, self.out.truncated) = keep;
+                    self.out.ended = true;
+                }
+                Autoreset::Disabled => {}
+            }
+        }
+    }
+}
+
+/// Bounds of observation component j for a model with N states.
+fn bound<const M: usize>(j: usize, n: usize) -> (f64, f64) {
+    match j {
+        0 => OBS_THETA,
+        1 => OBS_OMEGA,
+        j if j < 2 + M => OBS_FIBER,
+        j if j < n => OBS_ACT,
+        _ => OBS_THETA,
+    }
+}
+
+/// Default (unseeded) seed from the OS.
+pub fn entropy_seed() -> u64 {
+    rand::random::<u64>()
+}
+
+/// Stationary std of the default disturbance (re-exported for the bindings).
+pub const DEFAULT_DISTURBANCE_STD: f64 = DEFAULT_STD;

@@ -1,0 +1,559 @@
+//! `swaygym._core.Batch`: the vectorised environment. Converts and checks arrays, calls the core
+//! batch with the GIL released, and moves the outputs into new NumPy arrays.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
+
+use super::arrays::{self, In};
+use super::to_py;
+use crate::batch::{
+    default_ranges, entropy_seed, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range,
+    MAX_OBS,
+};
+use crate::config::ModelConfig;
+use crate::disturbance::DEFAULT_STD;
+use crate::integrator::{IntegratorOptions, Method};
+use crate::model::Model;
+use crate::params::{BodyParams, MuscleParams};
+use crate::task::Task;
+use nalgebra::{Const, DimMin};
+
+enum AnyBatch {
+    Single(Box<Batch<1, 4>>),
+    Pair(Box<Batch<2, 6>>),
+}
+
+macro_rules! dispatch {
+    ($self:expr, $b:ident => $body:expr) => {
+        match &mut $self.inner {
+            AnyBatch::Single($b) => $body,
+            AnyBatch::Pair($b) => $body,
+        }
+    };
+}
+
+/// N environments of one task stepped in Rust (see `swaygym.vector` and `swaygym.sb3`).
+#[pyclass(name = "Batch", module = "swaygym._core")]
+pub struct PyBatch {
+    inner: AnyBatch,
+    init_kwargs: Py<PyDict>,
+    muscles: Vec<&'static str>,
+}
+
+fn parse_seed(seed: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    let Some(seed) = seed else { return Ok(None) };
+    if seed.is_none() {
+        return Ok(None);
+    }
+    if seed.is_instance_of::<PyBool>() || !seed.is_instance_of::<PyInt>() {
+        return Err(PyValueError::new_err(format!(
+            "seed = {seed} must be a non-negative int or None"
+        )));
+    }
+    let v: i128 = seed.extract()?;
+    if !(0..=u64::MAX as i128).contains(&v) {
+        return Err(PyValueError::new_err(format!(
+            "seed = {v} must be a non-negative int below 2**64"
+        )));
+    }
+    Ok(Some(v as u64))
+}
+
+fn parse_ranges(randomize: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Range>> {
+    let Some(r) = randomize else {
+        return Ok(vec![]);
+    };
+    if r.is_none() {
+        return Ok(vec![]);
+    }
+    if r.is_instance_of::<PyBool>() {
+        return Ok(if r.extract::<bool>()? {
+            default_ranges()
+        } else {
+            vec![]
+        });
+    }
+    let d = r.cast::<PyDict>().map_err(|_| {
+        PyValueError::new_err(format!(
+            "randomize = {r} must be None, a bool or a dict name -> (low, high)"
+        ))
+    })?;
+    let mut out = Vec::new();
+    for (k, v) in d.iter() {
+        let name: String = k.extract()?;
+        let (low, high): (f64, f64) = v.extract().map_err(|_| {
+            PyValueError::new_err(format!(
+                "randomize[{name:?}] = {v} must be a (low, high) pair of numbers"
+            ))
+        })?;
+        out.push(Range { name, low, high });
+    }
+    Ok(out)
+}
+
+fn apply_params(config: &mut ModelConfig, params: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+    if let Some(params) = params {
+        for (k, v) in params.iter() {
+            let name: String = k.extract()?;
+            let value: f64 = v.extract().map_err(|_| {
+                PyValueError::new_err(format!("params[{name:?}] = {v} is not a number"))
+            })?;
+            config.set(&name, value).map_err(to_py)?;
+        }
+    }
+    Ok(())
+}
+
+fn info_dict<'py, const M: usize>(
+    py: Python<'py>,
+    infos: &[&EnvInfo<M>],
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = infos.len();
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&EnvInfo<M>) -> f64| -> Bound<'py, PyArray1<f64>> {
+        Array1::from_iter(infos.iter().map(|i| f(i))).into_pyarray(py)
+    };
+    let mat = |f: &dyn Fn(&EnvInfo<M>) -> [f64; M]| {
+        Array2::from_shape_fn((n, M), |(r, c)| f(infos[r])[c]).into_pyarray(py)
+    };
+    d.set_item("ankle_torque", col(&|i| i.ankle_torque))?;
+    d.set_item("toppling_torque", col(&|i| i.toppling_torque))?;
+    d.set_item("disturbance", col(&|i| i.disturbance))?;
+    d.set_item("tendon_force", mat(&|i| i.tendon_force))?;
+    d.set_item("moment_arm", mat(&|i| i.moment_arm))?;
+    d.set_item("tendon_length", mat(&|i| i.tendon_length))?;
+    d.set_item("excitation", mat(&|i| i.excitation))?;
+    d.set_item("theta_ref", col(&|i| i.theta_ref))?;
+    d.set_item("reward_upright", col(&|i| i.reward.upright))?;
+    d.set_item("reward_sway", col(&|i| i.reward.sway))?;
+    d.set_item("reward_effort", col(&|i| i.reward.effort))?;
+    d.set_item(
+        "episode_step",
+        Array1::from_iter(infos.iter().map(|i| i.episode_step as i64)).into_pyarray(py),
+    )?;
+    Ok(d)
+}
+
+type StepOutputs<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyDict>,
+);
+
+fn outputs<'py, const M: usize, const N: usize>(
+    py: Python<'py>,
+    b: &Batch<M, N>,
+) -> PyResult<StepOutputs<'py>>
+where
+    Model<M, N>: BuildModel<M, N>,
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let n = b.cfg.num_envs;
+    let dim = b.obs_dim();
+    let obs = Array2::from_shape_fn((n, dim), |(i, j)| b.out[i].obs[j]).into_pyarray(py);
+    let rew = Array1::from_iter(b.out.iter().map(|o| o.reward)).into_pyarray(py);
+    let term = Array1::from_iter(b.out.iter().map(|o| o.terminated)).into_pyarray(py);
+    let trunc = Array1::from_iter(b.out.iter().map(|o| o.truncated)).into_pyarray(py);
+    let infos: Vec<&EnvInfo<M>> = b.out.iter().map(|o| &o.info).collect();
+    let info = info_dict(py, &infos)?;
+    if b.cfg.autoreset == Autoreset::SameStep {
+        let mask = Array1::from_iter(b.out.iter().map(|o| o.ended)).into_pyarray(py);
+        let fobs = Array2::from_shape_fn((n, dim), |(i, j)| b.out[i].final_obs[j]).into_pyarray(py);
+        let finals: Vec<&EnvInfo<M>> = b.out.iter().map(|o| &o.final_info).collect();
+        info.set_item("final_obs", fobs)?;
+        info.set_item("_final_obs", mask.clone())?;
+        info.set_item("final_info", info_dict(py, &finals)?)?;
+        info.set_item("_final_info", mask)?;
+    }
+    Ok((
+        obs.into_any(),
+        rew.into_any(),
+        term.into_any(),
+        trunc.into_any(),
+        info,
+    ))
+}
+
+fn check_actions(actions: &In<'_>, n: usize, m: usize) -> PyResult<Vec<f64>> {
+    let a = actions.as_array();
+    let shape = a.shape().to_vec();
+    let ok = (shape.len() == 2 && shape[0] == n && shape[1] == m)
+        || (shape.len() == 1 && n == 1 && shape[0] == m);
+    if !ok {
+        return Err(PyValueError::new_err(format!(
+            "actions have shape {shape:?}, expected ({n}, {m})"
+        )));
+    }
+    let flat: Vec<f64> = a.iter().copied().collect();
+    if let Some(k) = flat.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "env {}: action[{}] = {} is not finite",
+            k / m,
+            k % m,
+            flat[k]
+        )));
+    }
+    Ok(flat)
+}
+
+#[pymethods]
+impl PyBatch {
+    #[new]
+    #[pyo3(signature = (task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, obs_delay=0.0,
+                        obs_noise=None, disturbance_std=DEFAULT_STD, symmetric=false,
+                        autoreset="next_step", randomize=None, params=None, method="sdirk3",
+                        max_step=0.01))]
+    fn new(
+        py: Python<'_>,
+        task: &str,
+        num_envs: i64,
+        num_threads: Option<i64>,
+        dt: f64,
+        max_steps: i64,
+        obs_delay: f64,
+        obs_noise: Option<&Bound<'_, PyAny>>,
+        disturbance_std: f64,
+        symmetric: bool,
+        autoreset: &str,
+        randomize: Option<&Bound<'_, PyAny>>,
+        params: Option<&Bound<'_, PyDict>>,
+        method: &str,
+        max_step: f64,
+    ) -> PyResult<Self> {
+        let kw = PyDict::new(py);
+        kw.set_item("task", task)?;
+        kw.set_item("num_envs", num_envs)?;
+        kw.set_item("num_threads", num_threads)?;
+        kw.set_item("dt", dt)?;
+        kw.set_item("max_steps", max_steps)?;
+        kw.set_item("obs_delay", obs_delay)?;
+        kw.set_item("obs_noise", obs_noise)?;
+        kw.set_item("disturbance_std", disturbance_std)?;
+        kw.set_item("symmetric", symmetric)?;
+        kw.set_item("autoreset", autoreset)?;
+        kw.set_item("randomize", randomize)?;
+        kw.set_item("params", params)?;
+        kw.set_item("method", method)?;
+        kw.set_item("max_step", max_step)?;
+
+        let task = Task::by_name(task).map_err(to_py)?;
+        if num_envs < 1 {
+            return Err(PyValueError::new_err(format!(
+                "num_envs = {num_envs} must be >= 1"
+            )));
+        }
+        if max_steps < 1 {
+            return Err(PyValueError::new_err(format!(
+                "max_steps = {max_steps} must be >= 1"
+            )));
+        }
+        let num_threads = match num_threads {
+            None => std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1),
+            Some(t) if t >= 1 => t as usize,
+            Some(t) => {
+                return Err(PyValueError::new_err(format!(
+                    "num_threads = {t} must be >= 1"
+                )))
+            }
+        };
+        let mut model = ModelConfig::new(task.variant());
+        apply_params(&mut model, params)?;
+        let method = Method::by_name(method).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "method = {method:?} is not one of \"sdirk3\", \"sdirk2\", \"backward_euler\""
+            ))
+        })?;
+        if !(max_step.is_finite() && max_step > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "max_step = {max_step} must be finite and > 0"
+            )));
+        }
+        let obs_dim = 2 + 2 * task.variant().muscles().len() + usize::from(task.observes_target());
+        let noise = match obs_noise {
+            None => vec![0.0; obs_dim],
+            Some(v) if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() => {
+                vec![v.extract::<f64>()?; obs_dim]
+            }
+            Some(v) => {
+                let arr: In<'_> = v.extract()?;
+                arrays::vec1("obs_noise", &arr)?
+            }
+        };
+        let cfg = BatchConfig {
+            task,
+            num_envs: num_envs as usize,
+            num_threads,
+            dt,
+            max_steps: max_steps.min(u32::MAX as i64) as u32,
+            obs_delay,
+            obs_noise: noise,
+            disturbance_std,
+            symmetric,
+            autoreset: Autoreset::by_name(autoreset).map_err(to_py)?,
+            randomize: parse_ranges(randomize)?,
+            model,
+            integrator: IntegratorOptions {
+                method,
+                max_step,
+                ..IntegratorOptions::default()
+            },
+        };
+        let muscles = task.variant().muscles().to_vec();
+        let inner = if muscles.len() == 1 {
+            AnyBatch::Single(Box::new(Batch::new(cfg).map_err(to_py)?))
+        } else {
+            AnyBatch::Pair(Box::new(Batch::new(cfg).map_err(to_py)?))
+        };
+        Ok(PyBatch {
+            inner,
+            init_kwargs: kw.unbind(),
+            muscles,
+        })
+    }
+
+    /// Keyword arguments that rebuild this batch: `Batch(**b.init_kwargs)`.
+    #[getter]
+    fn init_kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.init_kwargs.bind(py).copy()
+    }
+
+    #[getter]
+    fn num_envs(&mut self) -> usize {
+        dispatch!(self, b => b.cfg.num_envs)
+    }
+    #[getter]
+    fn obs_dim(&mut self) -> usize {
+        dispatch!(self, b => b.obs_dim())
+    }
+    #[getter]
+    fn act_dim(&self) -> usize {
+        self.muscles.len()
+    }
+    #[getter]
+    fn muscles(&self) -> Vec<&'static str> {
+        self.muscles.clone()
+    }
+    #[getter]
+    fn task(&mut self) -> &'static str {
+        dispatch!(self, b => b.cfg.task.name())
+    }
+    #[getter]
+    fn dt(&mut self) -> f64 {
+        dispatch!(self, b => b.cfg.dt)
+    }
+    #[getter]
+    fn max_steps(&mut self) -> u32 {
+        dispatch!(self, b => b.cfg.max_steps)
+    }
+    #[getter]
+    fn autoreset(&mut self) -> &'static str {
+        dispatch!(self, b => b.cfg.autoreset.name())
+    }
+    #[getter]
+    fn num_threads(&mut self) -> usize {
+        dispatch!(self, b => b.cfg.num_threads)
+    }
+    /// Names of the observation components.
+    #[getter]
+    fn obs_names(&mut self) -> Vec<String> {
+        let mut names = vec!["theta".to_string(), "omega".to_string()];
+        names.extend(self.muscles.iter().map(|m| format!("l_{m}")));
+        names.extend(self.muscles.iter().map(|m| format!("a_{m}")));
+        if dispatch!(self, b => b.cfg.task.observes_target()) {
+            names.push("theta_target".into());
+        }
+        names
+    }
+    #[getter]
+    fn obs_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let lo = dispatch!(self, b => b.obs_bounds().0);
+        Array1::from_iter(lo.iter().map(|v| *v as f32)).into_pyarray(py)
+    }
+    #[getter]
+    fn obs_high<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let hi = dispatch!(self, b => b.obs_bounds().1);
+        Array1::from_iter(hi.iter().map(|v| *v as f32)).into_pyarray(py)
+    }
+    #[getter]
+    fn act_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let lo = if dispatch!(self, b => b.cfg.symmetric) {
+            -1.0
+        } else {
+            0.0
+        };
+        Array1::from_elem(self.muscles.len(), lo as f32).into_pyarray(py)
+    }
+    #[getter]
+    fn act_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        Array1::from_elem(self.muscles.len(), 1.0f32).into_pyarray(py)
+    }
+
+    /// Reset every env. Env i's stream is seeded from seed + i; seed None keeps the streams (or
+    /// draws one from the OS on the first reset). options={"params": {...}} fixes parameters.
+    #[pyo3(signature = (seed=None, options=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+        options: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+        let seed = parse_seed(seed)?;
+        let fixed = match options.and_then(|o| o.get_item("params").ok().flatten()) {
+            Some(p) if !p.is_none() => {
+                let d = p
+                    .cast::<PyDict>()
+                    .map_err(|_| PyValueError::new_err("options[\"params\"] must be a dict"))?;
+                let mut c = dispatch!(self, b => b.cfg.model.clone());
+                apply_params(&mut c, Some(d))?;
+                Some(c)
+            }
+            _ => None,
+        };
+        dispatch!(self, b => {
+            if let Some(s) = seed {
+                b.seed(s);
+            } else if b.needs_reset.iter().all(|v| *v) && b.step_count.iter().all(|c| *c == 0) && b.out[0].obs == [0.0; MAX_OBS] {
+                b.seed(entropy_seed());
+            }
+            if let Some(c) = &fixed {
+                // Validate the subject now so a bad option raises instead of silently falling back.
+                b.check_subject(c).map_err(to_py)?;
+            }
+            py.detach(|| b.reset(None, fixed.as_ref()));
+            let (obs, _, _, _, info) = outputs(py, b)?;
+            Ok((obs, info))
+        })
+    }
+
+    /// Reset only the envs where `mask` is true (optionally reseeding just those, from seed + i).
+    #[pyo3(signature = (mask, seed=None))]
+    fn reset_envs<'py>(
+        &mut self,
+        py: Python<'py>,
+        mask: In<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+        let seed = parse_seed(seed)?;
+        let m: Vec<bool> = arrays::vec1("mask", &mask)?
+            .iter()
+            .map(|v| *v != 0.0)
+            .collect();
+        dispatch!(self, b => {
+            if m.len() != b.cfg.num_envs {
+                return Err(PyValueError::new_err(format!("mask has length {}, expected {}", m.len(), b.cfg.num_envs)));
+            }
+            if let Some(s) = seed {
+                for (i, r) in b.rng.iter_mut().enumerate() {
+                    if m[i] {
+                        *r = rand::SeedableRng::seed_from_u64(s.wrapping_add(i as u64));
+                    }
+                }
+            }
+            b.reset(Some(&m), None);
+            let (obs, _, _, _, info) = outputs(py, b)?;
+            Ok((obs, info))
+        })
+    }
+
+    /// Step every env; returns (obs, reward, terminated, truncated, info).
+    fn step<'py>(&mut self, py: Python<'py>, actions: In<'py>) -> PyResult<StepOutputs<'py>> {
+        let m = self.muscles.len();
+        dispatch!(self, b => {
+            let a = check_actions(&actions, b.cfg.num_envs, m)?;
+            py.detach(|| b.step(&a));
+            outputs(py, b)
+        })
+    }
+
+    /// What a renderer needs for env `index`.
+    fn render_state<'py>(&mut self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        let muscles = self.muscles.clone();
+        dispatch!(self, b => {
+            if index >= b.cfg.num_envs {
+                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
+            }
+            let y = b.z[index].y;
+            let m = muscles.len();
+            let d = PyDict::new(py);
+            d.set_item("theta", y[0])?;
+            d.set_item("omega", y[1])?;
+            d.set_item("l", (0..m).map(|i| y[2 + i]).collect::<Vec<_>>())?;
+            d.set_item("a", (0..m).map(|i| y[2 + m + i]).collect::<Vec<_>>())?;
+            d.set_item("muscles", muscles)?;
+            d.set_item("theta_ref", b.subjects[index].reference.state[0])?;
+            d.set_item("com_distance", b.subjects[index].model.body.com_distance)?;
+            d.set_item("foot_height", b.subjects[index].config.body.foot_height)?;
+            Ok(d)
+        })
+    }
+
+    /// Model parameters of env `index` (its current subject).
+    fn params<'py>(&mut self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        dispatch!(self, b => {
+            if index >= b.cfg.num_envs {
+                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
+            }
+            let s = &b.subjects[index];
+            let c = s.config.tuned().map_err(to_py)?;
+            let d = PyDict::new(py);
+            for f in BodyParams::FIELDS {
+                d.set_item(f.name, c.body.get(f.name))?;
+            }
+            for mname in c.variant.muscles() {
+                let p: &MuscleParams = c.muscle(mname);
+                for f in MuscleParams::FIELDS {
+                    d.set_item(format!("{mname}_{}", f.name), p.get(f.name))?;
+                }
+            }
+            d.set_item("obs_delay", s.obs_delay)?;
+            d.set_item("disturbance_std", s.disturbance_std)?;
+            d.set_item("reference_state", s.reference.state.as_slice().to_vec())?;
+            d.set_item("reference_excitation", s.reference.excitation.as_slice().to_vec())?;
+            Ok(d)
+        })
+    }
+
+    /// Integrator work counters summed over envs since construction.
+    fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        dispatch!(self, b => {
+            let d = PyDict::new(py);
+            let sum = |f: &dyn Fn(&crate::integrator::StepStats) -> u64| b.stats.iter().map(f).sum::<u64>();
+            d.set_item("steps", sum(&|s| s.steps))?;
+            d.set_item("residuals", sum(&|s| s.residuals))?;
+            d.set_item("jacobians", sum(&|s| s.jacobians))?;
+            d.set_item("splits", sum(&|s| s.splits))?;
+            d.set_item("failures", sum(&|s| s.failures))?;
+            d.set_item("projections", sum(&|s| s.projections))?;
+            Ok(d)
+        })
+    }
+
+    /// Default per-env parameter ranges for `randomize=True`.
+    #[staticmethod]
+    fn default_ranges(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        for r in default_ranges() {
+            d.set_item(r.name, (r.low, r.high))?;
+        }
+        Ok(d)
+    }
+
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+        let kw = self.init_kwargs.bind(py).copy()?;
+        let task = kw.get_item("task")?.expect("task");
+        let n = kw.get_item("num_envs")?.expect("num_envs");
+        kw.del_item("task")?;
+        kw.del_item("num_envs")?;
+        Ok((pyo3::types::PyTuple::new(py, [task, n])?.into_any(), kw))
+    }
+}
