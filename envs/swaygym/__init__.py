@@ -8,10 +8,20 @@ implicit ODE in Rust. This package exposes the model core and its analysis:
 >>> m = swaygym.Model("MG+SOL")
 >>> eq = m.equilibrium(0.2)
 >>> A, B = m.linearize(eq.state, eq.excitation)
+
+and, with Gymnasium installed, registers the environments ``swaygym/QuietStanding-v0``,
+``swaygym/QuietStandingSoleus-v0``, ``swaygym/ForwardSway-v0`` and ``swaygym/PushRecovery-v0``
+(:mod:`swaygym.envs`; ``gymnasium.make_vec`` gives the Rust-batched :mod:`swaygym.vector`, and
+:mod:`swaygym.sb3` adapts the batch to Stable-Baselines3):
+
+>>> import gymnasium as gym
+>>> env = gym.make("swaygym/QuietStanding-v0")
+>>> envs = gym.make_vec("swaygym/QuietStanding-v0", num_envs=8)
 """
 
 from swaygym._core import (
     DEFAULT_DISTURBANCE_STD,
+    Batch,
     Controller,
     Equilibrium,
     Model,
@@ -25,6 +35,7 @@ from swaygym._core import (
 
 __all__ = [
     "DEFAULT_DISTURBANCE_STD",
+    "Batch",
     "Controller",
     "Equilibrium",
     "Model",
@@ -35,3 +46,33 @@ __all__ = [
     "lqr",
     "parameter_table",
 ]
+
+# The environments need Gymnasium; the model core and the analysis do not.
+try:
+    from swaygym.envs import (
+        ENV_IDS,
+        TASKS,
+        ForwardSwayEnv,
+        PushRecoveryEnv,
+        QuietStandingEnv,
+        QuietStandingSoleusEnv,
+        SwayEnv,
+        register_envs,
+    )
+    from swaygym.vector import SwayVectorEnv
+except ModuleNotFoundError as error:  # pragma: no cover - only without Gymnasium
+    if error.name != "gymnasium" and not (error.name or "").startswith("gymnasium."):
+        raise
+else:
+    register_envs()
+    __all__ += [
+        "ENV_IDS",
+        "TASKS",
+        "ForwardSwayEnv",
+        "PushRecoveryEnv",
+        "QuietStandingEnv",
+        "QuietStandingSoleusEnv",
+        "SwayEnv",
+        "SwayVectorEnv",
+        "register_envs",
+    ]
