@@ -177,8 +177,6 @@ where
         let mut lu = jac(&z.k, &z.y, stats);
         let mut ks = [SVector::<f64, N>::zeros(); 3];
         let mut k = z.k;
-        // Contraction rate of the Newton iteration; unknown (≥ 1) until two iterates exist.
-        let mut rate = f64::INFINITY;
         let mut y_stage = z.y;
         for i in 0..tab.stages {
             let mut base = z.y;
@@ -197,22 +195,12 @@ where
                 if !norm.is_finite() {
                     return None;
                 }
-                if it > 0 {
-                    rate = norm / prev;
-                }
-                // Hairer & Wanner (IV.8.10): with contraction rate ρ the error left after this
-                // update is about ρ/(1 − ρ) times its size. ρ carries over from the last stage.
-                let left = if rate < 1.0 {
-                    rate / (1.0 - rate) * norm
-                } else {
-                    f64::INFINITY
-                };
-                if norm <= 1.0 || left <= 1.0 {
+                if norm <= 1.0 {
                     converged = true;
                     break;
                 }
                 // Refresh the iteration matrix when simplified Newton contracts slowly.
-                if it > 0 && rate > 0.25 {
+                if it > 0 && norm > 0.25 * prev {
                     lu = jac(&k, &(base + k * hg), stats);
                 }
                 prev = norm;
