@@ -9,7 +9,7 @@ implicit ODE in Rust. This package exposes the model core and its analysis:
 >>> eq = m.equilibrium(0.2)
 >>> A, B = m.linearize(eq.state, eq.excitation)
 
-and, with Gymnasium installed, registers the environments ``swaygym/QuietStanding-v0``,
+and registers the environments ``swaygym/QuietStanding-v0``,
 ``swaygym/QuietStandingSoleus-v0``, ``swaygym/ForwardSway-v0`` and ``swaygym/PushRecovery-v0``
 (:mod:`swaygym.envs`; ``gymnasium.make_vec`` gives the Rust-batched :mod:`swaygym.vector`, and
 :mod:`swaygym.sb3` adapts the batch to Stable-Baselines3):
@@ -47,32 +47,27 @@ __all__ = [
     "parameter_table",
 ]
 
-# The environments need Gymnasium; the model core and the analysis do not.
-try:
-    from swaygym.envs import (
-        ENV_IDS,
-        TASKS,
-        ForwardSwayEnv,
-        PushRecoveryEnv,
-        QuietStandingEnv,
-        QuietStandingSoleusEnv,
-        SwayEnv,
-        register_envs,
-    )
-    from swaygym.vector import SwayVectorEnv
-except ModuleNotFoundError as error:  # pragma: no cover - only without Gymnasium
-    if error.name != "gymnasium" and not (error.name or "").startswith("gymnasium."):
-        raise
-else:
-    register_envs()
-    __all__ += [
-        "ENV_IDS",
-        "TASKS",
-        "ForwardSwayEnv",
-        "PushRecoveryEnv",
-        "QuietStandingEnv",
-        "QuietStandingSoleusEnv",
-        "SwayEnv",
-        "SwayVectorEnv",
-        "register_envs",
-    ]
+from swaygym.envs import (  # noqa: E402 (after the core, which the envs import)
+    ENV_IDS,
+    TASKS,
+    ForwardSwayEnv,
+    PushRecoveryEnv,
+    QuietStandingEnv,
+    QuietStandingSoleusEnv,
+    SwayEnv,
+    register_envs,
+)
+from swaygym.vector import SwayVectorEnv  # noqa: E402
+
+register_envs()
+__all__ += [
+    "ENV_IDS",
+    "TASKS",
+    "ForwardSwayEnv",
+    "PushRecoveryEnv",
+    "QuietStandingEnv",
+    "QuietStandingSoleusEnv",
+    "SwayEnv",
+    "SwayVectorEnv",
+    "register_envs",
+]

@@ -1,0 +1,816 @@
+"""Gymnasium environments: one env of the Rust batch, as :class:`SwayEnv` and one class per task.
+
+Each env is a :class:`swaygym._core.Batch` of one (one thread, no autoreset), so a single env and
+slot i of a :class:`swaygym.vector.SwayVectorEnv` seeded with ``s`` follow the same trajectory when
+the single env is reset with ``s + i``. The tasks:
+
+| id | class | muscles | goal |
+|---|---|---|---|
+| ``swaygym/QuietStanding-v0`` | :class:`QuietStandingEnv` | MG+SOL | hold a_MG = 0.13 (θ ≈ 1.98°) |
+| ``swaygym/QuietStandingSoleus-v0`` | :class:`QuietStandingSoleusEnv` | SOL | hold θ ≈ 2.00° |
+| ``swaygym/ForwardSway-v0`` | :class:`ForwardSwayEnv` | MG+SOL | lean from 1.98° to 6.97° |
+| ``swaygym/PushRecovery-v0`` | :class:`PushRecoveryEnv` | MG+SOL | recover a lean up to 5.9° |
+
+``SwayEnv(task=...)`` returns the task's class, so ``gymnasium.make(id).unwrapped`` documents its
+task in its docstring.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar, cast
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch
+from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
+
+__all__ = [
+    "ENV_IDS",
+    "TASKS",
+    "ForwardSwayEnv",
+    "PushRecoveryEnv",
+    "QuietStandingEnv",
+    "QuietStandingSoleusEnv",
+    "SwayEnv",
+    "register_envs",
+]
+
+ObsArray = npt.NDArray[np.float32]
+ActArray = npt.NDArray[np.floating[Any]]
+
+#: The tasks of the Rust batch (``src/task.rs``).
+TASKS: tuple[str, ...] = ("QuietStanding", "QuietStandingSoleus", "ForwardSway", "PushRecovery")
+#: Registered Gymnasium id of each task.
+ENV_IDS: dict[str, str] = {task: f"swaygym/{task}-v0" for task in TASKS}
+DEFAULT_TASK = "QuietStanding"
+#: Frames per second of ``render_mode="human"`` (half the default control rate of 100 Hz).
+RENDER_FPS = 50
+
+
+def observation_space(batch: Batch) -> spaces.Box[np.float32]:
+    """The observation space of one env of ``batch``: its bounds, float32."""
+    box = spaces.Box(batch.obs_low, batch.obs_high, dtype=np.float32)
+    return cast("spaces.Box[np.float32]", box)
+
+
+def action_space(batch: Batch) -> spaces.Box[np.float32]:
+    """The action space of one env of ``batch``: [0, 1] (or [-1, 1] when symmetric) per muscle."""
+    box = spaces.Box(batch.act_low, batch.act_high, shape=(batch.act_dim,), dtype=np.float32)
+    return cast("spaces.Box[np.float32]", box)
+
+
+def batch_kwargs(
+    *,
+    dt: float,
+    max_steps: int,
+    obs_delay: float,
+    obs_noise: float | Sequence[float],
+    disturbance_std: float,
+    symmetric: bool,
+    randomize: bool | Mapping[str, tuple[float, float]] | None,
+    params: Mapping[str, float] | None,
+    **extra: Any,
+) -> dict[str, Any]:
+    """The :class:`Batch` keywords shared by the single, vector and SB3 environments."""
+    return {
+        "dt": dt,
+        "max_steps": max_steps,
+        "obs_delay": obs_delay,
+        "obs_noise": obs_noise,
+        "disturbance_std": disturbance_std,
+        "symmetric": symmetric,
+        "randomize": dict(randomize) if isinstance(randomize, Mapping) else randomize,
+        "params": dict(params) if params is not None else None,
+        **extra,
+    }
+
+
+class SwayEnv(gym.Env[ObsArray, ActArray]):
+    """
+    ## Description
+
+    Upright standing as the thesis's single inverted pendulum about the ankle (ch. 4-5), held up
+    by Hill-type calf muscles, medial gastrocnemius (MG) and soleus (SOL), each with activation
+    dynamics, a compliant tendon and pennation. The agent sets the muscles' neural excitations
+    every control step ``dt``; the implicit muscle-tendon ODE is integrated in Rust (SDIRK3), and
+    an Ornstein-Uhlenbeck torque (σ = 0.64 N m, τ = 0.2 s, §7.2.4) disturbs the body. There is no
+    dorsiflexor: the calf muscles can only pull the body back.
+
+    ``SwayEnv(task=...)`` builds the task's own class; each documents its task in full:
+    :class:`QuietStandingEnv`, :class:`QuietStandingSoleusEnv`, :class:`ForwardSwayEnv`,
+    :class:`PushRecoveryEnv`. The sections below are common to all of them.
+
+    ## Action Space
+
+    A `ndarray` of shape `(M,)`, float32: the excitation u_i ∈ [0, 1] of each muscle (MG, SOL;
+    SOL only for QuietStandingSoleus). With `symmetric=True` the action is in [−1, 1] and
+    u = (a + 1) / 2. Values outside the bounds are clipped; a NaN or a wrong shape raises
+    `ValueError`.
+
+    ## Observation Space
+
+    A `ndarray` of shape `(D,)`, float32: the model state [θ, θ̇, l_m,i..., a_i...] (plus the
+    target angle for ForwardSway), delayed by `obs_delay`, with Gaussian noise of `obs_noise`
+    and clipped into the bounds of the task's table.
+
+    ## Rewards
+
+    r = r_upright + r_sway + r_effort per control step, each term in `info`:
+
+    - r_upright = 1 while the body has not fallen, 0 on the step that falls;
+    - r_sway = −0.5 (1 − exp(−((θ − θ_ref) / 2°)²)), θ_ref the task's reference angle;
+    - r_effort = −0.2 · mean_i u_i², over the excitations applied (after mapping and clipping).
+
+    ## Starting State
+
+    See the task classes.
+
+    ## Episode End
+
+    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
+    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+       truncates by itself, so the ids are registered with `max_episode_steps=None` and
+       `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `task` | str | `"QuietStanding"` | Task name (fixed by each task class and registered id). |
+    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
+    | `dt` | float | `0.01` | Control step (s). |
+    | `max_steps` | int | `1000` | Control steps before truncation. |
+    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
+    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
+    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
+    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
+    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
+    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+
+    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
+    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
+    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
+    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
+    parameters for that episode.
+
+    ## Vectorized environment
+
+    `gymnasium.make_vec(id, num_envs=N)` builds a :class:`swaygym.vector.SwayVectorEnv`, one Rust
+    batch stepped on a thread pool; `vectorization_mode="sync"` vectorises this class instead.
+    For Stable-Baselines3, :func:`swaygym.sb3.make_vec_env` builds the batch as a `VecEnv`.
+
+    ## Version History
+
+    * v0: Initial release.
+    """
+
+    metadata: dict[str, Any] = {
+        "render_modes": list(RENDER_MODES),
+        "render_fps": RENDER_FPS,
+    }
+    #: The task of this class (``None`` for :class:`SwayEnv` itself, which takes ``task``).
+    task_name: ClassVar[str | None] = None
+
+    def __new__(cls, task: str | None = None, *args: Any, **kwargs: Any) -> SwayEnv:
+        """``SwayEnv(task=...)`` makes an instance of the task's class (an unknown task is left to
+        ``__init__`` to reject)."""
+        if cls is SwayEnv:
+            cls = _TASK_CLASSES.get(task if task is not None else DEFAULT_TASK, cls)
+        return super().__new__(cls)
+
+    def __init__(
+        self,
+        task: str | None = None,
+        *,
+        render_mode: str | None = None,
+        dt: float = 0.01,
+        max_steps: int = 1000,
+        obs_delay: float = 0.0,
+        obs_noise: float | Sequence[float] = 0.0,
+        disturbance_std: float = DEFAULT_DISTURBANCE_STD,
+        symmetric: bool = False,
+        randomize: bool | Mapping[str, tuple[float, float]] | None = None,
+        params: Mapping[str, float] | None = None,
+        **batch_kwargs_: Any,
+    ) -> None:
+        fixed = type(self).task_name
+        if task is None:
+            task = fixed or DEFAULT_TASK
+        elif fixed is not None and task != fixed:
+            raise ValueError(f"task = {task!r}, but {type(self).__name__} is the {fixed} task")
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode = {render_mode!r} is not None or one of {RENDER_MODES}")
+        kwargs = batch_kwargs(
+            dt=dt,
+            max_steps=max_steps,
+            obs_delay=obs_delay,
+            obs_noise=obs_noise,
+            disturbance_std=disturbance_std,
+            symmetric=symmetric,
+            randomize=randomize,
+            params=params,
+            **batch_kwargs_,
+        )
+        #: The constructor arguments (what pickling rebuilds the env from).
+        self.init_kwargs: dict[str, Any] = {"task": task, "render_mode": render_mode, **kwargs}
+        #: The Rust batch of one env behind this env.
+        self.batch = Batch(task, 1, num_threads=1, autoreset="disabled", **kwargs)
+        self.observation_space = observation_space(self.batch)
+        self.action_space = action_space(self.batch)
+        self.render_mode = render_mode
+        self._action_shape = (self.batch.act_dim,)
+        self._has_reset = False
+        self._renderer: SwayRenderer | None = None
+        self._geometry: Geometry | None = None
+
+    @property
+    def task(self) -> str:
+        """The task name."""
+        return self.batch.task
+
+    @property
+    def obs_names(self) -> list[str]:
+        """Names of the observation components, in order."""
+        return self.batch.obs_names
+
+    @property
+    def muscles(self) -> list[str]:
+        """Names of the muscles the action excites, in order."""
+        return self.batch.muscles
+
+    @property
+    def dt(self) -> float:
+        """Control step (s)."""
+        return self.batch.dt
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps before truncation."""
+        return self.batch.max_steps
+
+    def params(self) -> dict[str, Any]:
+        """The model parameters of the current episode's subject, with its reference state."""
+        return self.batch.params(0)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsArray, dict[str, Any]]:
+        """Start an episode.
+
+        Args:
+            seed: Seeds the env's stream. ``None`` continues the stream; on the first reset it
+                draws a seed from :attr:`np_random`, so Gymnasium's seeding governs it.
+            options: ``{"params": {...}}`` fixes model parameters for this episode.
+
+        Returns:
+            The first observation and the info of the starting state.
+        """
+        super().reset(seed=seed)
+        if seed is None and not self._has_reset:
+            seed = int(self.np_random.integers(2**63 - 1))
+        obs, info = self.batch.reset(seed=seed, options=options)
+        self._has_reset = True
+        self._geometry = None
+        if self.render_mode == "human":
+            self.render()
+        return obs[0], _first(info)
+
+    def step(self, action: ActArray) -> tuple[ObsArray, float, bool, bool, dict[str, Any]]:
+        """Apply one action (the muscles' excitations) for one control step."""
+        if not self._has_reset:
+            raise gym.error.ResetNeeded("Cannot call SwayEnv.step() before calling reset()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._action_shape:
+            raise ValueError(f"action has shape {a.shape}, expected {self._action_shape}")
+        obs, reward, terminated, truncated, info = self.batch.step(a.reshape(1, -1))
+        if self.render_mode == "human":
+            self.render()
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), _first(info)
+
+    def render(self) -> np.ndarray | None:
+        """The frame (``"rgb_array"``), or draw it in the window (``"human"``)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "You can specify the render_mode at initialization, "
+                f'e.g. gym.make("{ENV_IDS[self.task]}", render_mode="rgb_array")'
+            )
+            return None
+        if self._renderer is None:
+            self._renderer = SwayRenderer(self.render_mode, fps=self.metadata["render_fps"])
+        if self._geometry is None:
+            self._geometry = Geometry.from_params(self.batch.params(0), self.batch.muscles)
+        return self._renderer.render(self.batch.render_state(0), self._geometry)
+
+    def close(self) -> None:
+        """Close the render window, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the constructor arguments (and the spec); the episode is not kept."""
+        return {"init_kwargs": self.init_kwargs, "spec": self.spec}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild from the constructor arguments: the env needs a reset."""
+        self.__init__(**state["init_kwargs"])  # type: ignore[misc]
+        self.spec = state["spec"]
+
+
+def _first(info: Mapping[str, Any]) -> dict[str, Any]:
+    """Env 0's entries of a batch info dict: NumPy scalars and 1-D arrays."""
+    return {key: value[0] for key, value in info.items()}
+
+
+class QuietStandingEnv(SwayEnv):
+    """
+    ## Description
+
+    Quiet standing with both calf muscles (thesis ch. 4-5, §7.2): keep the body near the
+    reference equilibrium with a_MG = 0.13 (θ_ref = 1.98°, a_SOL = 0.167) against the
+    Ornstein-Uhlenbeck disturbance torque (σ = 0.64 N m, τ = 0.2 s, §7.2.4). The body is a single
+    inverted pendulum about the ankle held up by Hill-type medial gastrocnemius (MG) and soleus
+    (SOL) units with activation dynamics, compliant tendons and pennation, integrated as an
+    implicit ODE in Rust. Open loop the equilibrium is unstable (one real eigenvalue at
+    +2.96/s), and there is no dorsiflexor: the calf muscles can only pull the body back.
+
+    ## Action Space
+
+    A `ndarray` of shape `(2,)`, float32: the neural excitations [u_MG, u_SOL] ∈ [0, 1]² for the
+    next control step `dt`. With `symmetric=True` the action is in [−1, 1]² and u = (a + 1) / 2.
+    Values outside the bounds are clipped; a NaN or a wrong shape raises `ValueError`.
+
+    ## Observation Space
+
+    A `ndarray` of shape `(6,)`, float32: the model state, delayed by `obs_delay`, with Gaussian
+    noise of standard deviation `obs_noise`, clipped into these bounds (the state is not):
+
+    | Num | Observation                         | Min   | Max  | Unit  |
+    |-----|-------------------------------------|-------|------|-------|
+    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
+    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
+    | 2   | MG fibre length l_MG                | 0     | 0.25 | m     |
+    | 3   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
+    | 4   | MG activation a_MG                  | 0     | 1    | -     |
+    | 5   | SOL activation a_SOL                | 0     | 1    | -     |
+
+    `env.unwrapped.obs_names` lists them: theta, omega, l_mg, l_sol, a_mg, a_sol.
+
+    ## Rewards
+
+    r = r_upright + r_sway + r_effort per control step, each term in `info` (`"reward_upright"`,
+    `"reward_sway"`, `"reward_effort"`):
+
+    - r_upright = 1 while the body has not fallen, 0 on the step that falls;
+    - r_sway = −0.5 (1 − exp(−((θ − θ_ref) / 2°)²)), with θ_ref = 1.98° (`info["theta_ref"]`);
+    - r_effort = −0.2 · (u_MG² + u_SOL²) / 2, over the excitations applied (after mapping and
+      clipping).
+
+    A step pays between 0.3 and 1 while upright, so standing always pays and a fall forfeits
+    every later step.
+
+    ## Starting State
+
+    The reference equilibrium (θ̇ = 0, the equilibrium's fibre lengths and activations) with
+    θ = θ_ref + N(0, (0.2°)²); the disturbance torque starts from its stationary distribution.
+
+    ## Episode End
+
+    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
+    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+       truncates by itself, so the id is registered with `max_episode_steps=None` and
+       `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import swaygym
+    >>> env = gym.make("swaygym/QuietStanding-v0", obs_delay=0.058, render_mode="rgb_array")
+    >>> env
+    <OrderEnforcing<PassiveEnvChecker<QuietStandingEnv<swaygym/QuietStanding-v0>>>>
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, sorted(info)[:3]
+    ((6,), ['ankle_torque', 'disturbance', 'episode_step'])
+
+    ```
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
+    | `dt` | float | `0.01` | Control step (s). |
+    | `max_steps` | int | `1000` | Control steps before truncation. |
+    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
+    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
+    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
+    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
+    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
+    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+
+    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
+    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
+    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
+    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
+    parameters for that episode. The info of
+    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
+    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
+    `theta_ref` (rad), the three reward terms and `episode_step`.
+
+    ## Vectorized environment
+
+    ```python
+    >>> envs = gym.make_vec("swaygym/QuietStanding-v0", num_envs=8)
+    >>> envs
+    SwayVectorEnv(swaygym/QuietStanding-v0, num_envs=8)
+    >>> envs = gym.make_vec("swaygym/QuietStanding-v0", num_envs=8, vectorization_mode="sync")
+    >>> envs
+    SyncVectorEnv(swaygym/QuietStanding-v0, num_envs=8)
+
+    ```
+
+    The first is one Rust batch stepped on a thread pool; slot i reset with seed s matches this
+    env reset with seed s + i. For Stable-Baselines3, `swaygym.sb3.make_vec_env(id, n_envs)`.
+
+    ## Version History
+
+    * v0: Initial release.
+    """
+
+    task_name = "QuietStanding"
+
+
+class QuietStandingSoleusEnv(SwayEnv):
+    """
+    ## Description
+
+    Quiet standing with the soleus alone (thesis §5.1, §7.2, Table 5.1): keep the body near the
+    reference equilibrium with a_SOL = 0.23 (θ_ref = 2.00°) against the Ornstein-Uhlenbeck
+    disturbance torque (σ = 0.64 N m, τ = 0.2 s, §7.2.4). The body is a single inverted pendulum
+    about the ankle held up by one Hill-type soleus (SOL) unit with activation dynamics, a
+    compliant tendon and pennation, integrated as an implicit ODE in Rust. Open loop the
+    equilibrium is unstable (one real eigenvalue at +2.91/s).
+
+    ## Action Space
+
+    A `ndarray` of shape `(1,)`, float32: the neural excitation u_SOL ∈ [0, 1] for the next
+    control step `dt`. With `symmetric=True` the action is in [−1, 1] and u = (a + 1) / 2.
+    Values outside the bounds are clipped; a NaN or a wrong shape raises `ValueError`.
+
+    ## Observation Space
+
+    A `ndarray` of shape `(4,)`, float32: the model state, delayed by `obs_delay`, with Gaussian
+    noise of standard deviation `obs_noise`, clipped into these bounds (the state is not):
+
+    | Num | Observation                         | Min   | Max  | Unit  |
+    |-----|-------------------------------------|-------|------|-------|
+    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
+    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
+    | 2   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
+    | 3   | SOL activation a_SOL                | 0     | 1    | -     |
+
+    `env.unwrapped.obs_names` lists them: theta, omega, l_sol, a_sol.
+
+    ## Rewards
+
+    r = r_upright + r_sway + r_effort per control step, each term in `info` (`"reward_upright"`,
+    `"reward_sway"`, `"reward_effort"`):
+
+    - r_upright = 1 while the body has not fallen, 0 on the step that falls;
+    - r_sway = −0.5 (1 − exp(−((θ − θ_ref) / 2°)²)), with θ_ref = 2.00° (`info["theta_ref"]`);
+    - r_effort = −0.2 · u_SOL², over the excitation applied (after mapping and clipping).
+
+    A step pays between 0.3 and 1 while upright, so standing always pays and a fall forfeits
+    every later step.
+
+    ## Starting State
+
+    The reference equilibrium (θ̇ = 0, the equilibrium's fibre length and activation) with
+    θ = θ_ref + N(0, (0.2°)²); the disturbance torque starts from its stationary distribution.
+
+    ## Episode End
+
+    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
+    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+       truncates by itself, so the id is registered with `max_episode_steps=None` and
+       `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import swaygym
+    >>> env = gym.make("swaygym/QuietStandingSoleus-v0", symmetric=True)
+    >>> env.action_space
+    Box(-1.0, 1.0, (1,), float32)
+
+    ```
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
+    | `dt` | float | `0.01` | Control step (s). |
+    | `max_steps` | int | `1000` | Control steps before truncation. |
+    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
+    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
+    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
+    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
+    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
+    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+
+    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
+    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
+    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
+    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
+    parameters for that episode. The info of
+    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
+    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
+    `theta_ref` (rad), the three reward terms and `episode_step`.
+
+    ## Vectorized environment
+
+    ```python
+    >>> envs = gym.make_vec("swaygym/QuietStandingSoleus-v0", num_envs=8)
+    >>> envs
+    SwayVectorEnv(swaygym/QuietStandingSoleus-v0, num_envs=8)
+
+    ```
+
+    One Rust batch stepped on a thread pool; slot i reset with seed s matches this env reset with
+    seed s + i. `vectorization_mode="sync"` vectorises this class instead. For
+    Stable-Baselines3, `swaygym.sb3.make_vec_env(id, n_envs)`.
+
+    ## Version History
+
+    * v0: Initial release.
+    """
+
+    task_name = "QuietStandingSoleus"
+
+
+class ForwardSwayEnv(SwayEnv):
+    """
+    ## Description
+
+    Voluntary forward sway with both calf muscles (thesis §7.3, Fig. 7.10): from the quiet
+    standing equilibrium with a_MG = 0.13 (θ = 1.98°), lean to and hold the target equilibrium
+    with a_MG = 0.52 (θ_ref = 6.97°, a_SOL = 0.774; Fig. 7.10's ≈ 7°) against the
+    Ornstein-Uhlenbeck disturbance torque (σ = 0.64 N m, τ = 0.2 s, §7.2.4). The body is a single
+    inverted pendulum about the ankle held up by Hill-type medial gastrocnemius (MG) and soleus
+    (SOL) units with activation dynamics, compliant tendons and pennation, integrated as an
+    implicit ODE in Rust. The target angle is observed, so the task stays Markov when the
+    subject (and with it the target) is randomised.
+
+    ## Action Space
+
+    A `ndarray` of shape `(2,)`, float32: the neural excitations [u_MG, u_SOL] ∈ [0, 1]² for the
+    next control step `dt`. With `symmetric=True` the action is in [−1, 1]² and u = (a + 1) / 2.
+    Values outside the bounds are clipped; a NaN or a wrong shape raises `ValueError`.
+
+    ## Observation Space
+
+    A `ndarray` of shape `(7,)`, float32: the model state, delayed by `obs_delay`, and the target,
+    with Gaussian noise of standard deviation `obs_noise`, clipped into these bounds (the state is
+    not):
+
+    | Num | Observation                         | Min   | Max  | Unit  |
+    |-----|-------------------------------------|-------|------|-------|
+    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
+    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
+    | 2   | MG fibre length l_MG                | 0     | 0.25 | m     |
+    | 3   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
+    | 4   | MG activation a_MG                  | 0     | 1    | -     |
+    | 5   | SOL activation a_SOL                | 0     | 1    | -     |
+    | 6   | Target angle θ_ref                  | -0.5  | 0.5  | rad   |
+
+    `env.unwrapped.obs_names` lists them: theta, omega, l_mg, l_sol, a_mg, a_sol, theta_target.
+
+    ## Rewards
+
+    r = r_upright + r_sway + r_effort per control step, each term in `info` (`"reward_upright"`,
+    `"reward_sway"`, `"reward_effort"`):
+
+    - r_upright = 1 while the body has not fallen, 0 on the step that falls;
+    - r_sway = −0.5 (1 − exp(−((θ − θ_ref) / 2°)²)), with the target θ_ref = 6.97°
+      (`info["theta_ref"]`);
+    - r_effort = −0.2 · (u_MG² + u_SOL²) / 2, over the excitations applied (after mapping and
+      clipping).
+
+    A step pays between 0.3 and 1 while upright; the sway term pays for reaching the target
+    (it is ≈ −0.5 at the start, 5° away), and a fall forfeits every later step.
+
+    ## Starting State
+
+    The a_MG = 0.13 equilibrium (θ̇ = 0, its fibre lengths and activations) with
+    θ = 1.98° + N(0, (0.2°)²); the disturbance torque starts from its stationary distribution.
+
+    ## Episode End
+
+    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
+    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+       truncates by itself, so the id is registered with `max_episode_steps=None` and
+       `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import swaygym
+    >>> env = gym.make("swaygym/ForwardSway-v0", obs_delay=0.058)
+    >>> env.unwrapped.obs_names[-1]
+    'theta_target'
+
+    ```
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
+    | `dt` | float | `0.01` | Control step (s). |
+    | `max_steps` | int | `1000` | Control steps before truncation. |
+    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
+    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
+    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
+    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
+    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
+    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+
+    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
+    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
+    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
+    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
+    parameters for that episode. The info of
+    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
+    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
+    `theta_ref` (rad), the three reward terms and `episode_step`.
+
+    ## Vectorized environment
+
+    ```python
+    >>> envs = gym.make_vec("swaygym/ForwardSway-v0", num_envs=8)
+    >>> envs
+    SwayVectorEnv(swaygym/ForwardSway-v0, num_envs=8)
+
+    ```
+
+    One Rust batch stepped on a thread pool; slot i reset with seed s matches this env reset with
+    seed s + i. `vectorization_mode="sync"` vectorises this class instead. For
+    Stable-Baselines3, `swaygym.sb3.make_vec_env(id, n_envs)`.
+
+    ## Version History
+
+    * v0: Initial release.
+    """
+
+    task_name = "ForwardSway"
+
+
+class PushRecoveryEnv(SwayEnv):
+    """
+    ## Description
+
+    Recovery from a forward push with both calf muscles: each episode starts leaning forward of
+    the quiet standing equilibrium (a_MG = 0.13, θ_ref = 1.98°), by up to 5.9° (the dynamic
+    recovery limit of Robinovitch et al. 2002, §5.1) and possibly still moving forward; bring the
+    body back and hold it at the reference against the Ornstein-Uhlenbeck disturbance torque
+    (σ = 0.64 N m, τ = 0.2 s, §7.2.4). The body is a single inverted pendulum about the ankle
+    held up by Hill-type medial gastrocnemius (MG) and soleus (SOL) units with activation
+    dynamics, compliant tendons and pennation, integrated as an implicit ODE in Rust.
+
+    ## Action Space
+
+    A `ndarray` of shape `(2,)`, float32: the neural excitations [u_MG, u_SOL] ∈ [0, 1]² for the
+    next control step `dt`. With `symmetric=True` the action is in [−1, 1]² and u = (a + 1) / 2.
+    Values outside the bounds are clipped; a NaN or a wrong shape raises `ValueError`.
+
+    ## Observation Space
+
+    A `ndarray` of shape `(6,)`, float32: the model state, delayed by `obs_delay`, with Gaussian
+    noise of standard deviation `obs_noise`, clipped into these bounds (the state is not):
+
+    | Num | Observation                         | Min   | Max  | Unit  |
+    |-----|-------------------------------------|-------|------|-------|
+    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
+    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
+    | 2   | MG fibre length l_MG                | 0     | 0.25 | m     |
+    | 3   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
+    | 4   | MG activation a_MG                  | 0     | 1    | -     |
+    | 5   | SOL activation a_SOL                | 0     | 1    | -     |
+
+    `env.unwrapped.obs_names` lists them: theta, omega, l_mg, l_sol, a_mg, a_sol.
+
+    ## Rewards
+
+    r = r_upright + r_sway + r_effort per control step, each term in `info` (`"reward_upright"`,
+    `"reward_sway"`, `"reward_effort"`):
+
+    - r_upright = 1 while the body has not fallen, 0 on the step that falls;
+    - r_sway = −0.5 (1 − exp(−((θ − θ_ref) / 2°)²)), with θ_ref = 1.98° (`info["theta_ref"]`);
+    - r_effort = −0.2 · (u_MG² + u_SOL²) / 2, over the excitations applied (after mapping and
+      clipping).
+
+    A step pays between 0.3 and 1 while upright, so standing always pays and a fall forfeits
+    every later step.
+
+    ## Starting State
+
+    The reference equilibrium's fibre lengths and activations, with the lean
+    θ ~ U(θ_ref, 5.9°) and the angular velocity θ̇ ~ U(−0.05, 0.25) rad/s; the disturbance torque
+    starts from its stationary distribution.
+
+    ## Episode End
+
+    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
+    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+       truncates by itself, so the id is registered with `max_episode_steps=None` and
+       `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import swaygym
+    >>> env = gym.make("swaygym/PushRecovery-v0", randomize=True)
+    >>> obs, info = env.reset(seed=1)
+    >>> bool(obs[0] >= info["theta_ref"])
+    True
+
+    ```
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
+    | `dt` | float | `0.01` | Control step (s). |
+    | `max_steps` | int | `1000` | Control steps before truncation. |
+    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
+    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
+    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
+    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
+    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
+    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+
+    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
+    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
+    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
+    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
+    parameters for that episode. The info of
+    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
+    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
+    `theta_ref` (rad), the three reward terms and `episode_step`.
+
+    ## Vectorized environment
+
+    ```python
+    >>> envs = gym.make_vec("swaygym/PushRecovery-v0", num_envs=8)
+    >>> envs
+    SwayVectorEnv(swaygym/PushRecovery-v0, num_envs=8)
+
+    ```
+
+    One Rust batch stepped on a thread pool; slot i reset with seed s matches this env reset with
+    seed s + i. `vectorization_mode="sync"` vectorises this class instead. For
+    Stable-Baselines3, `swaygym.sb3.make_vec_env(id, n_envs)`.
+
+    ## Version History
+
+    * v0: Initial release.
+    """
+
+    task_name = "PushRecovery"
+
+
+_TASK_CLASSES: dict[str, type[SwayEnv]] = {
+    cls.task_name: cls
+    for cls in (QuietStandingEnv, QuietStandingSoleusEnv, ForwardSwayEnv, PushRecoveryEnv)
+    if cls.task_name is not None
+}
+
+
+def register_envs() -> None:
+    """Register the four ids with Gymnasium (``entry_point`` and ``vector_entry_point``).
+
+    Ids already registered are left alone, so calling this again (or re-importing) is harmless.
+    ``max_episode_steps`` is ``None``: the batch truncates after ``max_steps`` by itself.
+    """
+    for task, env_id in ENV_IDS.items():
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point="swaygym.envs:SwayEnv",
+            vector_entry_point="swaygym.vector:vector_entry_point",
+            kwargs={"task": task},
+        )
