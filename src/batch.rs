@@ -209,6 +209,9 @@ impl BuildModel<2, 6> for Model<2, 6> {
     }
 }
 
+/// Batches smaller than this step on the calling thread whatever `num_threads` says.
+pub const SERIAL_BELOW: usize = 64;
+
 /// Tries per reset to draw a subject whose task equilibria exist, before using the base subject.
 const SUBJECT_TRIES: usize = 32;
 
@@ -425,8 +428,9 @@ where
             &mut self.stats,
         );
         let (z, dist, rng, line, count, needs, out, stats) = iter_parts;
-        // The pool is rebuilt when the process id changed (after a fork).
-        let pool = if self.cfg.num_threads > 1 {
+        // The pool is rebuilt when the process id changed (after a fork). Below
+        // `SERIAL_BELOW` envs a pool costs more in dispatch than it saves.
+        let pool = if self.cfg.num_threads > 1 && self.cfg.num_envs >= SERIAL_BELOW {
             let pid = std::process::id();
             if self.pool.as_ref().map(|(p, _)| *p) != Some(pid) {
                 let pool = rayon::ThreadPoolBuilder::new()

@@ -1,0 +1,397 @@
+"""Throughput of the swaygym envs against a NumPy re-implementation and a familiar yardstick.
+
+    python -m baselines.bench                  # full run (~2-3 min on a 2-core machine)
+    python -m baselines.bench --quick          # smoke run (seconds)
+    python -m baselines.bench --seconds 2 --floor-ns 3400
+
+Every number is env-steps per second (control steps of 10 ms times envs), measured in this run,
+the median of ``--repeats`` (5) timed repeats of at least ``--seconds`` each, after a warm-up:
+
+(a) the Rust VectorEnv (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, or
+    ``swaygym._core.Batch`` where the vector env is not available) at N = 1, 16, 256, 4096 with
+    1 and 2 threads, with constant near-equilibrium excitations [0.13, 0.167] and with random
+    excitations (a pre-drawn pool of uniform [0, 1] action arrays, so drawing is not timed);
+(b) the Stable-Baselines3 VecEnv ``swaygym.sb3.make_vec_env(id, 16)``, ``step()``;
+(c) one ``gymnasium.make("swaygym/QuietStanding-v0")`` env stepped in a Python loop (reset on
+    done);
+(d) the NumPy model of :mod:`baselines.numpy_model` (explicit RK4, 1 ms substeps) as one batch
+    at N = 16 and 4096, and as single envs under ``gymnasium.vector.SyncVectorEnv`` at N = 16;
+(e) Gymnasium's ``Pendulum-v1`` under ``SyncVectorEnv`` (N = 16) and as one ``gymnasium.make``
+    env in a Python loop.
+
+Episodes end and reset inside the timed loops as they would in training (autoreset for the
+vector envs). ``--floor-ns X`` takes the criterion cost of one control step's residual and
+Jacobian work (``cargo bench --bench step``, not run here) and prints the achieved per-env step
+time at N = 4096, 1 thread, as a multiple of it. The Rust rows also list the integrator's work
+per integrated step (residuals, Jacobians, step splits, from ``Batch.stats()``): random
+excitations cost several times the Newton work of near-equilibrium ones, and the criterion step
+need not match either; ``--residual-ns R --jacobian-ns J`` prints a floor scaled to that work.
+
+Other processes on the machine slow the numbers, and not all alike (the 2-thread rows most):
+the load average is printed at start and end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+import swaygym
+from tqdm import tqdm
+
+from baselines.numpy_model import NumpyQuietStanding, NumpyQuietStandingEnv
+
+ENV_ID = "swaygym/QuietStanding-v0"
+U_EQ = np.array([0.13, 0.167])
+RUST_NS = (1, 16, 256, 4096)
+THREADS = (1, 2)
+NUMPY_NS = (16, 4096)
+POOL = 16  # pre-drawn random action arrays, cycled
+
+Step = Callable[[], object]
+Stats = Callable[[], dict[str, int]] | None
+Setup = Callable[[], tuple[Step, Callable[[], None], Stats]]
+
+
+@dataclass
+class Case:
+    group: str
+    impl: str
+    n: int
+    setup: Setup
+    threads: int | str = "-"
+    actions: str = "constant"
+    rates: list[float] = field(default_factory=list)
+    #: Rust integrator work per integrated control step over the timed repeats (res, jac, splits).
+    work: tuple[float, float, float] | None = None
+
+    @property
+    def key(self) -> tuple[str, int, int | str, str]:
+        return (self.impl, self.n, self.threads, self.actions)
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.rates) if self.rates else float("nan")
+
+
+def have_vector() -> bool:
+    """Whether ``gymnasium.make_vec`` reaches the Rust VectorEnv (``swaygym.vector``)."""
+    try:
+        spec = gym.spec(ENV_ID)
+    except gym.error.Error:
+        return False
+    return spec.vector_entry_point is not None
+
+
+def have_sb3() -> bool:
+    try:
+        import swaygym.sb3  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def action_source(n: int, kind: str, dtype: type, seed: int = 0) -> Callable[[], np.ndarray]:
+    """Constant equilibrium excitations, or a cycle through POOL pre-drawn random arrays."""
+    if kind == "constant":
+        a = np.tile(U_EQ, (n, 1)).astype(dtype)
+        return lambda: a
+    rng = np.random.default_rng(seed)
+    pool = itertools.cycle([rng.uniform(0.0, 1.0, (n, 2)).astype(dtype) for _ in range(POOL)])
+    return lambda: next(pool)
+
+
+def rust_vector_case(n: int, threads: int, kind: str, use_vector: bool) -> Case:
+    def setup() -> tuple[Step, Callable[[], None], Stats]:
+        if use_vector:
+            env = gym.make_vec(
+                ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", num_threads=threads
+            )
+            env.reset(seed=0)
+            act = action_source(n, kind, np.float32)
+            batch = env.unwrapped.batch
+            return (lambda: env.step(act())), env.close, batch.stats
+        batch = swaygym.Batch("QuietStanding", n, num_threads=threads)
+        batch.reset(seed=0)
+        act = action_source(n, kind, np.float64)
+        return (lambda: batch.step(act())), (lambda: None), batch.stats
+
+    impl = "Rust VectorEnv (make_vec)" if use_vector else "Rust _core.Batch"
+    return Case("a", impl, n, setup, threads=threads, actions=kind)
+
+
+def sb3_case(n: int) -> Case:
+    def setup() -> tuple[Step, Callable[[], None], Stats]:
+        from swaygym.sb3 import make_vec_env
+
+        venv = make_vec_env(ENV_ID, n, seed=0)
+        venv.reset()
+        act = action_source(n, "constant", np.float32)
+        return (lambda: venv.step(act())), venv.close, None
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return Case("b", "SB3 VecEnv (swaygym.sb3)", n, setup, threads=f"default ({cores})")
+
+
+def single_env_case(group: str, impl: str, make: Callable[[], gym.Env], action: np.ndarray) -> Case:
+    def setup() -> tuple[Step, Callable[[], None], Stats]:
+        env = make()
+        env.reset(seed=0)
+
+        def step() -> None:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+
+        return step, env.close, None
+
+    return Case(group, impl, 1, setup)
+
+
+def numpy_batch_case(n: int) -> Case:
+    def setup() -> tuple[Step, Callable[[], None], Stats]:
+        sim = NumpyQuietStanding(n)
+        sim.reset(seed=0)
+        act = action_source(n, "constant", np.float64)
+        return (lambda: sim.step(act())), (lambda: None), None
+
+    return Case("d", "NumPy batch (RK4, 1 ms)", n, setup)
+
+
+def sync_case(
+    group: str, impl: str, n: int, make: Callable[[], gym.Env], action: np.ndarray
+) -> Case:
+    def setup() -> tuple[Step, Callable[[], None], Stats]:
+        env = gym.vector.SyncVectorEnv([make for _ in range(n)])
+        env.reset(seed=0)
+        a = np.tile(action, (n, 1)).astype(np.float32)
+        return (lambda: env.step(a)), env.close, None
+
+    return Case(group, impl, n, setup)
+
+
+def build_cases() -> tuple[list[Case], list[str]]:
+    notes: list[str] = []
+    use_vector = have_vector()
+    if not use_vector:
+        notes.append("gymnasium.make_vec does not reach swaygym.vector: (a) used _core.Batch")
+    cases = [
+        rust_vector_case(n, t, kind, use_vector)
+        for kind in ("constant", "random")
+        for n in RUST_NS
+        for t in THREADS
+    ]
+    if have_sb3():
+        cases.append(sb3_case(16))
+    else:
+        notes.append("swaygym.sb3 is not available: (b) skipped")
+    try:
+        gym.spec(ENV_ID)
+        cases.append(
+            single_env_case(
+                "c",
+                "swaygym gymnasium.make, Python loop",
+                lambda: gym.make(ENV_ID),
+                U_EQ.astype(np.float32),
+            )
+        )
+    except gym.error.Error:
+        notes.append(f"{ENV_ID} is not registered: (c) skipped")
+    cases += [numpy_batch_case(n) for n in NUMPY_NS]
+    cases.append(sync_case("d", "NumPy env, SyncVectorEnv", 16, NumpyQuietStandingEnv, U_EQ))
+    zero = np.zeros(1, dtype=np.float32)
+    cases.append(
+        sync_case("e", "Pendulum-v1, SyncVectorEnv", 16, lambda: gym.make("Pendulum-v1"), zero)
+    )
+    cases.append(
+        single_env_case(
+            "e", "Pendulum-v1 gymnasium.make, Python loop", lambda: gym.make("Pendulum-v1"), zero
+        )
+    )
+    return cases, notes
+
+
+def timed(step: Step, n: int, seconds: float, min_steps: int) -> float:
+    """Env-steps per second of calling ``step`` for at least ``seconds`` and ``min_steps``."""
+    clock = time.perf_counter
+    k = 0
+    t0 = clock()
+    while True:
+        step()
+        k += 1
+        elapsed = clock() - t0
+        if elapsed >= seconds and k >= min_steps:
+            return k * n / elapsed
+
+
+def run(cases: list[Case], seconds: float, repeats: int) -> None:
+    bar = tqdm(total=len(cases) * repeats, unit="run", file=sys.stderr, dynamic_ncols=True)
+    for case in cases:
+        bar.set_description(f"{case.impl[:28]} N={case.n} T={case.threads} {case.actions}")
+        step, close, stats = case.setup()
+        timed(step, case.n, 0.2 * seconds, 2)  # warm-up
+        before = stats() if stats else None
+        for _ in range(repeats):
+            case.rates.append(timed(step, case.n, seconds, 2))
+            bar.update()
+        if stats and before:
+            after = stats()
+            steps = max(after["steps"] - before["steps"], 1)
+            case.work = tuple(  # type: ignore[assignment]
+                (after[k] - before[k]) / steps for k in ("residuals", "jacobians", "splits")
+            )
+        close()
+    bar.close()
+
+
+def fmt_rate(r: float) -> str:
+    return f"{r:,.0f}" if r >= 100 else f"{r:,.1f}"
+
+
+def table(cases: list[Case], repeats: int) -> str:
+    head = (
+        f"| | implementation | N | threads | actions | env-steps/s (median of {repeats}) "
+        "| min - max | µs per env-step | residuals / Jacobians / splits per step |"
+    )
+    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
+    for c in cases:
+        lo, hi = min(c.rates), max(c.rates)
+        work = "" if c.work is None else "{:.1f} / {:.2f} / {:.3f}".format(*c.work)
+        lines.append(
+            f"| {c.group} | {c.impl} | {c.n} | {c.threads} | {c.actions} | "
+            f"{fmt_rate(c.median)} | {fmt_rate(lo)} - {fmt_rate(hi)} | {1e6 / c.median:.2f} "
+            f"| {work} |"
+        )
+    return "\n".join(lines)
+
+
+def ratios(
+    cases: list[Case],
+    floor_ns: float | None,
+    residual_ns: float | None = None,
+    jacobian_ns: float | None = None,
+) -> list[str]:
+    by = {c.key: c.median for c in cases}
+    rust = next((c.impl for c in cases if c.group == "a"), "")
+    out: list[str] = []
+
+    def get(impl: str, n: int, t: int | str = "-", kind: str = "constant") -> float | None:
+        return by.get((impl, n, t, kind))
+
+    for kind in ("constant", "random"):
+        for n in (256, 4096):
+            one, two = get(rust, n, 1, kind), get(rust, n, 2, kind)
+            if one and two:
+                out.append(f"speed-up 1 -> 2 threads, N = {n}, {kind} actions: {two / one:.2f}x")
+    for n in NUMPY_NS:
+        npy = get("NumPy batch (RK4, 1 ms)", n)
+        for t in THREADS:
+            r = get(rust, n, t)
+            if r and npy:
+                out.append(
+                    f"Rust ({t} thread{'s' if t > 1 else ''}) vs NumPy batch, N = {n}: "
+                    f"{r / npy:.1f}x"
+                )
+    r16, sync = get(rust, 16, 1), get("NumPy env, SyncVectorEnv", 16)
+    if r16 and sync:
+        out.append(f"Rust VectorEnv (1 thread) vs NumPy SyncVectorEnv, N = 16: {r16 / sync:.0f}x")
+    sb3 = next((c.median for c in cases if c.group == "b"), None)
+    r16d = get(rust, 16, 2)
+    if sb3 and r16d:
+        out.append(f"SB3 VecEnv vs Rust VectorEnv (2 threads), N = 16: {sb3 / r16d:.2f}x")
+    single = next((c.median for c in cases if c.group == "c"), None)
+    pend = get("Pendulum-v1 gymnasium.make, Python loop", 1)
+    if single and pend:
+        out.append(f"swaygym single env vs Pendulum-v1 single env: {single / pend:.2f}x")
+    psync = get("Pendulum-v1, SyncVectorEnv", 16)
+    if r16 and psync:
+        out.append(
+            f"Rust VectorEnv (1 thread) vs Pendulum-v1 SyncVectorEnv, N = 16: {r16 / psync:.2f}x"
+        )
+    for kind in ("constant", "random"):
+        case = next((c for c in cases if c.key == (rust, 4096, 1, kind)), None)
+        if case is None:
+            continue
+        achieved = 1e9 / case.median
+        if floor_ns is not None:
+            out.append(
+                f"floor ({kind} actions): per-env step at N = 4096, 1 thread = {achieved:.0f} ns "
+                f"against the criterion residual+Jacobian cost {floor_ns:.0f} ns: "
+                f"{achieved / floor_ns:.2f}x"
+            )
+        if residual_ns is not None and jacobian_ns is not None and case.work is not None:
+            res, jac, _ = case.work
+            floor = res * residual_ns + jac * jacobian_ns
+            out.append(
+                f"workload floor ({kind} actions): {res:.1f} residuals x {residual_ns:g} ns + "
+                f"{jac:.2f} Jacobians x {jacobian_ns:g} ns = {floor:.0f} ns per step; achieved "
+                f"{achieved:.0f} ns = {achieved / floor:.2f}x"
+            )
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="smoke run: 0.05 s x 3 repeats")
+    ap.add_argument("--seconds", type=float, default=None, help="per measurement (default 1)")
+    ap.add_argument("--repeats", type=int, default=None, help="repeats per case (default 5)")
+    ap.add_argument(
+        "--floor-ns",
+        type=float,
+        default=None,
+        help="criterion residual+Jacobian cost of one control step (ns), from "
+        "`cargo bench --bench step` (not run here)",
+    )
+    ap.add_argument(
+        "--residual-ns",
+        type=float,
+        default=None,
+        help="criterion cost of one residual (ns); with --jacobian-ns, prints a floor scaled to "
+        "the residuals and Jacobians the measured steps actually used",
+    )
+    ap.add_argument(
+        "--jacobian-ns", type=float, default=None, help="criterion cost of one Jacobian (ns)"
+    )
+    args = ap.parse_args(argv)
+    seconds = args.seconds if args.seconds is not None else (0.05 if args.quick else 1.0)
+    repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
+    if seconds <= 0 or repeats < 1:
+        ap.error("--seconds must be > 0 and --repeats >= 1")
+
+    cases, notes = build_cases()
+    load0 = os.getloadavg()
+    print(
+        f"swaygym throughput: {len(cases)} cases x {repeats} repeats x >= {seconds:g} s; "
+        f"{os.cpu_count()} CPUs, Python {platform.python_version()}, NumPy {np.__version__}, "
+        f"Gymnasium {gym.__version__}"
+    )
+    print(f"load average at start: {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
+    t0 = time.perf_counter()
+    run(cases, seconds, repeats)
+    load1 = os.getloadavg()
+    print(
+        f"load average at end: {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} "
+        f"(wall {time.perf_counter() - t0:.0f} s; other processes on the machine slow the "
+        "numbers)"
+    )
+    for note in notes:
+        print(f"note: {note}")
+    print()
+    print(table(cases, repeats))
+    print()
+    for line in ratios(cases, args.floor_ns, args.residual_ns, args.jacobian_ns):
+        print(f"- {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
