@@ -223,6 +223,10 @@ pub struct Batch<const M: usize, const N: usize> {
     pub z: Vec<Integrand<N>>,
     pub dist: Vec<Disturbance>,
     pub rng: Vec<ChaCha8Rng>,
+    /// Sensor-noise streams, separate from `rng` so that noise never changes the dynamics.
+    pub noise_rng: Vec<ChaCha8Rng>,
+    /// Whether `seed` has been called (an unseeded first reset draws a seed from the OS).
+    pub seeded: bool,
     pub obs_line: Vec<DelayLine<N>>,
     pub step_count: Vec<u32>,
     pub needs_reset: Vec<bool>,
@@ -335,9 +339,9 @@ where
                 };
                 n
             ],
-            rng: (0..n)
-                .map(|i| ChaCha8Rng::seed_from_u64(i as u64))
-                .collect(),
+            rng: (0..n).map(|i| env_stream(i as u64, 0)).collect(),
+            noise_rng: (0..n).map(|i| env_stream(i as u64, 1)).collect(),
+            seeded: false,
             obs_line: vec![DelayLine::new(cfg.obs_delay, cfg.dt, base.reference.state); n],
             step_count: vec![0; n],
             needs_reset: vec![true; n],
@@ -380,8 +384,25 @@ where
 
     /// Seed env i's stream from `seed + i` (Gymnasium's and envpool's convention).
     pub fn seed(&mut self, seed: u64) {
-        for (i, r) in self.rng.iter_mut().enumerate() {
-            *r = ChaCha8Rng::seed_from_u64(seed.wrapping_add(i as u64));
+        self.seed_where(seed, None);
+    }
+
+    /// Seed only the envs where `mask` is set (all when `None`).
+    pub fn seed_where(&mut self, seed: u64, mask: Option<&[bool]>) {
+        for i in 0..self.cfg.num_envs {
+            if mask.is_none_or(|m| m[i]) {
+                let s = seed.wrapping_add(i as u64);
+                self.rng[i] = env_stream(s, 0);
+                self.noise_rng[i] = env_stream(s, 1);
+            }
+        }
+        self.seeded = true;
+    }
+
+    /// Seed from the OS unless seeded before (Gymnasium's unseeded first reset).
+    pub fn ensure_seeded(&mut self) {
+        if !self.seeded {
+            self.seed(entropy_seed());
         }
     }
 
@@ -412,8 +433,22 @@ where
     pub fn step(&mut self, actions: &[f64]) {
         let cfg = self.cfg.clone();
         let base = self.base.clone();
-        let work = |(((((((subject, z), dist), rng), line), count), needs), (out, (stats, u))): EnvTuple<'_, M, N>| {
-            let mut env = EnvView { subject, z, dist, rng, line, count, needs_reset: needs, out, stats };
+        let work = |(
+            ((((((subject, z), dist), (rng, noise)), line), count), needs),
+            (out, (stats, u)),
+        ): EnvTuple<'_, M, N>| {
+            let mut env = EnvView {
+                subject,
+                z,
+                dist,
+                rng,
+                noise,
+                line,
+                count,
+                needs_reset: needs,
+                out,
+                stats,
+            };
             env.step(&cfg, &base, u);
         };
         let subjects = &mut self.subjects;
@@ -421,13 +456,14 @@ where
             &mut self.z,
             &mut self.dist,
             &mut self.rng,
+            &mut self.noise_rng,
             &mut self.obs_line,
             &mut self.step_count,
             &mut self.needs_reset,
             &mut self.out,
             &mut self.stats,
         );
-        let (z, dist, rng, line, count, needs, out, stats) = iter_parts;
+        let (z, dist, rng, noise, line, count, needs, out, stats) = iter_parts;
         // The pool is rebuilt when the process id changed (after a fork). Below
         // `SERIAL_BELOW` envs a pool costs more in dispatch than it saves.
         let pool = if self.cfg.num_threads > 1 && self.cfg.num_envs >= SERIAL_BELOW {
@@ -451,7 +487,7 @@ where
                     .par_iter_mut()
                     .zip(z.par_iter_mut())
                     .zip(dist.par_iter_mut())
-                    .zip(rng.par_iter_mut())
+                    .zip(rng.par_iter_mut().zip(noise.par_iter_mut()))
                     .zip(line.par_iter_mut())
                     .zip(count.par_iter_mut())
                     .zip(needs.par_iter_mut())
@@ -466,7 +502,7 @@ where
                 .iter_mut()
                 .zip(z.iter_mut())
                 .zip(dist.iter_mut())
-                .zip(rng.iter_mut())
+                .zip(rng.iter_mut().zip(noise.iter_mut()))
                 .zip(line.iter_mut())
                 .zip(count.iter_mut())
                 .zip(needs.iter_mut())
@@ -485,7 +521,7 @@ type EnvTuple<'a, const M: usize, const N: usize> = (
                         (&'a mut Subject<M, N>, &'a mut Integrand<N>),
                         &'a mut Disturbance,
                     ),
-                    &'a mut ChaCha8Rng,
+                    (&'a mut ChaCha8Rng, &'a mut ChaCha8Rng),
                 ),
                 &'a mut DelayLine<N>,
             ),
@@ -502,6 +538,7 @@ struct EnvView<'a, const M: usize, const N: usize> {
     z: &'a mut Integrand<N>,
     dist: &'a mut Disturbance,
     rng: &'a mut ChaCha8Rng,
+    noise: &'a mut ChaCha8Rng,
     line: &'a mut DelayLine<N>,
     count: &'a mut u32,
     needs_reset: &'a mut bool,
@@ -520,6 +557,7 @@ where
             z: &mut b.z[i],
             dist: &mut b.dist[i],
             rng: &mut b.rng[i],
+            noise: &mut b.noise_rng[i],
             line: &mut b.obs_line[i],
             count: &mut b.step_count[i],
             needs_reset: &mut b.needs_reset[i],
@@ -592,7 +630,7 @@ where
                 self.subject.reference.state[THETA]
             };
             if cfg.obs_noise[j] > 0.0 {
-                v += cfg.obs_noise[j] * standard_normal(self.rng);
+                v += cfg.obs_noise[j] * standard_normal(self.noise);
             }
             let (lo, hi) = bound::<M>(j, N);
             o[j] = (if v.is_finite() { v } else { 0.0 }).clamp(lo, hi) as f32;
@@ -685,6 +723,14 @@ fn bound<const M: usize>(j: usize, n: usize) -> (f64, f64) {
         j if j < n => OBS_ACT,
         _ => OBS_THETA,
     }
+}
+
+/// Stream `stream` of the ChaCha8 generator seeded with `seed`: 0 drives the dynamics (initial
+/// states, subjects, disturbance), 1 the sensor noise.
+pub fn env_stream(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
 }
 
 /// Default (unseeded) seed from the OS.

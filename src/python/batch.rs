@@ -9,10 +9,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
 use super::to_py;
-use crate::batch::{
-    default_ranges, entropy_seed, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range,
-    MAX_OBS,
-};
+use crate::batch::{default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range};
 use crate::config::ModelConfig;
 use crate::disturbance::DEFAULT_STD;
 use crate::integrator::{IntegratorOptions, Method};
@@ -417,14 +414,13 @@ impl PyBatch {
             _ => None,
         };
         dispatch!(self, b => {
-            if let Some(s) = seed {
-                b.seed(s);
-            } else if b.needs_reset.iter().all(|v| *v) && b.step_count.iter().all(|c| *c == 0) && b.out[0].obs == [0.0; MAX_OBS] {
-                b.seed(entropy_seed());
-            }
             if let Some(c) = &fixed {
-                // Validate the subject now so a bad option raises instead of silently falling back.
+                // Validate the subject first, so a bad option raises and changes nothing.
                 b.check_subject(c).map_err(to_py)?;
+            }
+            match seed {
+                Some(s) => b.seed(s),
+                None => b.ensure_seeded(),
             }
             py.detach(|| b.reset(None, fixed.as_ref()));
             let (obs, _, _, _, info) = outputs(py, b)?;
@@ -449,12 +445,9 @@ impl PyBatch {
             if m.len() != b.cfg.num_envs {
                 return Err(PyValueError::new_err(format!("mask has length {}, expected {}", m.len(), b.cfg.num_envs)));
             }
-            if let Some(s) = seed {
-                for (i, r) in b.rng.iter_mut().enumerate() {
-                    if m[i] {
-                        *r = rand::SeedableRng::seed_from_u64(s.wrapping_add(i as u64));
-                    }
-                }
+            match seed {
+                Some(s) => b.seed_where(s, Some(&m)),
+                None => b.ensure_seeded(),
             }
             b.reset(Some(&m), None);
             let (obs, _, _, _, info) = outputs(py, b)?;
@@ -473,12 +466,13 @@ impl PyBatch {
     }
 
     /// What a renderer needs for env `index`.
-    fn render_state<'py>(&mut self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn render_state<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
         let muscles = self.muscles.clone();
         dispatch!(self, b => {
-            if index >= b.cfg.num_envs {
+            if index < 0 || index as usize >= b.cfg.num_envs {
                 return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
             }
+            let index = index as usize;
             let y = b.z[index].y;
             let m = muscles.len();
             let d = PyDict::new(py);
@@ -495,12 +489,12 @@ impl PyBatch {
     }
 
     /// Model parameters of env `index` (its current subject).
-    fn params<'py>(&mut self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn params<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
         dispatch!(self, b => {
-            if index >= b.cfg.num_envs {
+            if index < 0 || index as usize >= b.cfg.num_envs {
                 return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
             }
-            let s = &b.subjects[index];
+            let s = &b.subjects[index as usize];
             let c = s.config.tuned().map_err(to_py)?;
             let d = PyDict::new(py);
             for f in BodyParams::FIELDS {
