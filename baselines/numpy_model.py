@@ -41,7 +41,7 @@ where the Rust root lies beyond l̇_max, above all for the SOL with l̇_max = 2 
 
 The task
 --------
-As the Rust ``QuietStanding`` task (``BATCH_API.md``, ``src/task.rs``, ``src/batch.rs``): start at
+As the Rust ``QuietStanding`` task (README, ``src/task.rs``, ``src/batch.rs``): start at
 the a_MG = 0.13 equilibrium with θ + N(0, (0.2°)²); an Ornstein-Uhlenbeck disturbance torque
 (σ = 0.64 N m, τ = 0.2 s) started stationary, advanced with its exact transition once per
 control step and held over it; excitations clipped to [0, 1]; reward = upright + sway + effort;

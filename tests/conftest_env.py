@@ -12,7 +12,7 @@ TASKS = ("QuietStanding", "QuietStandingSoleus", "ForwardSway", "PushRecovery")
 ENV_IDS = tuple(f"swaygym/{task}-v0" for task in TASKS)
 #: Number of muscles (action components) per task: only QuietStandingSoleus is SOL-only.
 ACT_DIM = {task: 1 if task == "QuietStandingSoleus" else 2 for task in TASKS}
-#: Observation length per task (BATCH_API.md): the state, plus theta_target for ForwardSway.
+#: Observation length per task (README): the state, plus theta_target for ForwardSway.
 OBS_DIM = {
     "QuietStanding": 6,
     "QuietStandingSoleus": 4,
@@ -20,7 +20,7 @@ OBS_DIM = {
     "PushRecovery": 6,
 }
 
-#: Documented (BATCH_API.md, src/task.rs) constants, written out here independently of the code.
+#: Documented (README, src/task.rs) constants, written out here independently of the code.
 FALL_MIN = -0.035
 FALL_MAX = 0.26
 SWAY_SCALE = math.radians(2.0)
@@ -29,7 +29,7 @@ W_EFFORT = 0.2
 
 
 def sway_reward(theta, theta_ref):
-    """r_sway = -0.5 (1 - exp(-((theta - theta_ref) / 2 deg)^2)) (BATCH_API.md)."""
+    """r_sway = -0.5 (1 - exp(-((theta - theta_ref) / 2 deg)^2)) (README)."""
     d = (np.asarray(theta, dtype=np.float64) - np.asarray(theta_ref, dtype=np.float64)) / (
         SWAY_SCALE
     )
@@ -37,7 +37,7 @@ def sway_reward(theta, theta_ref):
 
 
 def effort_reward(u):
-    """r_effort = -0.2 mean_i u_i^2 over the muscles (BATCH_API.md); ``u`` is (n, M)."""
+    """r_effort = -0.2 mean_i u_i^2 over the muscles (README); ``u`` is (n, M)."""
     u = np.asarray(u, dtype=np.float64)
     return -W_EFFORT * np.mean(u**2, axis=-1)
 

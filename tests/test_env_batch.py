@@ -1,4 +1,4 @@
-"""The Rust batch ``swaygym._core.Batch`` against its documentation (BATCH_API.md, src/task.rs).
+"""The Rust batch ``swaygym._core.Batch`` against its documentation (README, src/task.rs).
 
 Every expected value comes from the documentation's formulas and constants, from a second,
 independently configured batch (seed, thread count, batch size, batches of one), or from
@@ -26,7 +26,7 @@ from conftest_env import (
 from scipy import stats
 from swaygym._core import Batch
 
-#: Model variant and reference (and start) MG/SOL activation of each task (BATCH_API.md).
+#: Model variant and reference (and start) MG/SOL activation of each task (README).
 VARIANT = {
     "QuietStanding": "MG+SOL",
     "QuietStandingSoleus": "SOL",
@@ -40,14 +40,14 @@ REFERENCE_ACTIVATION = {
     "PushRecovery": 0.13,
 }
 START_ACTIVATION = {**REFERENCE_ACTIVATION, "ForwardSway": 0.13}
-#: BATCH_API.md's approximate reference angles (deg).
+#: README's approximate reference angles (deg).
 REFERENCE_THETA_DEG = {
     "QuietStanding": 1.98,
     "QuietStandingSoleus": 2.0,
     "ForwardSway": 6.97,
     "PushRecovery": 1.98,
 }
-#: Bounds per observation component kind (BATCH_API.md).
+#: Bounds per observation component kind (README).
 BOUNDS = {"theta": (-0.5, 0.5), "omega": (-10, 10), "l": (0, 0.25), "a": (0, 1)}
 
 
