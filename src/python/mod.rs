@@ -19,6 +19,29 @@ pub(crate) fn to_py(e: ModelError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+type Riccati = fn(
+    &nalgebra::DMatrix<f64>,
+    &nalgebra::DMatrix<f64>,
+    &nalgebra::DMatrix<f64>,
+    &nalgebra::DMatrix<f64>,
+) -> Result<nalgebra::DMatrix<f64>, ModelError>;
+
+/// Convert (A, B, Q, R), run `solve` without the GIL, convert back.
+fn riccati<'py>(
+    py: Python<'py>,
+    solve: Riccati,
+    [a, b, q, r]: [arrays::In<'py>; 4],
+) -> PyResult<arrays::Mat<'py>> {
+    let (a, b, q, r) = (
+        arrays::dmatrix("A", &a)?,
+        arrays::dmatrix("B", &b)?,
+        arrays::dmatrix("Q", &q)?,
+        arrays::dmatrix("R", &r)?,
+    );
+    let m = py.detach(|| solve(&a, &b, &q, &r)).map_err(to_py)?;
+    Ok(arrays::from_dmatrix(py, &m))
+}
+
 /// K = R⁻¹BᵀP for u = u_e − K(x − x_e), from the CARE solved in Rust.
 #[pyfunction]
 fn lqr<'py>(
@@ -28,16 +51,7 @@ fn lqr<'py>(
     q: arrays::In<'py>,
     r: arrays::In<'py>,
 ) -> PyResult<arrays::Mat<'py>> {
-    let (a, b, q, r) = (
-        arrays::dmatrix("A", &a)?,
-        arrays::dmatrix("B", &b)?,
-        arrays::dmatrix("Q", &q)?,
-        arrays::dmatrix("R", &r)?,
-    );
-    let k = py
-        .detach(|| crate::lqr::lqr(&a, &b, &q, &r))
-        .map_err(to_py)?;
-    Ok(arrays::from_dmatrix(py, &k))
+    riccati(py, crate::lqr::lqr, [a, b, q, r])
 }
 
 /// The stabilising solution P of AᵀP + PA − PBR⁻¹BᵀP + Q = 0.
@@ -49,16 +63,7 @@ fn care<'py>(
     q: arrays::In<'py>,
     r: arrays::In<'py>,
 ) -> PyResult<arrays::Mat<'py>> {
-    let (a, b, q, r) = (
-        arrays::dmatrix("A", &a)?,
-        arrays::dmatrix("B", &b)?,
-        arrays::dmatrix("Q", &q)?,
-        arrays::dmatrix("R", &r)?,
-    );
-    let p = py
-        .detach(|| crate::lqr::care(&a, &b, &q, &r))
-        .map_err(to_py)?;
-    Ok(arrays::from_dmatrix(py, &p))
+    riccati(py, crate::lqr::care, [a, b, q, r])
 }
 
 /// Eigenvalues of a square matrix (complex128), from nalgebra's real Schur form.
