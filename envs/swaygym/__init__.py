@@ -71,3 +71,11 @@ __all__ += [
     "SwayVectorEnv",
     "register_envs",
 ]
+
+from swaygym.controllers import (  # noqa: E402 (after the core, which the controllers import)
+    ConstantController,
+    LQRController,
+    SwitchingController,
+)
+
+__all__ += ["ConstantController", "LQRController", "SwitchingController"]
