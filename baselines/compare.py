@@ -1,0 +1,418 @@
+"""The learned-vs-model-based benchmark: SB3 PPO and SAC against the thesis's controllers.
+
+    python -m baselines.compare                       # train and evaluate (~10 min, 2 cores)
+    python -m baselines.compare --quick               # smoke run (< 2 min)
+    python -m baselines.compare --load runs/compare   # evaluate saved models, no training
+    python -m baselines.compare --tasks QuietStanding --seeds 20 --algos ppo --timesteps 50000
+
+For each task it trains PPO and SAC (:mod:`baselines.train`; ``--load DIR`` reads
+``DIR/<task>/<algo>/model.zip`` instead), then runs every controller on the same seeds 0..K-1
+(hence the same initial states and disturbance realisations; :func:`baselines.evaluate.rollout`)
+for 1000 control steps (10 s): the learned agents, LQR, LQR without θ̇, LQR without l_m and a,
+the switching law with Ch. 6's GA fit and Table B.3's parameters (MG+SOL tasks), and the constant
+equilibrium excitation. Evaluation is deterministic (deterministic policies, seeded envs, one
+torch thread), so ``--load`` with the same seeds reproduces ``results.csv`` exactly.
+
+Writes to ``--out`` (default ``runs/compare``; trained models go there too):
+
+- ``results.csv``: ``task, controller, metric, mean, ci_low, ci_high, n`` (95% CI over episodes);
+- ``results.md``: one table per task (controllers × metrics, "mean [lo, hi]") beside the
+  thesis's figures, and the switching law fitted to each learned agent's MG excitation;
+- ``switching_fit.csv``: those fits (k_p, k_d, θ_0, agreement, n, MG duty);
+- ``learning_curves.png``: training return against LQR's return per task;
+- ``traces_<task>.png``: θ(t), excitations and ankle/toppling torques of each controller on
+  seed 0 (Fig. 7.10 style);
+- ``phase_<task>_<algo>.png``: the agent's (θ − θ_ref, θ̇) coloured by MG on/off with the fitted
+  switching boundary (Fig. 6.7).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
+ALGOS = ("ppo", "sac")
+#: Training timesteps per algorithm in the default run (measured on the 2-core machine: PPO
+#: about 4,500 env-steps/s, SAC about 400 once it trains; 3 tasks take ~2 + ~5 minutes).
+DEFAULT_TIMESTEPS = {"ppo": 150_000, "sac": 40_000}
+QUICK_TIMESTEPS = 2_000
+EPISODE_STEPS = 1000
+
+#: Metrics in table order: (key, column heading, format).
+METRICS = [
+    ("fall", "fall rate", "{:.2f}"),
+    ("rms_sway_deg", "RMS sway (°)", "{:.3f}"),
+    ("p2p_sway_deg", "p2p sway (°)", "{:.3f}"),
+    ("cop_rms_mm", "CoP RMS (mm)", "{:.2f}"),
+    ("cop_mean_velocity_mm_s", "CoP vel. (mm/s)", "{:.1f}"),
+    ("effort", "effort Σu²", "{:.3f}"),
+    ("effort_mg", "effort MG", "{:.3f}"),
+    ("effort_sol", "effort SOL", "{:.3f}"),
+    ("mg_duty", "MG duty", "{:.2f}"),
+    ("return", "return", "{:.1f}"),
+]
+FORWARD_METRICS = [
+    ("settling_time_s", "settling (s)", "{:.2f}"),
+    ("overshoot_deg", "overshoot (°)", "{:.2f}"),
+]
+
+#: The thesis's figures beside each controller (§7.2; Ch. 6's 0.127° sway at equilibrium).
+THESIS = {
+    "lqr": "0.127° p2p sway at equilibrium (§7.2)",
+    "lqr_no_omega": "falls (§7.2.3)",
+    "lqr_no_l_a": "stands (§7.2.3)",
+    "switch_ga_fit": "stands (Fig. 7.10)",
+    "constant": "falls (§7.2.1)",
+}
+#: Ch. 6's GA fit of eq. 6.1, for comparison with the fits to the agents.
+GA_FIT = {"kp": 1.264, "kd": 1.57, "theta0": -0.0011}
+
+
+def controllers(task: str) -> dict[str, Any]:
+    """The model-based controllers of ``task`` by name (symmetric actions, as the agents)."""
+    from swaygym.controllers import (
+        TASK_REFERENCE,
+        ConstantController,
+        LQRController,
+        SwitchingController,
+    )
+
+    out: dict[str, Any] = {
+        "lqr": LQRController.for_task(task, symmetric=True),
+        "lqr_no_omega": LQRController.for_task(task, symmetric=True, drop=("omega",)),
+        "lqr_no_l_a": LQRController.for_task(task, symmetric=True, drop=("l_", "a_")),
+    }
+    if TASK_REFERENCE[task][0] == "MG+SOL":
+        for law in ("ga_fit", "table_b3"):
+            out[f"switch_{law}"] = SwitchingController.for_task(task, law=law, symmetric=True)
+    out["constant"] = ConstantController.for_task(task, symmetric=True)
+    return out
+
+
+def _finite(values: Any) -> np.ndarray:
+    v = np.asarray(values, dtype=np.float64).ravel()
+    return v[np.isfinite(v)]
+
+
+def summarize_metrics(m: dict[str, np.ndarray]) -> dict[str, tuple[float, float, float, int]]:
+    """``metric -> (mean, lo, hi, n)`` over the finite per-episode values."""
+    from baselines.evaluate import summarize
+
+    out = {}
+    for key, values in m.items():
+        n = int(_finite(values).size)
+        if n == 0:
+            out[key] = (math.nan, math.nan, math.nan, 0)
+            continue
+        mean, lo, hi = summarize(values)  # a bool array (fall) gets a Wilson interval
+        out[key] = (float(mean), float(lo), float(hi), n)
+    return out
+
+
+def mg_on(excitation: np.ndarray) -> tuple[np.ndarray, float]:
+    """The MG's on/off state: its excitation above half its range over the run's valid steps
+    (and the threshold)."""
+    u = excitation[..., 0]
+    valid = np.isfinite(u)
+    lo, hi = float(np.min(u[valid])), float(np.max(u[valid]))
+    thr = lo + 0.5 * (hi - lo)
+    return np.where(valid, u > thr, False), thr
+
+
+def fit_agent(ro: Any) -> dict[str, Any]:
+    """eq. 6.1 fitted to an agent's thresholded MG excitation (differential evolution)."""
+    from baselines.fit_switching import fit_switching_law
+
+    on, thr = mg_on(ro.excitation)
+    valid = np.isfinite(ro.theta) & np.isfinite(ro.omega) & np.isfinite(ro.excitation[..., 0])
+    fit = dict(
+        fit_switching_law(ro.theta[valid], ro.omega[valid], on[valid], ro.theta_ref[valid], seed=0)
+    )
+    fit["threshold"] = thr
+    fit["duty"] = float(np.mean(on[valid]))
+    fit["fall_rate"] = float(np.mean(ro.fell))
+    return fit
+
+
+def _fmt(stat: tuple[float, float, float, int], fmt: str) -> str:
+    mean, lo, hi, n = stat
+    if n == 0 or not np.isfinite(mean):
+        return "–"
+    return f"{fmt.format(mean)} [{fmt.format(lo)}, {fmt.format(hi)}]"
+
+
+def markdown(
+    results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]],
+    fits: dict[tuple[str, str], dict[str, Any]],
+    seeds: int,
+) -> str:
+    """The Markdown tables of ``results`` (task -> controller -> metric -> stat) and ``fits``."""
+    lines = [
+        f"Evaluation on seeds 0..{seeds - 1} ({seeds} episodes of {EPISODE_STEPS} steps, 10 s); "
+        "mean [95% CI].",
+        "",
+    ]
+    for task, table in results.items():
+        cols = METRICS + (FORWARD_METRICS if task == "ForwardSway" else [])
+        lines.append(f"### {task}-v0")
+        lines.append("")
+        lines.append("| controller | " + " | ".join(c[1] for c in cols) + " | thesis |")
+        lines.append("|---" * (len(cols) + 2) + "|")
+        for name, stats in table.items():
+            cells = [_fmt(stats.get(k, (math.nan,) * 3 + (0,)), f) for k, _, f in cols]
+            lines.append(f"| {name} | " + " | ".join(cells) + f" | {THESIS.get(name, '')} |")
+        lines.append("")
+    if fits:
+        lines.append("### Switching law (eq. 6.1) fitted to the learned agents' MG excitation")
+        lines.append("")
+        lines.append(
+            "MG on where its excitation exceeds half its range; fitted by differential evolution "
+            f"(Ch. 6's GA: k_p = {GA_FIT['kp']}, k_d = {GA_FIT['kd']}, "
+            f"θ_0 = {GA_FIT['theta0']} rad)."
+        )
+        lines.append("")
+        lines.append(
+            "| task | agent | k_p | k_d | θ_0 (rad) | agreement | MG on | n | intermittent? |"
+        )
+        lines.append("|---|---|---|---|---|---|---|---|---|")
+        for (task, algo), fit in fits.items():
+            inter = (
+                "yes"
+                if fit["agreement"] >= 0.85 and 0.05 < fit["duty"] < 0.95 and fit["fall_rate"] < 0.5
+                else "no"
+            )
+            lines.append(
+                f"| {task} | {algo} | {fit['kp']:.3f} | {fit['kd']:.3f} | {fit['theta0']:.4f} | "
+                f"{fit['agreement']:.3f} | {fit['duty']:.2f} | {fit['n']} | {inter} |"
+            )
+        lines.append("")
+        lines.append(
+            "Intermittent: agreement ≥ 0.85, the MG on between 5% and 95% of the time (an "
+            "always-on or always-off MG agrees trivially), and the agent standing in most "
+            "episodes (a falling agent's switching says nothing about balance)."
+        )
+        lines.append("")
+    return "\n".join(lines)
+
+
+# --- plots -------------------------------------------------------------------------------------
+
+
+def plot_learning_curves(out: Path, model_root: Path, tasks, algos, lqr_return) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        for algo in algos:
+            path = model_root / task / algo / "learning_curve.csv"
+            if not path.exists():
+                continue
+            data = np.genfromtxt(path, delimiter=",", names=True, ndmin=1)
+            if data.size:
+                ax.plot(data["timesteps"], data["mean_return"], marker=".", label=algo.upper())
+        ax.axhline(lqr_return[task], color="k", ls="--", lw=1, label="LQR")
+        ax.set_title(f"{task}-v0")
+        ax.set_xlabel("timesteps")
+        ax.set_ylabel("episode return")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "learning_curves.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_traces(out: Path, task: str, rollouts: dict[str, Any]) -> None:
+    """Seed 0 of each controller: θ, excitations, ankle and toppling torques (Fig. 7.10)."""
+    import matplotlib.pyplot as plt
+
+    names = list(rollouts)
+    fig, axes = plt.subplots(
+        3, len(names), figsize=(2.6 * len(names), 6.4), sharex=True, squeeze=False
+    )
+    for j, name in enumerate(names):
+        ro = rollouts[name]
+        t = ro.time[0]
+        ax = axes[0, j]
+        ax.plot(t, np.degrees(ro.theta[0]), lw=1, label="θ")
+        ax.plot(t, np.degrees(ro.theta_ref[0]), "k--", lw=0.8, label="θ_ref")
+        ax.set_title(name, fontsize=9)
+        ax = axes[1, j]
+        ax.plot(t, ro.excitation[0, :, 0], lw=0.8, label="u_MG")
+        if ro.excitation.shape[2] > 1:
+            ax.plot(t, ro.excitation[0, :, 1], lw=0.8, label="u_SOL")
+        ax.set_ylim(-0.05, 1.05)
+        ax = axes[2, j]
+        ax.plot(t, ro.ankle_torque[0], lw=0.8, label="ankle")
+        ax.plot(t, ro.toppling_torque[0], lw=0.8, label="toppling")
+        ax.set_xlabel("t (s)")
+    axes[0, 0].set_ylabel("θ (°)")
+    axes[1, 0].set_ylabel("excitation")
+    axes[2, 0].set_ylabel("torque (N m)")
+    for i in range(3):
+        axes[i, 0].legend(fontsize=7)
+    fig.suptitle(f"{task}-v0, seed 0")
+    fig.tight_layout()
+    fig.savefig(out / f"traces_{task}.png", dpi=100)
+    plt.close(fig)
+
+
+def plot_phase(out: Path, task: str, algo: str, ro: Any, fit: dict[str, Any]) -> None:
+    """The agent's (θ − θ_ref, θ̇) coloured by MG on/off, with the fitted boundary (Fig. 6.7)."""
+    import matplotlib.pyplot as plt
+
+    on, _ = mg_on(ro.excitation)
+    valid = np.isfinite(ro.theta) & np.isfinite(ro.excitation[..., 0])
+    x = np.degrees(ro.theta[valid] - ro.theta_ref[valid])
+    w = np.degrees(ro.omega[valid])
+    s = on[valid]
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.scatter(x[~s], w[~s], s=2, c="tab:blue", alpha=0.4, label="MG off")
+    ax.scatter(x[s], w[s], s=2, c="tab:red", alpha=0.4, label="MG on")
+    kp, kd, th0 = fit["kp"], fit["kd"], fit["theta0"]
+    xs = np.linspace(x.min(), x.max(), 50) if x.size else np.zeros(1)
+    if abs(kd) > 1e-12:
+        # k_p (x − θ_0) + k_d ω = 0, in rad; x and ω are plotted in degrees.
+        ax.plot(xs, -kp / kd * (xs - np.degrees(th0)), "k-", lw=1.2, label="fitted boundary")
+        if w.size:
+            pad = 0.1 * (w.max() - w.min() + 1e-9)
+            ax.set_ylim(w.min() - pad, w.max() + pad)
+    else:
+        ax.axvline(np.degrees(th0), color="k", lw=1.2, label="fitted boundary")
+    ax.set_xlabel("θ − θ_ref (°)")
+    ax.set_ylabel("θ̇ (°/s)")
+    ax.set_title(f"{task}-v0, {algo.upper()}: agreement {fit['agreement']:.3f}", fontsize=9)
+    ax.legend(fontsize=7, markerscale=4)
+    fig.tight_layout()
+    fig.savefig(out / f"phase_{task}_{algo}.png", dpi=110)
+    plt.close(fig)
+
+
+# --- the command -------------------------------------------------------------------------------
+
+
+def _args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="python -m baselines.compare", description=__doc__.split("\n")[0]
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="smoke run: QuietStanding, 2k steps, 4 seeds"
+    )
+    p.add_argument("--timesteps", type=int, default=None, help="training steps per task and algo")
+    p.add_argument("--tasks", default=None, help="comma-separated (default: all three)")
+    p.add_argument("--seeds", type=int, default=None, help="evaluation seeds 0..K-1 (default 20)")
+    p.add_argument("--algos", default=",".join(ALGOS), help="comma-separated: ppo,sac")
+    p.add_argument("--load", default=None, help="evaluate the models saved under DIR")
+    p.add_argument("--out", default="runs/compare", help="output directory")
+    p.add_argument("--train-seed", type=int, default=0, help="training seed")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import torch
+    from swaygym.controllers import reference_equilibrium
+    from tqdm.auto import tqdm
+
+    from baselines.evaluate import metrics, rollout
+    from baselines.train import load, model_dir, train
+
+    torch.set_num_threads(1)
+    start = time.perf_counter()
+    tasks = (
+        [t.strip() for t in args.tasks.split(",") if t.strip()]
+        if args.tasks
+        else (["QuietStanding"] if args.quick else list(TASKS))
+    )
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
+    bad = [a for a in algos if a not in ALGOS]
+    if bad:
+        raise SystemExit(f"--algos {bad} not in {list(ALGOS)}")
+    n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else 20)
+    seeds = list(range(n_seeds))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model_root = Path(args.load) if args.load else out
+    progress = not args.no_progress
+
+    # Train.
+    if not args.load:
+        for task in tasks:
+            for algo in algos:
+                steps = args.timesteps or (
+                    QUICK_TIMESTEPS if args.quick else DEFAULT_TIMESTEPS[algo]
+                )
+                t0 = time.perf_counter()
+                train(algo, task, steps, args.train_seed, out, progress=progress)
+                tqdm.write(
+                    f"trained {algo} on {task}: {steps} steps, {time.perf_counter() - t0:.0f} s"
+                )
+
+    # Evaluate.
+    results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]] = {}
+    fits: dict[tuple[str, str], dict[str, Any]] = {}
+    lqr_return: dict[str, float] = {}
+    jobs = []
+    for task in tasks:
+        for algo in algos:
+            path = model_dir(model_root, task, algo) / "model.zip"
+            if path.exists():
+                jobs.append((task, algo, path))
+            else:
+                tqdm.write(f"no {algo} model for {task} at {path}; skipped")
+        jobs += [(task, name, ctrl) for name, ctrl in controllers(task).items()]
+    traces: dict[str, dict[str, Any]] = {t: {} for t in tasks}
+    bar = tqdm(jobs, desc="evaluate", unit="controller", disable=not progress)
+    for task, name, policy in bar:
+        bar.set_postfix_str(f"{task}/{name}")
+        if isinstance(policy, Path):
+            policy = load(policy)
+        model, _ = reference_equilibrium(task)
+        ro = rollout(policy, task, seeds, episode_steps=EPISODE_STEPS, symmetric=True)
+        stats = summarize_metrics(metrics(ro, model.params))
+        results.setdefault(task, {})[name] = stats
+        traces[task][name] = ro
+        if name == "lqr":
+            lqr_return[task] = stats["return"][0]
+        if name in ALGOS:
+            fit = fit_agent(ro)
+            fits[(task, name)] = fit
+            plot_phase(out, task, name, ro, fit)
+
+    # Write.
+    with open(out / "results.csv", "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["task", "controller", "metric", "mean", "ci_low", "ci_high", "n"])
+        for task, table in results.items():
+            for name, stats in table.items():
+                for metric, (mean, lo, hi, n) in stats.items():
+                    w.writerow([task, name, metric, repr(mean), repr(lo), repr(hi), n])
+    with open(out / "switching_fit.csv", "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        keys = ["kp", "kd", "theta0", "agreement", "n", "duty", "threshold", "fall_rate"]
+        w.writerow(["task", "agent", *keys])
+        for (task, algo), fit in fits.items():
+            w.writerow([task, algo, *(repr(fit[k]) if k != "n" else fit[k] for k in keys)])
+    md = markdown(results, fits, n_seeds)
+    (out / "results.md").write_text(md + "\n")
+    for task in tasks:
+        plot_traces(out, task, traces[task])
+    plot_learning_curves(out, model_root, tasks, algos, lqr_return)
+    print()
+    print(md)
+    print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,471 @@
+"""Evaluation protocol of the baselines: roll out a policy, score its episodes, summarise them.
+
+- :func:`rollout` runs any object with SB3's ``predict`` (a :mod:`swaygym.controllers` controller
+  or a stable-baselines3 model) on a batch of envs with autoreset disabled, one episode per seed,
+  and records every step as ``(n_envs, T)`` arrays (:class:`Rollout`), NaN after an env's end.
+- :func:`metrics` scores each episode (fall, sway, centre of pressure, effort, MG duty cycle,
+  return; settling time and overshoot for ForwardSway).
+- :func:`summarize` gives a mean with its 95% confidence interval over episodes (Student t; the
+  Wilson score interval for a proportion such as the fall rate).
+
+Seeds: env i of the vector env is seeded from ``seeds[0] + i`` (its convention), so the seeds
+must be consecutive, ``[s, s + 1, ..., s + n - 1]``; any other list raises ``ValueError``. The
+same seeds give the same initial states and disturbance realisations for every policy.
+
+Time base: row k of a rollout is control step k. ``time[k] = (k + 1) dt`` is the end of that step;
+``theta``, ``omega``, ``activation`` and the torques are the true (undelayed, noiseless) state at
+that time, ``excitation`` the excitation applied during the step, ``reward`` its reward, and
+``obs``/``switch`` the observation the policy acted on at the step's start (and its MG switch).
+
+>>> import swaygym
+>>> from baselines.evaluate import metrics, rollout, summarize
+>>> ro = rollout(swaygym.LQRController.for_task("QuietStanding"), "QuietStanding", range(4),
+...              episode_steps=200)
+>>> m = metrics(ro)
+>>> bool(m["fall"].any()), ro.length.tolist()
+(False, [200, 200, 200, 200])
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+import swaygym  # noqa: F401 (registers the envs)
+from scipy import stats
+
+__all__ = [
+    "SETTLING_BAND_DEG",
+    "Rollout",
+    "cop",
+    "metrics",
+    "rollout",
+    "summarize",
+    "t_interval",
+    "wilson_interval",
+]
+
+#: Half-width of the band about the target in which ForwardSway counts as settled (degrees).
+SETTLING_BAND_DEG = 0.5
+#: Tasks with a target angle to reach (settling time and overshoot are scored).
+_TARGET_TASKS = ("ForwardSway",)
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def _task_name(task: str) -> str:
+    """``"QuietStanding"`` from ``"QuietStanding"``, ``"swaygym/QuietStanding-v0"``."""
+    name = task.split("/", 1)[-1]
+    return name[: -len("-v0")] if name.endswith("-v0") else name
+
+
+def _consecutive(seeds: Iterable[int]) -> list[int]:
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds is empty: give at least one seed")
+    if any(s != seeds[0] + i for i, s in enumerate(seeds)) or seeds[0] < 0:
+        raise ValueError(
+            f"seeds = {seeds}: the vector env seeds env i from s + i, so the seeds must be "
+            "consecutive, [s, s + 1, ..., s + n - 1] with s >= 0 (e.g. range(s, s + n))"
+        )
+    return seeds
+
+
+def _policy_symmetric(policy: Any) -> bool | None:
+    """Whether ``policy`` acts in [−1, 1]: a controller's ``symmetric``, or an SB3 model's action
+    space with low == −1 (``None`` if it cannot be told)."""
+    if hasattr(policy, "symmetric"):
+        return bool(policy.symmetric)
+    space = getattr(policy, "action_space", None)
+    if space is not None and hasattr(space, "low"):
+        return bool(np.all(np.asarray(space.low) == -1.0))
+    return None
+
+
+@dataclass
+class Rollout:
+    """One episode per env, step by step; every per-step array is NaN after the env's end.
+
+    Shapes: ``(n_envs, T)`` unless noted, with T the longest episode (``episode_steps`` when
+    any env ran to truncation); m muscles, d observation components.
+    """
+
+    #: Task name (``"QuietStanding"``...).
+    task: str
+    #: The seeds, env i from ``seeds[i]``.
+    seeds: list[int]
+    #: Control step (s).
+    dt: float
+    #: Muscle names (``["mg", "sol"]`` or ``["sol"]``).
+    muscles: list[str]
+    #: Observation component names.
+    obs_names: list[str]
+    #: End time of each step, (k + 1) dt (s).
+    time: FloatArray
+    #: Ankle angle θ at the end of each step (rad; true state).
+    theta: FloatArray
+    #: Angular velocity θ̇ (rad/s; true state).
+    omega: FloatArray
+    #: Activations (n_envs, T, m) (true state).
+    activation: FloatArray
+    #: Excitations applied during the step (``info["excitation"]``), (n_envs, T, m).
+    excitation: FloatArray
+    #: Ankle torque of one leg (N m).
+    ankle_torque: FloatArray
+    #: Toppling (gravity) torque (N m).
+    toppling_torque: FloatArray
+    #: Disturbance torque (N m).
+    disturbance: FloatArray
+    #: Reference (ForwardSway: target) angle θ_ref (rad).
+    theta_ref: FloatArray
+    #: Reward of each step.
+    reward: FloatArray
+    #: MG switch s ∈ {0, 1} of each step: ``policy.switch(obs)`` where the policy has it,
+    #: otherwise the MG excitation above the midpoint of its per-episode range (NaN without MG).
+    switch: FloatArray
+    #: Observation each action was computed from (n_envs, T, d) (delayed/noisy as the env's).
+    obs: FloatArray
+    #: Whether each episode ended by termination (a fall), (n_envs,) bool.
+    fell: npt.NDArray[np.bool_]
+    #: Steps in each episode, (n_envs,) int.
+    length: npt.NDArray[np.int64]
+    #: Each env's subject (``SwayVectorEnv.params(i)`` at its reset).
+    params: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def n_envs(self) -> int:
+        """Number of episodes."""
+        return len(self.seeds)
+
+    @property
+    def valid(self) -> npt.NDArray[np.bool_]:
+        """(n_envs, T) mask of the recorded steps."""
+        return np.arange(self.time.shape[1])[None, :] < self.length[:, None]
+
+    def muscle(self, name: str) -> int | None:
+        """Index of muscle ``name`` (``None`` if the task has no such muscle)."""
+        return self.muscles.index(name) if name in self.muscles else None
+
+
+def rollout(
+    policy: Any,
+    task: str,
+    seeds: Iterable[int],
+    episode_steps: int = 1000,
+    obs_delay: float = 0.0,
+    disturbance_std: float | None = None,
+    **env_kwargs: Any,
+) -> Rollout:
+    """Run ``policy`` for one episode on each seed of ``task``.
+
+    Args:
+        policy: Anything with SB3's ``predict(obs, deterministic=True) -> (actions, state)`` on
+            batched observations: a :mod:`swaygym.controllers` controller or an SB3 model. The
+            env's ``symmetric`` (actions in [−1, 1]) follows the controller's ``symmetric`` or
+            the model's action space (low == −1); a ``symmetric`` in ``env_kwargs`` that
+            contradicts it raises ``ValueError``.
+        task: Task name or id (``"QuietStanding"``, ``"swaygym/QuietStanding-v0"``).
+        seeds: Consecutive seeds ``[s, s + 1, ...]``, one env (episode) each.
+        episode_steps: Episode length (the env's ``max_steps``).
+        obs_delay: Observation delay (s), seen by the policy.
+        disturbance_std: Disturbance torque std (N m; ``None``: the env's default 0.64).
+        **env_kwargs: Further env options (``obs_noise``, ``params``, ``randomize``, ``dt``...).
+
+    Returns:
+        The :class:`Rollout`; each env is recorded until it terminates or truncates.
+    """
+    name = _task_name(task)
+    seeds = _consecutive(seeds)
+    n = len(seeds)
+    kwargs: dict[str, Any] = {
+        "max_steps": int(episode_steps),
+        "num_threads": 1,
+        "obs_delay": float(obs_delay),
+    }
+    symmetric = _policy_symmetric(policy)
+    if "symmetric" in env_kwargs and symmetric is not None:
+        if bool(env_kwargs["symmetric"]) != symmetric:
+            raise ValueError(
+                f"symmetric = {env_kwargs['symmetric']} but the policy acts in "
+                f"{'[-1, 1]' if symmetric else '[0, 1]'}: its actions would be misread"
+            )
+    kwargs["symmetric"] = bool(symmetric) if symmetric is not None else False
+    if disturbance_std is not None:
+        kwargs["disturbance_std"] = float(disturbance_std)
+    kwargs.update(env_kwargs)
+    envs = gym.make_vec(
+        f"swaygym/{name}-v0",
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=gym.vector.AutoresetMode.DISABLED,
+        **kwargs,
+    )
+    try:
+        return _run(policy, envs, name, seeds, int(episode_steps))
+    finally:
+        envs.close()
+
+
+def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rollout:
+    n = len(seeds)
+    muscles = list(envs.muscles)
+    m = len(muscles)
+    obs, _ = envs.reset(seed=seeds[0])
+    params = [envs.params(i) for i in range(n)]
+    d = obs.shape[1]
+
+    def nan(*shape: int) -> FloatArray:
+        return np.full((n, steps, *shape), np.nan)
+
+    rec = {
+        key: nan()
+        for key in (
+            "theta",
+            "omega",
+            "ankle_torque",
+            "toppling_torque",
+            "disturbance",
+            "theta_ref",
+            "reward",
+            "switch",
+        )
+    }
+    activation, excitation, observations = nan(m), nan(m), nan(d)
+    has_switch = callable(getattr(policy, "switch", None))
+    active = np.ones(n, dtype=np.bool_)
+    fell = np.zeros(n, dtype=np.bool_)
+    length = np.zeros(n, dtype=np.int64)
+    for k in range(steps):
+        idx = np.flatnonzero(active)
+        actions, _ = policy.predict(obs, deterministic=True)
+        if has_switch:
+            rec["switch"][idx, k] = np.asarray(policy.switch(obs), dtype=np.float64)[idx]
+        observations[idx, k] = obs[idx]
+        obs, reward, terminated, truncated, info = envs.step(np.asarray(actions))
+        for key in ("ankle_torque", "toppling_torque", "disturbance", "theta_ref"):
+            rec[key][idx, k] = info[key][idx]
+        rec["reward"][idx, k] = reward[idx]
+        excitation[idx, k] = info["excitation"][idx]
+        for i in idx:
+            state = envs.batch.render_state(int(i))
+            rec["theta"][i, k] = state["theta"]
+            rec["omega"][i, k] = state["omega"]
+            activation[i, k] = state["a"]
+        ended = active & (terminated | truncated)
+        fell |= active & terminated
+        length[idx] = k + 1
+        active &= ~ended
+        if not active.any():
+            break
+        if ended.any():  # autoreset is disabled: reset the ended envs (their new episodes unused)
+            obs, _ = envs.reset(options={"reset_mask": ~active})
+    t_max = int(length.max())
+    cut = {key: value[:, :t_max] for key, value in rec.items()}
+    excitation = excitation[:, :t_max]
+    switch = cut.pop("switch")
+    mg = muscles.index("mg") if "mg" in muscles else None
+    if not has_switch:
+        switch = _threshold_switch(excitation[..., mg] if mg is not None else None, switch)
+    elif mg is None:
+        switch[:] = np.nan
+    time = (np.arange(1, t_max + 1) * float(envs.batch.dt))[None, :].repeat(n, axis=0)
+    time[~(np.arange(t_max)[None, :] < length[:, None])] = np.nan
+    return Rollout(
+        task=name,
+        seeds=seeds,
+        dt=float(envs.batch.dt),
+        muscles=muscles,
+        obs_names=list(envs.obs_names),
+        time=time,
+        activation=activation[:, :t_max],
+        excitation=excitation,
+        switch=switch,
+        obs=observations[:, :t_max],
+        fell=fell,
+        length=length,
+        params=params,
+        **cut,
+    )
+
+
+def _threshold_switch(u_mg: FloatArray | None, out: FloatArray) -> FloatArray:
+    """MG on/off per step: u_MG above the midpoint of its range over the episode (a constant
+    excitation counts as on if it is > 0); NaN without an MG."""
+    if u_mg is None:
+        return out
+    out = np.full_like(u_mg, np.nan)
+    for i in range(u_mg.shape[0]):
+        row = u_mg[i]
+        ok = np.isfinite(row)
+        if not ok.any():
+            continue
+        lo, hi = float(row[ok].min()), float(row[ok].max())
+        if hi - lo < 1e-9:
+            out[i, ok] = float(hi > 0.0)
+        else:
+            out[i, ok] = (row[ok] > 0.5 * (lo + hi)).astype(np.float64)
+    return out
+
+
+def cop(ankle_torque: npt.ArrayLike, body_params: Mapping[str, Any]) -> FloatArray:
+    """Centre of pressure x_cop (m) from one leg's ankle torque.
+
+    One leg carries the share ``leg_share`` (½) of the weight m g, so x_cop = T_ankle /
+    (leg_share m g), which is T_ankle L / ḡ with L the ankle-to-CoM distance and ḡ =
+    leg_share m g L (``swaygym.Model(...).gbar``).
+    """
+    p = body_params
+    weight = float(p.get("leg_share", 0.5)) * float(p["mass"]) * float(p.get("gravity", 9.81))
+    return np.asarray(ankle_torque, dtype=np.float64) / weight
+
+
+def _body_params(ro: Rollout, body_params: Any) -> list[Mapping[str, Any]]:
+    if body_params is None:
+        if len(ro.params) != ro.n_envs:
+            raise ValueError("the rollout has no per-env params: pass body_params")
+        return list(ro.params)
+    if isinstance(body_params, Mapping):
+        return [body_params] * ro.n_envs
+    seq = list(body_params)
+    if len(seq) != ro.n_envs:
+        raise ValueError(f"body_params has {len(seq)} entries for {ro.n_envs} episodes")
+    return seq
+
+
+def metrics(
+    rollout: Rollout, body_params: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None = None
+) -> dict[str, np.ndarray]:
+    """Per-episode metrics, each an ``(n_envs,)`` array.
+
+    Args:
+        rollout: A :func:`rollout`.
+        body_params: The subject (``swaygym.Model(...).params``; needs ``mass``, and
+            ``leg_share`` and ``gravity`` default to ½ and 9.81), one per episode, or ``None``
+            for the rollout's own (each env's subject at its reset).
+
+    Returns:
+        - ``fall`` (bool: the fall indicator, 0/1; :func:`summarize` gives it a Wilson interval);
+        - ``rms_sway_deg``, ``p2p_sway_deg``: RMS of θ − θ_ref and max − min of θ over the second
+          half of the episode (NaN if it fell);
+        - ``cop_rms_mm``, ``cop_mean_velocity_mm_s``: the centre of pressure (:func:`cop`) over
+          the same window: RMS about its mean, and mean |dx/dt| (finite differences; NaN if it
+          fell);
+        - ``effort``: mean over steps of Σ_i u_i² (the applied excitations), ``effort_mg`` and
+          ``effort_sol`` its terms (NaN for a missing muscle), over the whole episode;
+        - ``mg_duty``: mean of the MG switch (NaN without MG);
+        - ``return``: sum of the rewards;
+        - ForwardSway only: ``settling_time_s`` (the first time after which |θ − θ_target| stays
+          within 0.5° until the end; NaN if it never does or fell) and ``overshoot_deg``
+          (max(θ) − θ_target, ≥ 0; NaN if it fell).
+    """
+    ro = rollout
+    n = ro.n_envs
+    bodies = _body_params(ro, body_params)
+    out: dict[str, np.ndarray] = {
+        "fall": ro.fell.astype(np.bool_).copy(),
+        "rms_sway_deg": np.full(n, np.nan),
+        "p2p_sway_deg": np.full(n, np.nan),
+        "cop_rms_mm": np.full(n, np.nan),
+        "cop_mean_velocity_mm_s": np.full(n, np.nan),
+        "effort": np.full(n, np.nan),
+        "effort_mg": np.full(n, np.nan),
+        "effort_sol": np.full(n, np.nan),
+        "mg_duty": np.full(n, np.nan),
+        "return": np.full(n, np.nan),
+    }
+    target = ro.task in _TARGET_TASKS
+    if target:
+        out["settling_time_s"] = np.full(n, np.nan)
+        out["overshoot_deg"] = np.full(n, np.nan)
+    mg, sol = ro.muscle("mg"), ro.muscle("sol")
+    for i in range(n):
+        length = int(ro.length[i])
+        if length == 0:
+            continue
+        u = ro.excitation[i, :length]
+        u2 = u**2
+        out["effort"][i] = float(np.mean(np.sum(u2, axis=1)))
+        if mg is not None:
+            out["effort_mg"][i] = float(np.mean(u2[:, mg]))
+            out["mg_duty"][i] = float(np.nanmean(ro.switch[i, :length]))
+        if sol is not None:
+            out["effort_sol"][i] = float(np.mean(u2[:, sol]))
+        out["return"][i] = float(np.sum(ro.reward[i, :length]))
+        theta = ro.theta[i, :length]
+        ref = ro.theta_ref[i, :length]
+        if target and not ro.fell[i]:
+            err = np.abs(np.rad2deg(theta - ref))
+            outside = np.flatnonzero(err > SETTLING_BAND_DEG)
+            if outside.size == 0:
+                out["settling_time_s"][i] = 0.0
+            elif outside[-1] < length - 1:
+                out["settling_time_s"][i] = float(ro.time[i, outside[-1] + 1])
+            out["overshoot_deg"][i] = max(0.0, float(np.rad2deg(np.max(theta - ref))))
+        if ro.fell[i]:
+            continue
+        half = slice(length // 2, length)
+        dev = np.rad2deg(theta[half] - ref[half])
+        out["rms_sway_deg"][i] = float(np.sqrt(np.mean(dev**2)))
+        out["p2p_sway_deg"][i] = float(np.rad2deg(np.ptp(theta[half])))
+        x = cop(ro.ankle_torque[i, :length][half], bodies[i]) * 1e3
+        out["cop_rms_mm"][i] = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+        if x.size > 1:
+            out["cop_mean_velocity_mm_s"][i] = float(np.mean(np.abs(np.diff(x))) / ro.dt)
+    return out
+
+
+def wilson_interval(successes: float, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``successes / n``."""
+    if n <= 0:
+        return math.nan, math.nan
+    z = float(stats.norm.ppf(0.5 + confidence / 2.0))
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2.0 * n)) / denom
+    half = z / denom * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def t_interval(values: npt.ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean of ``values`` (finite ones; NaN for fewer than 2)."""
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size < 2:
+        return math.nan, math.nan
+    mean = float(x.mean())
+    sem = float(x.std(ddof=1)) / math.sqrt(x.size)
+    if sem == 0.0:
+        return mean, mean
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, x.size - 1)) * sem
+    return mean - half, mean + half
+
+
+def summarize(
+    values: npt.ArrayLike, proportion: bool | None = None, confidence: float = 0.95
+) -> tuple[float, float, float]:
+    """``(mean, ci_low, ci_high)`` of per-episode ``values`` (NaNs dropped).
+
+    The interval is the 95% Student-t interval of the mean, or for a proportion (``proportion``
+    True; ``None``: when ``values`` is a bool array, as :func:`metrics`' ``fall``) the Wilson
+    score interval. Intervals are NaN for fewer than 2 finite values; all NaN gives NaN for all.
+    """
+    x = np.asarray(values)
+    if proportion is None:
+        proportion = x.dtype == np.bool_
+    x = x.astype(np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(x.mean())
+    if x.size < 2:
+        return mean, math.nan, math.nan
+    if proportion:
+        low, high = wilson_interval(float(x.sum()), int(x.size), confidence)
+    else:
+        low, high = t_interval(x, confidence)
+    return mean, low, high

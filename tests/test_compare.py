@@ -1,0 +1,85 @@
+"""The benchmark command end to end: ``python -m baselines.compare --quick`` and ``--load``.
+
+Expectations are the thesis's and issue #4's, not this code's output: LQR never falls on
+QuietStanding-v0 over 20 seeds; LQR without θ̇ feedback (§7.2.3) and the constant equilibrium
+excitation (§7.2.1) fall on every seed; the switching law with Ch. 6's GA parameters stands.
+"""
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMEOUT = 300  # seconds per subprocess (subprocess.run kills it past this)
+
+
+def _run(*args):
+    proc = subprocess.run(
+        [sys.executable, "-m", "baselines.compare", "--no-progress", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+    )
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return proc
+
+
+def _results(path):
+    with open(path, newline="") as fh:
+        return {(r["task"], r["controller"], r["metric"]): r for r in csv.DictReader(fh)}
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("compare_quick")
+    proc = _run("--quick", "--out", str(out))
+    return out, proc
+
+
+@pytest.mark.slow
+def test_quick_run_writes_outputs(quick_run):
+    out, proc = quick_run
+    for name in ("results.csv", "results.md", "switching_fit.csv", "learning_curves.png"):
+        assert (out / name).stat().st_size > 0, name
+    assert (out / "traces_QuietStanding.png").stat().st_size > 0
+    for algo in ("ppo", "sac"):
+        assert (out / f"phase_QuietStanding_{algo}.png").stat().st_size > 0
+        assert (out / "QuietStanding" / algo / "model.zip").exists()
+        assert (out / "QuietStanding" / algo / "learning_curve.csv").exists()
+    assert (out / "QuietStanding" / "ppo" / "vecnormalize.pkl").exists()
+    md = (out / "results.md").read_text()
+    assert "| lqr |" in md and "| ppo |" in md and "agreement" in md
+    assert "| lqr |" in proc.stdout  # the table is printed at the end
+    res = _results(out / "results.csv")
+    for name in ("ppo", "sac", "lqr", "lqr_no_omega", "switch_ga_fit", "constant"):
+        assert int(res[("QuietStanding", name, "fall")]["n"]) == 4
+
+
+@pytest.mark.slow
+def test_fall_outcomes_over_20_seeds_and_reproducible(quick_run, tmp_path):
+    out, _ = quick_run
+    runs = []
+    for k in range(2):
+        dest = tmp_path / f"load{k}"
+        _run("--load", str(out), "--tasks", "QuietStanding", "--seeds", "20", "--out", str(dest))
+        runs.append(dest / "results.csv")
+    assert runs[0].read_bytes() == runs[1].read_bytes()
+
+    res = _results(runs[0])
+
+    def fall(name):
+        row = res[("QuietStanding", name, "fall")]
+        assert int(row["n"]) == 20
+        return float(row["mean"])
+
+    assert fall("lqr") == 0.0
+    assert fall("lqr_no_omega") == 1.0
+    assert fall("constant") == 1.0
+    assert fall("switch_ga_fit") == 0.0
+    # The learned agents are evaluated from the saved models too.
+    assert ("QuietStanding", "ppo", "return") in res
+    assert ("QuietStanding", "sac", "return") in res
