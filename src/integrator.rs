@@ -94,8 +94,9 @@ pub struct IntegratorOptions {
     /// Largest step h (s). Default 0.01 s: over 5 s of the LQR closed loops θ stays within
     /// 2.1e-4° of Radau at rtol 1e-10 (README, accuracy table).
     pub max_step: f64,
-    /// Newton tolerance on the scaled stage increment (default 1e-9: θ to 1e-9 rad,
-    /// θ̇ to 1e-8 rad/s, l_m to 1e-9 l_m0, a to 1e-9).
+    /// Newton tolerance on the scaled stage increment (default 1e-8: θ to 1e-8 rad,
+    /// θ̇ to 1e-7 rad/s, l_m to 1e-8 l_m0, a to 1e-8; 1e-9 gives the same accuracy against Radau
+    /// at 25% more residual evaluations).
     pub newton_tol: f64,
     /// Newton iterations per stage before the step is split (default 12).
     pub max_newton: usize,
@@ -108,7 +109,7 @@ impl Default for IntegratorOptions {
         IntegratorOptions {
             method: Method::Sdirk3,
             max_step: 0.01,
-            newton_tol: 1e-9,
+            newton_tol: 1e-8,
             max_newton: 12,
             max_split: 10,
         }
