@@ -431,8 +431,18 @@ where
 
     /// Step every env with its row of `actions` (n × M, already checked finite).
     pub fn step(&mut self, actions: &[f64]) {
-        let cfg = self.cfg.clone();
-        let base = self.base.clone();
+        // The pool is rebuilt when the process id changed (after a fork). Below
+        // `SERIAL_BELOW` envs a pool costs more in dispatch than it saves.
+        let parallel = self.cfg.num_threads > 1 && self.cfg.num_envs >= SERIAL_BELOW;
+        if parallel && self.pool.as_ref().map(|(p, _)| *p) != Some(std::process::id()) {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(self.cfg.num_threads)
+                .build()
+                .expect("rayon pool");
+            self.pool = Some((std::process::id(), pool));
+        }
+        // Disjoint borrows of the fields: nothing is cloned or allocated per step.
+        let (cfg, base) = (&self.cfg, &self.base);
         let work = |(
             ((((((subject, z), dist), (rng, noise)), line), count), needs),
             (out, (stats, u)),
@@ -449,7 +459,7 @@ where
                 out,
                 stats,
             };
-            env.step(&cfg, &base, u);
+            env.step(cfg, base, u);
         };
         let subjects = &mut self.subjects;
         let iter_parts = (
@@ -464,17 +474,7 @@ where
             &mut self.stats,
         );
         let (z, dist, rng, noise, line, count, needs, out, stats) = iter_parts;
-        // The pool is rebuilt when the process id changed (after a fork). Below
-        // `SERIAL_BELOW` envs a pool costs more in dispatch than it saves.
-        let pool = if self.cfg.num_threads > 1 && self.cfg.num_envs >= SERIAL_BELOW {
-            let pid = std::process::id();
-            if self.pool.as_ref().map(|(p, _)| *p) != Some(pid) {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(self.cfg.num_threads)
-                    .build()
-                    .expect("rayon pool");
-                self.pool = Some((pid, pool));
-            }
+        let pool = if parallel {
             self.pool.as_ref().map(|(_, p)| p)
         } else {
             None
