@@ -40,10 +40,13 @@ import numpy as np
 
 TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
 ALGOS = ("ppo", "sac")
-#: Training timesteps per algorithm in the default run (measured on the 2-core machine: PPO
-#: about 4,500 env-steps/s, SAC about 400 once it trains; 3 tasks take ~2 + ~5 minutes).
-DEFAULT_TIMESTEPS = {"ppo": 150_000, "sac": 40_000}
+#: Training timesteps per algorithm in the default run. Two runs at a time on the 2-core
+#: machine, PPO takes ~6,500 env-steps/s and SAC ~420, so each run takes about 2.5 minutes
+#: and the six about 8 (measured; see the README).
+DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
 QUICK_TIMESTEPS = 2_000
+#: Training order: SAC's runs take longest, so they start first.
+LONGEST_FIRST = ("sac", "ppo")
 EPISODE_STEPS = 1000
 
 #: Metrics in table order: (key, column heading, format).
@@ -311,6 +314,7 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--load", default=None, help="evaluate the models saved under DIR")
     p.add_argument("--out", default="runs/compare", help="output directory")
     p.add_argument("--train-seed", type=int, default=0, help="training seed")
+    p.add_argument("--workers", type=int, default=2, help="training runs at a time (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     return p.parse_args(argv)
 
@@ -325,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm.auto import tqdm
 
     from baselines.evaluate import metrics, rollout
-    from baselines.train import load, model_dir, train
+    from baselines.train import load, model_dir, train_many
 
     torch.set_num_threads(1)
     start = time.perf_counter()
@@ -345,18 +349,21 @@ def main(argv: list[str] | None = None) -> int:
     model_root = Path(args.load) if args.load else out
     progress = not args.no_progress
 
-    # Train.
+    # Train, two runs at a time (one per core), the longest first.
     if not args.load:
-        for task in tasks:
-            for algo in algos:
-                steps = args.timesteps or (
-                    QUICK_TIMESTEPS if args.quick else DEFAULT_TIMESTEPS[algo]
-                )
-                t0 = time.perf_counter()
-                train(algo, task, steps, args.train_seed, out, progress=progress)
-                tqdm.write(
-                    f"trained {algo} on {task}: {steps} steps, {time.perf_counter() - t0:.0f} s"
-                )
+        jobs = [
+            (
+                algo,
+                task,
+                args.timesteps or (QUICK_TIMESTEPS if args.quick else DEFAULT_TIMESTEPS[algo]),
+            )
+            for algo in sorted(algos, key=LONGEST_FIRST.index)
+            for task in tasks
+        ]
+        tqdm.write(f"training {len(jobs)} runs, {args.workers} at a time")
+        times = train_many(jobs, args.train_seed, out, workers=args.workers, progress=progress)
+        for (algo, task, steps), seconds in times.items():
+            tqdm.write(f"trained {algo} on {task}: {steps} steps, {seconds:.0f} s")
 
     # Evaluate.
     results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]] = {}

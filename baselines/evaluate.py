@@ -262,8 +262,11 @@ def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rol
         active &= ~ended
         if not active.any():
             break
-        if ended.any():  # autoreset is disabled: reset the ended envs (their new episodes unused)
-            obs, _ = envs.reset(options={"reset_mask": ~active})
+        # Autoreset is disabled: reset every env that just ended, recorded or not (an env
+        # whose episode was already recorded keeps stepping an unused one, which may end too).
+        just_ended = np.asarray(terminated | truncated, dtype=np.bool_)
+        if just_ended.any():
+            obs, _ = envs.reset(options={"reset_mask": just_ended})
     t_max = int(length.max())
     cut = {key: value[:, :t_max] for key, value in rec.items()}
     excitation = excitation[:, :t_max]

@@ -50,7 +50,7 @@ def test_quick_run_writes_outputs(quick_run):
         assert (out / f"phase_QuietStanding_{algo}.png").stat().st_size > 0
         assert (out / "QuietStanding" / algo / "model.zip").exists()
         assert (out / "QuietStanding" / algo / "learning_curve.csv").exists()
-    assert (out / "QuietStanding" / "ppo" / "vecnormalize.pkl").exists()
+        assert (out / "QuietStanding" / algo / "frame.json").exists()
     md = (out / "results.md").read_text()
     assert "| lqr |" in md and "| ppo |" in md and "agreement" in md
     assert "| lqr |" in proc.stdout  # the table is printed at the end

@@ -271,3 +271,22 @@ def test_rollout_rejects_a_contradicting_symmetric():
         rollout(ctrl, "QuietStanding", range(2), episode_steps=10, symmetric=True)
     ro = rollout(ctrl, "QuietStanding", range(2), episode_steps=10, symmetric=False)
     assert ro.length.tolist() == [10, 10]
+
+
+def test_recorded_envs_keep_stepping_while_others_run():
+    # Env 0 gets no excitation and falls within ~1 s, again and again in its unused episodes,
+    # while LQR holds envs 1 and 2 for the whole 10 s (§7.2.1; issue #3's LQR result). A
+    # regression: an unused episode that ended used to make the next step raise.
+    lqr = swaygym.LQRController.for_task("QuietStanding")
+
+    class Mixed:
+        symmetric = False
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            u = lqr.excitation(obs).astype(np.float32)
+            u[0] = 0.0
+            return u, state
+
+    ro = rollout(Mixed(), "QuietStanding", range(3))
+    assert ro.fell.tolist() == [True, False, False]
+    assert ro.length[0] < 200 and ro.length[1:].tolist() == [1000, 1000]
