@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from swaygym import SwitchingLaw
 
 TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
 ALGOS = ("ppo", "sac")
@@ -60,6 +61,7 @@ METRICS = [
     ("effort_mg", "effort MG", "{:.3f}"),
     ("effort_sol", "effort SOL", "{:.3f}"),
     ("mg_duty", "MG duty", "{:.2f}"),
+    ("mg_switch_rate", "MG switches/s", "{:.1f}"),
     ("return", "return", "{:.1f}"),
 ]
 FORWARD_METRICS = [
@@ -75,8 +77,15 @@ THESIS = {
     "switch_ga_fit": "stands (Fig. 7.10)",
     "constant": "falls (§7.2.1)",
 }
-#: Ch. 6's GA fit of eq. 6.1, for comparison with the fits to the agents.
-GA_FIT = {"kp": 1.264, "kd": 1.57, "theta0": -0.0011}
+
+
+def _law(law: Any) -> dict[str, float]:
+    return {"kp": law.kp, "kd": law.kd, "theta0": law.theta0}
+
+
+#: Ch. 6's GA fit of eq. 6.1 and Table B.3's parameters (``src/control.rs``), for comparison.
+GA_FIT = _law(SwitchingLaw.ga_fit())
+TABLE_B3 = _law(SwitchingLaw.table_b3())
 
 
 def controllers(task: str) -> dict[str, Any]:
@@ -120,29 +129,50 @@ def summarize_metrics(m: dict[str, np.ndarray]) -> dict[str, tuple[float, float,
     return out
 
 
-def mg_on(excitation: np.ndarray) -> tuple[np.ndarray, float]:
-    """The MG's on/off state: its excitation above half its range over the run's valid steps
-    (and the threshold)."""
-    u = excitation[..., 0]
-    valid = np.isfinite(u)
-    lo, hi = float(np.min(u[valid])), float(np.max(u[valid]))
-    thr = lo + 0.5 * (hi - lo)
-    return np.where(valid, u > thr, False), thr
+#: Intermittent MG control, as the thesis's laws show it (they switch 1.6-4.1 times a second on
+#: these tasks): eq. 6.1 explains the on/off (agreement), the MG is on between 5% and 95% of
+#: the time (an always-on or always-off MG agrees trivially), it switches between 0.5 and 10
+#: times a second (sustained on and off phases, neither a one-off nor chatter at the 100 Hz
+#: control rate), and the agent stands in most episodes.
+INTERMITTENT = {"agreement": 0.85, "duty": (0.05, 0.95), "rate": (0.5, 10.0), "fall_rate": 0.5}
 
 
-def fit_agent(ro: Any) -> dict[str, Any]:
-    """eq. 6.1 fitted to an agent's thresholded MG excitation (differential evolution)."""
+def intermittent(fit: dict[str, Any]) -> bool:
+    """Whether ``fit`` (of :func:`fit_agent`) meets :data:`INTERMITTENT`."""
+    c = INTERMITTENT
+    return bool(
+        fit["agreement"] >= c["agreement"]
+        and c["duty"][0] < fit["duty"] < c["duty"][1]
+        and c["rate"][0] <= fit["switch_rate"] <= c["rate"][1]
+        and fit["fall_rate"] < c["fall_rate"]
+    )
+
+
+def observed_angle(ro: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(θ, θ̇) as the policy saw them when it chose each step's excitation (the observation at
+    the step's start, delayed and noisy as the env's), which is what a switching law acts on."""
+    names = list(ro.obs_names)
+    return ro.obs[..., names.index("theta")], ro.obs[..., names.index("omega")]
+
+
+def fit_agent(ro: Any, switch_rate: float) -> dict[str, Any]:
+    """eq. 6.1 fitted to an agent's MG on/off (``ro.switch``: u_MG ≥ ½ u_ref,MG) by differential
+    evolution, with the MG duty, its switching rate (``switch_rate``, per s, from
+    :func:`baselines.evaluate.metrics`) and the agent's fall rate."""
     from baselines.fit_switching import fit_switching_law
 
-    on, thr = mg_on(ro.excitation)
-    valid = np.isfinite(ro.theta) & np.isfinite(ro.omega) & np.isfinite(ro.excitation[..., 0])
-    fit = dict(
-        fit_switching_law(ro.theta[valid], ro.omega[valid], on[valid], ro.theta_ref[valid], seed=0)
-    )
-    fit["threshold"] = thr
-    fit["duty"] = float(np.mean(on[valid]))
+    theta, omega = observed_angle(ro)
+    valid = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(ro.switch)
+    on = ro.switch[valid] > 0.5
+    fit = dict(fit_switching_law(theta[valid], omega[valid], on, ro.theta_ref[valid], seed=0))
+    fit["duty"] = float(np.mean(on))
+    fit["switch_rate"] = float(switch_rate)
     fit["fall_rate"] = float(np.mean(ro.fell))
     return fit
+
+
+def _ratio(fit: dict[str, Any]) -> str:
+    return f"{fit['kp'] / fit['kd']:.3f}" if fit["kd"] > 1e-9 else "∞"
 
 
 def _fmt(stat: tuple[float, float, float, int], fmt: str) -> str:
@@ -174,33 +204,38 @@ def markdown(
             lines.append(f"| {name} | " + " | ".join(cells) + f" | {THESIS.get(name, '')} |")
         lines.append("")
     if fits:
-        lines.append("### Switching law (eq. 6.1) fitted to the learned agents' MG excitation")
-        lines.append("")
         lines.append(
-            "MG on where its excitation exceeds half its range; fitted by differential evolution "
-            f"(Ch. 6's GA: k_p = {GA_FIT['kp']}, k_d = {GA_FIT['kd']}, "
-            f"θ_0 = {GA_FIT['theta0']} rad)."
+            "### Switching law (eq. 6.1) fitted to the agents' MG on/off "
+            "(and, as a check of the fit, to the thesis's laws' own gates)"
         )
         lines.append("")
         lines.append(
-            "| task | agent | k_p | k_d | θ_0 (rad) | agreement | MG on | n | intermittent? |"
+            "MG on while its excitation is at least half its reference excitation, against the "
+            "observed θ and θ̇; fitted by differential evolution. On/off data fix only k_p/k_d "
+            "and θ_0 (eq. 6.1 is a Heaviside step, so (k_p, k_d) scale freely): Ch. 6's GA has "
+            f"k_p = {GA_FIT['kp']}, k_d = {GA_FIT['kd']} (k_p/k_d = "
+            f"{GA_FIT['kp'] / GA_FIT['kd']:.3f}/s), θ_0 = {GA_FIT['theta0']} rad; Table B.3 "
+            f"k_p/k_d = {TABLE_B3['kp'] / TABLE_B3['kd']:.3f}/s."
         )
-        lines.append("|---|---|---|---|---|---|---|---|---|")
+        lines.append("")
+        lines.append(
+            "| task | agent | k_p | k_d | k_p/k_d (1/s) | θ_0 (rad) | agreement | MG on "
+            "| MG switches/s | n | intermittent? |"
+        )
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
         for (task, algo), fit in fits.items():
-            inter = (
-                "yes"
-                if fit["agreement"] >= 0.85 and 0.05 < fit["duty"] < 0.95 and fit["fall_rate"] < 0.5
-                else "no"
-            )
             lines.append(
-                f"| {task} | {algo} | {fit['kp']:.3f} | {fit['kd']:.3f} | {fit['theta0']:.4f} | "
-                f"{fit['agreement']:.3f} | {fit['duty']:.2f} | {fit['n']} | {inter} |"
+                f"| {task} | {algo} | {fit['kp']:.3f} | {fit['kd']:.3f} | {_ratio(fit)} | "
+                f"{fit['theta0']:.4f} | "
+                f"{fit['agreement']:.3f} | {fit['duty']:.2f} | {fit['switch_rate']:.1f} | "
+                f"{fit['n']} | {'yes' if intermittent(fit) else 'no'} |"
             )
         lines.append("")
         lines.append(
             "Intermittent: agreement ≥ 0.85, the MG on between 5% and 95% of the time (an "
-            "always-on or always-off MG agrees trivially), and the agent standing in most "
-            "episodes (a falling agent's switching says nothing about balance)."
+            "always-on or always-off MG agrees trivially), 0.5 to 10 MG switches a second "
+            "(the thesis's laws: 1.6-4.1; chatter at the control rate is not intermittent "
+            "control), and the agent standing in most episodes."
         )
         lines.append("")
     return "\n".join(lines)
@@ -222,8 +257,9 @@ def plot_learning_curves(out: Path, model_root: Path, tasks, algos, lqr_return) 
             if data.size:
                 ax.plot(data["timesteps"], data["mean_return"], marker=".", label=algo.upper())
         ax.axhline(lqr_return[task], color="k", ls="--", lw=1, label="LQR")
+        ax.set_xscale("log")  # SAC's runs are ~20× shorter than PPO's
         ax.set_title(f"{task}-v0")
-        ax.set_xlabel("timesteps")
+        ax.set_xlabel("env steps (training episodes, stochastic policy)")
         ax.set_ylabel("episode return")
         ax.legend(fontsize=8)
     fig.tight_layout()
@@ -270,27 +306,33 @@ def plot_phase(out: Path, task: str, algo: str, ro: Any, fit: dict[str, Any]) ->
     """The agent's (θ − θ_ref, θ̇) coloured by MG on/off, with the fitted boundary (Fig. 6.7)."""
     import matplotlib.pyplot as plt
 
-    on, _ = mg_on(ro.excitation)
-    valid = np.isfinite(ro.theta) & np.isfinite(ro.excitation[..., 0])
-    x = np.degrees(ro.theta[valid] - ro.theta_ref[valid])
-    w = np.degrees(ro.omega[valid])
-    s = on[valid]
+    theta, omega = observed_angle(ro)
+    valid = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(ro.switch)
+    x = np.degrees(theta[valid] - ro.theta_ref[valid])
+    w = np.degrees(omega[valid])
+    s = ro.switch[valid] > 0.5
     fig, ax = plt.subplots(figsize=(5, 4))
+    kp, kd, th0 = fit["kp"], fit["kd"], fit["theta0"]
+    if x.size:  # the central 99% of the states, so that the quiet-standing cloud shows
+        xlim = np.percentile(x, [0.5, 99.5]) + np.array([-0.05, 0.05])
+        ylim = np.percentile(w, [0.5, 99.5]) + np.array([-0.2, 0.2])
+        gx, gy = np.meshgrid(np.linspace(*xlim, 200), np.linspace(*ylim, 200))
+        # eq. 6.1 in degrees: the sign of k_p (x − θ_0) + k_d ω is unit-free.
+        law_on = kp * (gx - np.degrees(th0)) + kd * gy > 0.0
+        ax.contourf(gx, gy, law_on, levels=[-0.5, 0.5, 1.5], colors=["#dde8f7", "#f7dddd"])
+        if law_on.any() and not law_on.all():
+            ax.contour(gx, gy, law_on.astype(float), levels=[0.5], colors="k", linewidths=1.2)
+        ax.plot([], [], "k-", lw=1.2, label="fitted eq. 6.1 boundary (shaded: law's on/off)")
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
     ax.scatter(x[~s], w[~s], s=2, c="tab:blue", alpha=0.4, label="MG off")
     ax.scatter(x[s], w[s], s=2, c="tab:red", alpha=0.4, label="MG on")
-    kp, kd, th0 = fit["kp"], fit["kd"], fit["theta0"]
-    xs = np.linspace(x.min(), x.max(), 50) if x.size else np.zeros(1)
-    if abs(kd) > 1e-12:
-        # k_p (x − θ_0) + k_d ω = 0, in rad; x and ω are plotted in degrees.
-        ax.plot(xs, -kp / kd * (xs - np.degrees(th0)), "k-", lw=1.2, label="fitted boundary")
-        if w.size:
-            pad = 0.1 * (w.max() - w.min() + 1e-9)
-            ax.set_ylim(w.min() - pad, w.max() + pad)
-    else:
-        ax.axvline(np.degrees(th0), color="k", lw=1.2, label="fitted boundary")
     ax.set_xlabel("θ − θ_ref (°)")
     ax.set_ylabel("θ̇ (°/s)")
-    ax.set_title(f"{task}-v0, {algo.upper()}: agreement {fit['agreement']:.3f}", fontsize=9)
+    ax.set_title(
+        f"{task}-v0, {algo.upper()}: MG on {fit['duty']:.0%}, agreement {fit['agreement']:.3f}",
+        fontsize=9,
+    )
     ax.legend(fontsize=7, markerscale=4)
     fig.tight_layout()
     fig.savefig(out / f"phase_{task}_{algo}.png", dpi=110)
@@ -391,10 +433,11 @@ def main(argv: list[str] | None = None) -> int:
         traces[task][name] = ro
         if name == "lqr":
             lqr_return[task] = stats["return"][0]
-        if name in ALGOS:
-            fit = fit_agent(ro)
+        if name in ALGOS or name.startswith("switch_"):  # the thesis's laws check the fit
+            fit = fit_agent(ro, stats["mg_switch_rate"][0])
             fits[(task, name)] = fit
-            plot_phase(out, task, name, ro, fit)
+            if name in ALGOS or name == "switch_ga_fit":
+                plot_phase(out, task, name, ro, fit)
 
     # Write.
     with open(out / "results.csv", "w", newline="") as fh:
@@ -406,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
                     w.writerow([task, name, metric, repr(mean), repr(lo), repr(hi), n])
     with open(out / "switching_fit.csv", "w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
-        keys = ["kp", "kd", "theta0", "agreement", "n", "duty", "threshold", "fall_rate"]
+        keys = ["kp", "kd", "theta0", "agreement", "n", "duty", "switch_rate", "fall_rate"]
         w.writerow(["task", "agent", *keys])
         for (task, algo), fit in fits.items():
             w.writerow([task, algo, *(repr(fit[k]) if k != "n" else fit[k] for k in keys)])

@@ -126,7 +126,8 @@ class Rollout:
     #: Reward of each step.
     reward: FloatArray
     #: MG switch s ∈ {0, 1} of each step: ``policy.switch(obs)`` where the policy has it,
-    #: otherwise the MG excitation above the midpoint of its per-episode range (NaN without MG).
+    #: otherwise u_MG ≥ ½ the env's reference MG excitation (:data:`MG_OFF_FRACTION`; NaN
+    #: without MG).
     switch: FloatArray
     #: Observation each action was computed from (n_envs, T, d) (delayed/noisy as the env's).
     obs: FloatArray
@@ -273,7 +274,8 @@ def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rol
     switch = cut.pop("switch")
     mg = muscles.index("mg") if "mg" in muscles else None
     if not has_switch:
-        switch = _threshold_switch(excitation[..., mg] if mg is not None else None, switch)
+        u_ref = [p["reference_excitation"][mg] for p in params] if mg is not None else []
+        switch = _threshold_switch(excitation[..., mg] if mg is not None else None, switch, u_ref)
     elif mg is None:
         switch[:] = np.nan
     time = (np.arange(1, t_max + 1) * float(envs.batch.dt))[None, :].repeat(n, axis=0)
@@ -296,23 +298,19 @@ def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rol
     )
 
 
-def _threshold_switch(u_mg: FloatArray | None, out: FloatArray) -> FloatArray:
-    """MG on/off per step: u_MG above the midpoint of its range over the episode (a constant
-    excitation counts as on if it is > 0); NaN without an MG."""
+#: The MG counts as switched off below this fraction of its reference excitation.
+MG_OFF_FRACTION = 0.5
+
+
+def _threshold_switch(u_mg: FloatArray | None, out: FloatArray, u_ref: FloatArray) -> FloatArray:
+    """MG on/off per step for a policy without a gate of its own: on while u_MG is at least
+    :data:`MG_OFF_FRACTION` of the env's reference MG excitation ``u_ref`` (one per env), so a
+    policy that modulates the MG about its tonic level counts as always on and one that drops
+    it towards zero as switched off; NaN without an MG."""
     if u_mg is None:
         return out
-    out = np.full_like(u_mg, np.nan)
-    for i in range(u_mg.shape[0]):
-        row = u_mg[i]
-        ok = np.isfinite(row)
-        if not ok.any():
-            continue
-        lo, hi = float(row[ok].min()), float(row[ok].max())
-        if hi - lo < 1e-9:
-            out[i, ok] = float(hi > 0.0)
-        else:
-            out[i, ok] = (row[ok] > 0.5 * (lo + hi)).astype(np.float64)
-    return out
+    on = (u_mg >= MG_OFF_FRACTION * np.asarray(u_ref, dtype=np.float64)[:, None]).astype(float)
+    return np.where(np.isfinite(u_mg), on, np.nan)
 
 
 def cop(ankle_torque: npt.ArrayLike, body_params: Mapping[str, Any]) -> FloatArray:
@@ -361,6 +359,9 @@ def metrics(
         - ``effort``: mean over steps of Σ_i u_i² (the applied excitations), ``effort_mg`` and
           ``effort_sol`` its terms (NaN for a missing muscle), over the whole episode;
         - ``mg_duty``: mean of the MG switch (NaN without MG);
+        - ``mg_switch_rate``: MG on/off changes per second of the episode (NaN without MG): the
+          thesis's laws switch a few times a second, a policy chattering at the control rate
+          tens of times;
         - ``return``: sum of the rewards;
         - ForwardSway only: ``settling_time_s`` (the first time after which |θ − θ_target| stays
           within 0.5° until the end; NaN if it never does or fell) and ``overshoot_deg``
@@ -379,6 +380,7 @@ def metrics(
         "effort_mg": np.full(n, np.nan),
         "effort_sol": np.full(n, np.nan),
         "mg_duty": np.full(n, np.nan),
+        "mg_switch_rate": np.full(n, np.nan),
         "return": np.full(n, np.nan),
     }
     target = ro.task in _TARGET_TASKS
@@ -395,7 +397,9 @@ def metrics(
         out["effort"][i] = float(np.mean(np.sum(u2, axis=1)))
         if mg is not None:
             out["effort_mg"][i] = float(np.mean(u2[:, mg]))
-            out["mg_duty"][i] = float(np.nanmean(ro.switch[i, :length]))
+            on = ro.switch[i, :length]
+            out["mg_duty"][i] = float(np.nanmean(on))
+            out["mg_switch_rate"][i] = float(np.sum(on[1:] != on[:-1]) / (length * ro.dt))
         if sol is not None:
             out["effort_sol"][i] = float(np.mean(u2[:, sol]))
         out["return"][i] = float(np.sum(ro.reward[i, :length]))

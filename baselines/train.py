@@ -56,6 +56,7 @@ import swaygym  # noqa: F401  (registers the ids)
 import swaygym.sb3
 import torch
 from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.buffers import NStepReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import set_random_seed
@@ -98,7 +99,9 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "learning_starts": 2000,
         "train_freq": 1,
         "gradient_steps": 4,
-        "n_steps": 5,
+        # 5-step returns; set up explicitly (SB3's n_steps=5 warns when the model is loaded)
+        "replay_buffer_class": NStepReplayBuffer,
+        "replay_buffer_kwargs": {"n_steps": 5, "gamma": 0.99},
         "tau": 0.005,
         "gamma": 0.99,
         "ent_coef": "auto_0.1",
@@ -425,17 +428,19 @@ def train_many(
     times: dict[Job, float] = {}
     with ctx.Manager() as manager:
         queue = manager.Queue()
-        bars = {
-            job: tqdm(
-                total=job[2],
-                desc=f"{job[0].upper()} {job[1]}",
-                unit="step",
-                position=i,
-                disable=not progress,
-                leave=True,
-            )
-            for i, job in enumerate(jobs)
-        }
+        bars: dict[Job, Any] = {}
+
+        def bar(job: Job) -> Any:  # opened at the run's first report, so its clock is the run's
+            if job not in bars:
+                bars[job] = tqdm(
+                    total=job[2],
+                    desc=f"{job[0].upper()} {job[1]}",
+                    unit="step",
+                    position=jobs.index(job),
+                    disable=not progress,
+                )
+            return bars[job]
+
         with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
             futures = [pool.submit(_worker, job, seed, str(run_dir), queue) for job in jobs]
             pending = set(futures)
@@ -443,10 +448,10 @@ def train_many(
                 done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
                 while not queue.empty():
                     job, n = queue.get()
-                    bars[job].update(min(n, job[2]) - bars[job].n)
+                    bar(job).update(min(n, job[2]) - bar(job).n)
                 for future in done:
                     job, seconds = future.result()  # re-raises a worker's exception
-                    bars[job].update(job[2] - bars[job].n)
+                    bar(job).update(job[2] - bar(job).n)
                     times[job] = seconds
         for bar in bars.values():
             bar.close()

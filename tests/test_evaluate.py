@@ -126,6 +126,11 @@ def test_effort_split_and_duty():
     assert m["effort_mg"][0] == pytest.approx(0.09)
     assert m["effort_sol"][0] == pytest.approx(0.16)
     assert m["mg_duty"][0] == pytest.approx(0.5)
+    # 999 changes over 1000 steps of 10 ms
+    assert m["mg_switch_rate"][0] == pytest.approx(999 / 10.0)
+    switch = np.r_[np.ones(300), np.zeros(400), np.ones(300)]
+    m = metrics(synthetic(np.zeros(1000), u=u, switch=switch))
+    assert m["mg_switch_rate"][0] == pytest.approx(0.2)
 
 
 def test_a_fall_scores_over_its_own_steps():
@@ -290,3 +295,22 @@ def test_recorded_envs_keep_stepping_while_others_run():
     ro = rollout(Mixed(), "QuietStanding", range(3))
     assert ro.fell.tolist() == [True, False, False]
     assert ro.length[0] < 200 and ro.length[1:].tolist() == [1000, 1000]
+
+
+def test_thresholded_mg_switch_recovers_a_hidden_gate():
+    # The GA switching law gates the MG to zero (eq. 6.1); seen without its `switch` method,
+    # the rollout's threshold (u_MG ≥ ½ u_ref,MG) must recover the gate it applied.
+    gated = swaygym.SwitchingController.for_task("QuietStanding", law="ga_fit")
+
+    class Hidden:
+        symmetric = False
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return gated.predict(obs, state, episode_start, deterministic)
+
+    ro = rollout(Hidden(), "QuietStanding", range(4), episode_steps=300)
+    ref = rollout(gated, "QuietStanding", range(4), episode_steps=300)
+    np.testing.assert_array_equal(ro.theta, ref.theta)
+    agree = np.mean(ro.switch == ref.switch)
+    assert agree > 0.99, agree
+    assert 0.3 < np.mean(ref.switch) < 0.97  # the gate does switch
