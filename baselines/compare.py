@@ -129,8 +129,8 @@ def summarize_metrics(m: dict[str, np.ndarray]) -> dict[str, tuple[float, float,
     return out
 
 
-#: Intermittent MG control, as the thesis's laws show it (they switch 1.6-4.1 times a second on
-#: these tasks): eq. 6.1 explains the on/off (agreement), the MG is on between 5% and 95% of
+#: Intermittent MG control, as the thesis's laws show it (1.4-3.9 switches a second on these
+#: tasks in the README's run): eq. 6.1 explains the on/off (agreement), the MG is on 5-95% of
 #: the time (an always-on or always-off MG agrees trivially), it switches between 0.5 and 10
 #: times a second (sustained on and off phases, neither a one-off nor chatter at the 100 Hz
 #: control rate), and the agent stands in most episodes.
@@ -234,8 +234,8 @@ def markdown(
         lines.append(
             "Intermittent: agreement ≥ 0.85, the MG on between 5% and 95% of the time (an "
             "always-on or always-off MG agrees trivially), 0.5 to 10 MG switches a second "
-            "(the thesis's laws: 1.6-4.1; chatter at the control rate is not intermittent "
-            "control), and the agent standing in most episodes."
+            "(the thesis's laws switch a few times a second; chatter at the control rate is not "
+            "intermittent control), and the agent standing in most episodes."
         )
         lines.append("")
     return "\n".join(lines)

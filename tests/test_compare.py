@@ -83,3 +83,20 @@ def test_fall_outcomes_over_20_seeds_and_reproducible(quick_run, tmp_path):
     # The learned agents are evaluated from the saved models too.
     assert ("QuietStanding", "ppo", "return") in res
     assert ("QuietStanding", "sac", "return") in res
+
+
+@pytest.mark.slow
+def test_switching_fit_recovers_the_thesis_laws(quick_run):
+    # eq. 6.1 fitted to the GA law's own gate must give back Ch. 6's k_p/k_d = 1.264/1.57 and
+    # θ_0 = −0.0011 rad (Table B.3: 0.92/0.23), switching a few times a second.
+    out, _ = quick_run
+    with open(out / "switching_fit.csv", newline="") as fh:
+        rows = {(r["task"], r["agent"]): r for r in csv.DictReader(fh)}
+    for law, kp, kd in (("switch_ga_fit", 1.264, 1.57), ("switch_table_b3", 0.92, 0.23)):
+        row = rows[("QuietStanding", law)]
+        assert float(row["agreement"]) > 0.99
+        assert float(row["kp"]) / float(row["kd"]) == pytest.approx(kp / kd, rel=0.05)
+        assert float(row["theta0"]) == pytest.approx(-0.0011, abs=3e-4)
+        assert 0.5 < float(row["switch_rate"]) < 10.0
+    md = (out / "results.md").read_text()
+    assert "| QuietStanding | switch_ga_fit |" in md and "| yes |" in md
