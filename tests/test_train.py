@@ -100,3 +100,32 @@ def test_saved_model_predicts_as_before_saving(tmp_path):
     (path.parent / "frame.json").unlink()
     with pytest.raises(FileNotFoundError, match="frame.json"):
         load(path)
+
+
+@pytest.mark.parametrize("algo, steps", [("ppo", 2048), ("sac", 2400)])
+def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, algo, steps):
+    # SAC's 2400 steps pass its 2000 learning_starts, so gradient steps are taken and compared.
+    import torch
+    from stable_baselines3 import SAC
+
+    cls = {"ppo": PPO, "sac": SAC}[algo]
+    weights = []
+    for k in range(2):
+        path = train(
+            algo,
+            "QuietStanding",
+            steps,
+            seed=4,
+            run_dir=tmp_path / str(k),
+            n_envs=2,
+            progress=False,
+        )
+        weights.append(cls.load(path, device="cpu").policy.state_dict())
+    assert weights[0].keys() == weights[1].keys()
+    for key in weights[0]:
+        assert torch.equal(weights[0][key], weights[1][key]), key
+    other = train(
+        algo, "QuietStanding", steps, seed=5, run_dir=tmp_path / "other", n_envs=2, progress=False
+    )
+    changed = cls.load(other, device="cpu").policy.state_dict()
+    assert any(not torch.equal(weights[0][k], changed[k]) for k in changed)
