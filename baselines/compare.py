@@ -134,7 +134,12 @@ def summarize_metrics(m: dict[str, np.ndarray]) -> dict[str, tuple[float, float,
 #: the time (an always-on or always-off MG agrees trivially), it switches between 0.5 and 10
 #: times a second (sustained on and off phases, neither a one-off nor chatter at the 100 Hz
 #: control rate), and the agent stands in most episodes.
-INTERMITTENT = {"agreement": 0.85, "duty": (0.05, 0.95), "rate": (0.5, 10.0), "fall_rate": 0.5}
+INTERMITTENT: dict[str, Any] = {
+    "agreement": 0.85,
+    "duty": (0.05, 0.95),
+    "rate": (0.5, 10.0),
+    "fall_rate": 0.5,
+}
 
 
 def intermittent(fit: dict[str, Any]) -> bool:
@@ -316,7 +321,7 @@ def plot_phase(out: Path, task: str, algo: str, ro: Any, fit: dict[str, Any]) ->
     if x.size:  # the central 99% of the states, so that the quiet-standing cloud shows
         xlim = np.percentile(x, [0.5, 99.5]) + np.array([-0.05, 0.05])
         ylim = np.percentile(w, [0.5, 99.5]) + np.array([-0.2, 0.2])
-        gx, gy = np.meshgrid(np.linspace(*xlim, 200), np.linspace(*ylim, 200))
+        gx, gy = np.meshgrid(np.linspace(xlim[0], xlim[1], 200), np.linspace(ylim[0], ylim[1], 200))
         # eq. 6.1 in degrees: the sign of k_p (x − θ_0) + k_d ω is unit-free.
         law_on = kp * (gx - np.degrees(th0)) + kd * gy > 0.0
         ax.contourf(gx, gy, law_on, levels=[-0.5, 0.5, 1.5], colors=["#dde8f7", "#f7dddd"])

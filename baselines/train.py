@@ -48,7 +48,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -77,7 +77,7 @@ __all__ = [
     "train_many",
 ]
 
-ALGOS = {"ppo": PPO, "sac": SAC}
+ALGOS: dict[str, type[PPO] | type[SAC]] = {"ppo": PPO, "sac": SAC}
 
 #: Keyword arguments of each algorithm (see the module docstring for the reasons).
 HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -209,8 +209,8 @@ class AgentFrameVecEnv(VecEnvWrapper):
     observations in ``infos`` included)."""
 
     def __init__(self, venv: VecEnv, frame: AgentFrame) -> None:
-        low = float(venv.action_space.low.min())
-        if low != -1.0:
+        space = venv.action_space
+        if not isinstance(space, gym.spaces.Box) or float(space.low.min()) != -1.0:
             raise ValueError("AgentFrameVecEnv needs the env's symmetric action space [-1, 1]")
         d = len(frame.names)
         obs_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, shape=(d,), dtype=np.float32)
@@ -218,7 +218,7 @@ class AgentFrameVecEnv(VecEnvWrapper):
         self.frame = frame
 
     def reset(self) -> np.ndarray:
-        return self.frame.observation(self.venv.reset())
+        return self.frame.observation(np.asarray(self.venv.reset()))
 
     def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(self.frame.env_action(actions))
@@ -228,7 +228,7 @@ class AgentFrameVecEnv(VecEnvWrapper):
         for info in infos:
             if "terminal_observation" in info:
                 info["terminal_observation"] = self.frame.observation(info["terminal_observation"])
-        return self.frame.observation(obs), rewards, dones, infos
+        return self.frame.observation(np.asarray(obs)), rewards, dones, infos
 
 
 def env_id(task: str) -> str:
@@ -342,7 +342,7 @@ def train(
     model.logger.close()  # flushes and closes progress.csv
     path = out / "model.zip"
     model.save(path)
-    frame: AgentFrame = env.venv.frame
+    frame = cast(AgentFrameVecEnv, env.venv).frame
     (out / "frame.json").write_text(json.dumps(frame.to_json(), indent=1) + "\n")
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()
@@ -430,7 +430,7 @@ def train_many(
         queue = manager.Queue()
         bars: dict[Job, Any] = {}
 
-        def bar(job: Job) -> Any:  # opened at the run's first report, so its clock is the run's
+        def bar_of(job: Job) -> Any:  # opened at the run's first report, so its clock is the run's
             if job not in bars:
                 bars[job] = tqdm(
                     total=job[2],
@@ -448,10 +448,10 @@ def train_many(
                 done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
                 while not queue.empty():
                     job, n = queue.get()
-                    bar(job).update(min(n, job[2]) - bar(job).n)
+                    bar_of(job).update(min(n, job[2]) - bar_of(job).n)
                 for future in done:
                     job, seconds = future.result()  # re-raises a worker's exception
-                    bar(job).update(job[2] - bar(job).n)
+                    bar_of(job).update(job[2] - bar_of(job).n)
                     times[job] = seconds
         for bar in bars.values():
             bar.close()
