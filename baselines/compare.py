@@ -363,7 +363,37 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--train-seed", type=int, default=0, help="training seed")
     p.add_argument("--workers", type=int, default=2, help="training runs at a time (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    _check(p, args)
+    return args
+
+
+def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Reject bad options before any training starts (``p.error`` names the value, exit 2)."""
+    from swaygym.envs import TASKS as ENV_TASKS
+
+    args.task_list = (
+        [t.strip() for t in args.tasks.split(",") if t.strip()]
+        if args.tasks
+        else (["QuietStanding"] if args.quick else list(TASKS))
+    )
+    bad = [t for t in args.task_list if t not in ENV_TASKS]
+    if bad or not args.task_list:
+        p.error(f"--tasks {args.tasks!r}: {bad} not among {list(ENV_TASKS)}")
+    args.algo_list = [a.strip() for a in args.algos.split(",") if a.strip()]
+    bad = [a for a in args.algo_list if a not in ALGOS]
+    if bad or not args.algo_list:
+        p.error(f"--algos {args.algos!r}: {bad} not among {list(ALGOS)}")
+    if args.seeds is not None and args.seeds < 2:
+        p.error(f"--seeds {args.seeds} must be at least 2 (a confidence interval needs two)")
+    if args.timesteps is not None and args.timesteps < 1:
+        p.error(f"--timesteps {args.timesteps} must be at least 1")
+    if args.workers < 1:
+        p.error(f"--workers {args.workers} must be at least 1")
+    if args.train_seed < 0:
+        p.error(f"--train-seed {args.train_seed} must be non-negative")
+    if args.load is not None and not Path(args.load).is_dir():
+        p.error(f"--load {args.load!r} is not a directory")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -380,15 +410,7 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     start = time.perf_counter()
-    tasks = (
-        [t.strip() for t in args.tasks.split(",") if t.strip()]
-        if args.tasks
-        else (["QuietStanding"] if args.quick else list(TASKS))
-    )
-    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
-    bad = [a for a in algos if a not in ALGOS]
-    if bad:
-        raise SystemExit(f"--algos {bad} not in {list(ALGOS)}")
+    tasks, algos = args.task_list, args.algo_list
     n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else 20)
     seeds = list(range(n_seeds))
     out = Path(args.out)
@@ -425,6 +447,8 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 tqdm.write(f"no {algo} model for {task} at {path}; skipped")
         jobs += [(task, name, ctrl) for name, ctrl in controllers(task).items()]
+    if args.load and not any(isinstance(job[2], Path) for job in jobs):
+        raise SystemExit(f"--load {args.load}: no <task>/<algo>/model.zip for {tasks} x {algos}")
     traces: dict[str, dict[str, Any]] = {t: {} for t in tasks}
     bar = tqdm(jobs, desc="evaluate", unit="controller", disable=not progress)
     for task, name, policy in bar:
@@ -438,7 +462,8 @@ def main(argv: list[str] | None = None) -> int:
         traces[task][name] = ro
         if name == "lqr":
             lqr_return[task] = stats["return"][0]
-        if name in ALGOS or name.startswith("switch_"):  # the thesis's laws check the fit
+        has_mg = "mg" in ro.muscles
+        if has_mg and (name in ALGOS or name.startswith("switch_")):  # the laws check the fit
             fit = fit_agent(ro, stats["mg_switch_rate"][0])
             fits[(task, name)] = fit
             if name in ALGOS or name == "switch_ga_fit":

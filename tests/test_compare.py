@@ -100,3 +100,39 @@ def test_switching_fit_recovers_the_thesis_laws(quick_run):
         assert 0.5 < float(row["switch_rate"]) < 10.0
     md = (out / "results.md").read_text()
     assert "| QuietStanding | switch_ga_fit |" in md and "| yes |" in md
+
+
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--tasks", "Foo"], "'Foo'"),
+        (["--algos", "ppo,td3"], "'td3'"),
+        (["--seeds", "1"], "--seeds 1"),
+        (["--timesteps", "0"], "--timesteps 0"),
+        (["--workers", "0"], "--workers 0"),
+        (["--train-seed", "-3"], "--train-seed -3"),
+        (["--load", "/nonexistent/models"], "/nonexistent/models"),
+    ],
+)
+def test_bad_options_are_refused_before_training(argv, named, capsys):
+    sys.path.insert(0, str(ROOT))
+    from baselines.compare import _args
+
+    with pytest.raises(SystemExit) as exc:
+        _args(argv)
+    assert exc.value.code == 2
+    assert named in capsys.readouterr().err
+
+
+def test_load_without_models_says_so(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "baselines.compare", "--no-progress", "--load", str(tmp_path)]
+        + ["--out", str(tmp_path / "out")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+    )
+    assert proc.returncode != 0
+    assert "no <task>/<algo>/model.zip" in proc.stderr
+    assert not (tmp_path / "out" / "results.csv").exists()
