@@ -4,6 +4,7 @@
     python -m baselines.compare --quick               # smoke run (< 2 min)
     python -m baselines.compare --load runs/compare   # evaluate saved models, no training
     python -m baselines.compare --tasks QuietStanding --seeds 20 --algos ppo --timesteps 50000
+    python -m baselines.compare --obs-delay 0.058     # with the thesis's 58 ms feedback delay
 
 For each task it trains PPO and SAC (:mod:`baselines.train`; ``--load DIR`` reads
 ``DIR/<task>/<algo>/model.zip`` instead), then runs every controller on the same seeds 0..K-1
@@ -191,11 +192,13 @@ def markdown(
     results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]],
     fits: dict[tuple[str, str], dict[str, Any]],
     seeds: int,
+    obs_delay: float = 0.0,
 ) -> str:
     """The Markdown tables of ``results`` (task -> controller -> metric -> stat) and ``fits``."""
     lines = [
-        f"Evaluation on seeds 0..{seeds - 1} ({seeds} episodes of {EPISODE_STEPS} steps, 10 s); "
-        "mean [95% CI].",
+        f"Evaluation on seeds 0..{seeds - 1} ({seeds} episodes of {EPISODE_STEPS} steps, 10 s"
+        + (f", observations delayed by {obs_delay * 1e3:g} ms" if obs_delay > 0 else "")
+        + "); mean [95% CI].",
         "",
     ]
     for task, table in results.items():
@@ -362,10 +365,33 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--out", default="runs/compare", help="output directory")
     p.add_argument("--train-seed", type=int, default=0, help="training seed")
     p.add_argument("--workers", type=int, default=2, help="training runs at a time (default 2)")
+    p.add_argument(
+        "--obs-delay",
+        type=float,
+        default=None,
+        help="observation delay in s for training and evaluation (default 0; the thesis's is "
+        "0.058; with --load, the models' own)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = p.parse_args(argv)
     _check(p, args)
     return args
+
+
+def trained_delay(models: list[Path]) -> float:
+    """The observation delay the saved ``models`` were trained with (their ``run.json``; 0
+    without one); ``SystemExit`` if they differ."""
+    import json
+
+    delays = set()
+    for path in models:
+        run = path.parent / "run.json"
+        delays.add(float(json.loads(run.read_text())["obs_delay"]) if run.exists() else 0.0)
+    if len(delays) > 1:
+        raise SystemExit(
+            f"the models were trained with different delays {sorted(delays)} s: pass --obs-delay"
+        )
+    return delays.pop() if delays else 0.0
 
 
 def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -392,6 +418,8 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         p.error(f"--workers {args.workers} must be at least 1")
     if args.train_seed < 0:
         p.error(f"--train-seed {args.train_seed} must be non-negative")
+    if args.obs_delay is not None and not 0.0 <= args.obs_delay <= 1.0:
+        p.error(f"--obs-delay {args.obs_delay} must be between 0 and 1 s")
     if args.load is not None and not Path(args.load).is_dir():
         p.error(f"--load {args.load!r} is not a directory")
 
@@ -430,7 +458,14 @@ def main(argv: list[str] | None = None) -> int:
             for task in tasks
         ]
         tqdm.write(f"training {len(jobs)} runs, {args.workers} at a time")
-        times = train_many(jobs, args.train_seed, out, workers=args.workers, progress=progress)
+        times = train_many(
+            jobs,
+            args.train_seed,
+            out,
+            workers=args.workers,
+            progress=progress,
+            obs_delay=args.obs_delay or 0.0,
+        )
         for (algo, task, steps), seconds in times.items():
             tqdm.write(f"trained {algo} on {task}: {steps} steps, {seconds:.0f} s")
 
@@ -447,8 +482,10 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 tqdm.write(f"no {algo} model for {task} at {path}; skipped")
         jobs += [(task, name, ctrl) for name, ctrl in controllers(task).items()]
-    if args.load and not any(isinstance(job[2], Path) for job in jobs):
+    models = [job[2] for job in jobs if isinstance(job[2], Path)]
+    if args.load and not models:
         raise SystemExit(f"--load {args.load}: no <task>/<algo>/model.zip for {tasks} x {algos}")
+    obs_delay = args.obs_delay if args.obs_delay is not None else trained_delay(models)
     traces: dict[str, dict[str, Any]] = {t: {} for t in tasks}
     bar = tqdm(jobs, desc="evaluate", unit="controller", disable=not progress)
     for task, name, policy in bar:
@@ -456,7 +493,9 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(policy, Path):
             policy = load(policy)
         model, _ = reference_equilibrium(task)
-        ro = rollout(policy, task, seeds, episode_steps=EPISODE_STEPS, symmetric=True)
+        ro = rollout(
+            policy, task, seeds, episode_steps=EPISODE_STEPS, obs_delay=obs_delay, symmetric=True
+        )
         stats = summarize_metrics(metrics(ro, model.params))
         results.setdefault(task, {})[name] = stats
         traces[task][name] = ro
@@ -483,7 +522,7 @@ def main(argv: list[str] | None = None) -> int:
         w.writerow(["task", "agent", *keys])
         for (task, algo), fit in fits.items():
             w.writerow([task, algo, *(repr(fit[k]) if k != "n" else fit[k] for k in keys)])
-    md = markdown(results, fits, n_seeds)
+    md = markdown(results, fits, n_seeds, obs_delay)
     (out / "results.md").write_text(md + "\n")
     for task in tasks:
         plot_traces(out, task, traces[task])

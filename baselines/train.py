@@ -14,6 +14,7 @@ threshold). It writes to ``run_dir/<task>/<algo>/``:
 
 - ``model.zip``: the SB3 model;
 - ``frame.json``: its :class:`AgentFrame` (reference, scales), read back by :func:`load`;
+- ``run.json``: algo, task, timesteps, seed, n_envs and obs_delay of the run;
 - ``progress.csv``: SB3's CSV logger;
 - ``monitor.csv``: every finished training episode (timesteps at its end, return, length);
 - ``learning_curve.csv``: ``timesteps, mean_return, n_episodes``, the mean return of the training
@@ -236,10 +237,12 @@ def env_id(task: str) -> str:
     return task if task.startswith("swaygym/") else f"swaygym/{task}-v0"
 
 
-def make_env(task: str, n_envs: int = 8, seed: int = 0) -> VecMonitor:
-    """The training env: ``task``'s symmetric-action SB3 VecEnv in the :class:`AgentFrame`,
-    under ``VecMonitor``."""
-    venv = swaygym.sb3.make_vec_env(env_id(task), n_envs, seed=seed, symmetric=True, num_threads=1)
+def make_env(task: str, n_envs: int = 8, seed: int = 0, obs_delay: float = 0.0) -> VecMonitor:
+    """The training env: ``task``'s symmetric-action SB3 VecEnv (observations delayed by
+    ``obs_delay`` s) in the :class:`AgentFrame`, under ``VecMonitor``."""
+    venv = swaygym.sb3.make_vec_env(
+        env_id(task), n_envs, seed=seed, symmetric=True, num_threads=1, obs_delay=obs_delay
+    )
     frame = AgentFrame.for_task(task, list(venv.batch.obs_names))
     return VecMonitor(AgentFrameVecEnv(venv, frame))
 
@@ -314,8 +317,10 @@ def train(
     n_envs: int | None = None,
     progress: bool = True,
     report: Callable[[int], None] | None = None,
+    obs_delay: float = 0.0,
 ) -> Path:
-    """Train ``algo`` (``"ppo"`` or ``"sac"``) on ``task`` for ``timesteps`` env steps.
+    """Train ``algo`` (``"ppo"`` or ``"sac"``) on ``task`` for ``timesteps`` env steps, with
+    observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058).
 
     ``progress`` shows a tqdm bar; ``report(timesteps)``, if given, is called about every 1% of
     the run instead (for a worker process whose parent shows the bars).
@@ -330,7 +335,7 @@ def train(
     out = model_dir(run_dir, task, algo)
     out.mkdir(parents=True, exist_ok=True)
     n_envs = N_ENVS[algo] if n_envs is None else int(n_envs)
-    env = make_env(task, n_envs, seed)
+    env = make_env(task, n_envs, seed, obs_delay)
     model = ALGOS[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo])
     model.set_logger(configure(str(out), ["csv"]))
     total = int(timesteps)
@@ -344,6 +349,9 @@ def train(
     model.save(path)
     frame = cast(AgentFrameVecEnv, env.venv).frame
     (out / "frame.json").write_text(json.dumps(frame.to_json(), indent=1) + "\n")
+    run = {"algo": algo, "task": task, "timesteps": int(model.num_timesteps), "seed": seed}
+    run |= {"n_envs": n_envs, "obs_delay": float(obs_delay)}
+    (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()
     return path
@@ -400,10 +408,14 @@ def load(path: str | Path) -> LoadedModel:
 Job = tuple[str, str, int]
 
 
-def _worker(job: Job, seed: int, run_dir: str, queue: Any) -> tuple[Job, float]:
+def _worker(job: Job, seed: int, run_dir: str, obs_delay: float, queue: Any) -> tuple[Job, float]:
     algo, task, steps = job
     t0 = time.perf_counter()
-    train(algo, task, steps, seed, run_dir, report=lambda n: queue.put((job, n)))
+
+    def report(n: int) -> None:
+        queue.put((job, n))
+
+    train(algo, task, steps, seed, run_dir, report=report, obs_delay=obs_delay)
     return job, time.perf_counter() - t0
 
 
@@ -413,9 +425,10 @@ def train_many(
     run_dir: str | Path,
     workers: int = 2,
     progress: bool = True,
+    obs_delay: float = 0.0,
 ) -> dict[Job, float]:
-    """Run :func:`train` for each job, ``workers`` at a time in spawned processes (one per core),
-    with a progress bar per job in this process.
+    """Run :func:`train` for each job (with ``obs_delay``), ``workers`` at a time in spawned
+    processes (one per core), with a progress bar per job in this process.
 
     Each run is seeded by ``seed`` alone, so the models do not depend on the scheduling.
 
@@ -442,7 +455,9 @@ def train_many(
             return bars[job]
 
         with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            futures = [pool.submit(_worker, job, seed, str(run_dir), queue) for job in jobs]
+            futures = [
+                pool.submit(_worker, job, seed, str(run_dir), obs_delay, queue) for job in jobs
+            ]
             pending = set(futures)
             while pending:
                 done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)

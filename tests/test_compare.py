@@ -136,3 +136,20 @@ def test_load_without_models_says_so(tmp_path):
     assert proc.returncode != 0
     assert "no <task>/<algo>/model.zip" in proc.stderr
     assert not (tmp_path / "out" / "results.csv").exists()
+
+
+def test_load_evaluates_with_the_delay_the_models_were_trained_with(tmp_path):
+    sys.path.insert(0, str(ROOT))
+    from baselines.compare import trained_delay
+
+    paths = []
+    for algo, delay in (("ppo", 0.058), ("sac", 0.058)):
+        d = tmp_path / "QuietStanding" / algo
+        d.mkdir(parents=True)
+        (d / "run.json").write_text(f'{{"obs_delay": {delay}}}')
+        paths.append(d / "model.zip")
+    assert trained_delay(paths) == 0.058
+    assert trained_delay([tmp_path / "none" / "model.zip"]) == 0.0  # no run.json: undelayed
+    (tmp_path / "QuietStanding" / "sac" / "run.json").write_text('{"obs_delay": 0.0}')
+    with pytest.raises(SystemExit, match="different delays"):
+        trained_delay(paths)
