@@ -418,3 +418,23 @@ def test_reset_options_fix_the_parameters_for_one_episode():
     assert info["theta_ref"] == pytest.approx(eq.state[0], rel=1e-12)
     env.reset()
     assert env.params()["mass"] == 69.0  # Table B.2's default again
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_task_docstring_is_complete(task):
+    # Each class documents its own task in the classic-control sections, the shared ones filled in.
+    doc = type(gym.make(f"swaygym/{task}-v0").unwrapped).__doc__
+    for section in (
+        "## Description",
+        "## Action Space",
+        "## Observation Space",
+        "## Rewards",
+        "## Starting State",
+        "## Episode End",
+        "## Arguments",
+        "## Version History",
+    ):
+        assert section in doc, section
+    assert "{EPISODE_END}" not in doc and "{PARAMETERS}" not in doc
+    assert "1. Termination: θ leaves [−0.035, 0.26] rad" in doc
+    assert "| `obs_delay` | float | `0.0` |" in doc

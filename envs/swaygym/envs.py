@@ -329,6 +329,47 @@ def _first(info: Mapping[str, Any]) -> dict[str, Any]:
     return {key: value[0] for key, value in info.items()}
 
 
+# Sections shared by the task classes' docstrings, written once (:func:`_document` fills them
+# in; each starts where its ``{NAME}`` token stands, indented as the docstring).
+_SHARED_DOC = {
+    "    {EPISODE_END}": """\
+    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
+    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+       truncates by itself, so the id is registered with `max_episode_steps=None` and
+       `gymnasium.make` adds no `TimeLimit` wrapper.""",
+    "    {PARAMETERS}": """\
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
+    | `dt` | float | `0.01` | Control step (s). |
+    | `max_steps` | int | `1000` | Control steps before truncation. |
+    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
+    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
+    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
+    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
+    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
+    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+
+    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
+    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
+    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
+    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
+    parameters for that episode.""",
+}
+
+
+def _document(cls: type[SwayEnv]) -> type[SwayEnv]:
+    """Fill :data:`_SHARED_DOC` into a task class's docstring."""
+    doc = cls.__doc__ or ""
+    for token, text in _SHARED_DOC.items():
+        doc = doc.replace(token, text)
+    cls.__doc__ = doc
+    return cls
+
+
+@_document
 class QuietStandingEnv(SwayEnv):
     """
     ## Description
@@ -383,11 +424,7 @@ class QuietStandingEnv(SwayEnv):
 
     ## Episode End
 
-    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
-       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
-    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
-       truncates by itself, so the id is registered with `max_episode_steps=None` and
-       `gymnasium.make` adds no `TimeLimit` wrapper.
+    {EPISODE_END}
 
     ## Arguments
 
@@ -403,24 +440,7 @@ class QuietStandingEnv(SwayEnv):
 
     ```
 
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
-    | `dt` | float | `0.01` | Control step (s). |
-    | `max_steps` | int | `1000` | Control steps before truncation. |
-    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
-    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
-    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
-    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
-    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
-    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
-    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
-
-    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
-    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
-    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
-    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
-    parameters for that episode. The info of
+    {PARAMETERS} The info of
     `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
     `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
     `theta_ref` (rad), the three reward terms and `episode_step`.
@@ -448,6 +468,7 @@ class QuietStandingEnv(SwayEnv):
     task_name = "QuietStanding"
 
 
+@_document
 class QuietStandingSoleusEnv(SwayEnv):
     """
     ## Description
@@ -498,11 +519,7 @@ class QuietStandingSoleusEnv(SwayEnv):
 
     ## Episode End
 
-    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
-       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
-    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
-       truncates by itself, so the id is registered with `max_episode_steps=None` and
-       `gymnasium.make` adds no `TimeLimit` wrapper.
+    {EPISODE_END}
 
     ## Arguments
 
@@ -515,24 +532,7 @@ class QuietStandingSoleusEnv(SwayEnv):
 
     ```
 
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
-    | `dt` | float | `0.01` | Control step (s). |
-    | `max_steps` | int | `1000` | Control steps before truncation. |
-    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
-    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
-    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
-    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
-    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
-    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
-    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
-
-    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
-    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
-    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
-    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
-    parameters for that episode. The info of
+    {PARAMETERS} The info of
     `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
     `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
     `theta_ref` (rad), the three reward terms and `episode_step`.
@@ -558,6 +558,7 @@ class QuietStandingSoleusEnv(SwayEnv):
     task_name = "QuietStandingSoleus"
 
 
+@_document
 class ForwardSwayEnv(SwayEnv):
     """
     ## Description
@@ -616,11 +617,7 @@ class ForwardSwayEnv(SwayEnv):
 
     ## Episode End
 
-    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
-       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
-    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
-       truncates by itself, so the id is registered with `max_episode_steps=None` and
-       `gymnasium.make` adds no `TimeLimit` wrapper.
+    {EPISODE_END}
 
     ## Arguments
 
@@ -633,24 +630,7 @@ class ForwardSwayEnv(SwayEnv):
 
     ```
 
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
-    | `dt` | float | `0.01` | Control step (s). |
-    | `max_steps` | int | `1000` | Control steps before truncation. |
-    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
-    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
-    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
-    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
-    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
-    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
-    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
-
-    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
-    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
-    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
-    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
-    parameters for that episode. The info of
+    {PARAMETERS} The info of
     `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
     `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
     `theta_ref` (rad), the three reward terms and `episode_step`.
@@ -676,6 +656,7 @@ class ForwardSwayEnv(SwayEnv):
     task_name = "ForwardSway"
 
 
+@_document
 class PushRecoveryEnv(SwayEnv):
     """
     ## Description
@@ -731,11 +712,7 @@ class PushRecoveryEnv(SwayEnv):
 
     ## Episode End
 
-    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
-       static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
-    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
-       truncates by itself, so the id is registered with `max_episode_steps=None` and
-       `gymnasium.make` adds no `TimeLimit` wrapper.
+    {EPISODE_END}
 
     ## Arguments
 
@@ -749,24 +726,7 @@ class PushRecoveryEnv(SwayEnv):
 
     ```
 
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
-    | `dt` | float | `0.01` | Control step (s). |
-    | `max_steps` | int | `1000` | Control steps before truncation. |
-    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
-    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
-    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
-    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
-    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
-    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
-    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
-
-    `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
-    (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
-    Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
-    `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
-    parameters for that episode. The info of
+    {PARAMETERS} The info of
     `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
     `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
     `theta_ref` (rad), the three reward terms and `episode_step`.
