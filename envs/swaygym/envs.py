@@ -30,6 +30,7 @@ from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
 __all__ = [
     "ENV_IDS",
+    "BatchView",
     "TASKS",
     "ForwardSwayEnv",
     "PushRecoveryEnv",
@@ -89,7 +90,30 @@ def batch_kwargs(
     }
 
 
-class SwayEnv(gym.Env[ObsArray, ActArray]):
+class BatchView:
+    """The task, observation and muscle names of the :class:`Batch` an env steps (``self.batch``),
+    shared by :class:`SwayEnv`, :class:`swaygym.vector.SwayVectorEnv` and
+    :class:`swaygym.sb3.SwayVecEnv`."""
+
+    batch: Batch
+
+    @property
+    def task(self) -> str:
+        """The task name."""
+        return self.batch.task
+
+    @property
+    def obs_names(self) -> list[str]:
+        """Names of the observation components, in order."""
+        return self.batch.obs_names
+
+    @property
+    def muscles(self) -> list[str]:
+        """Names of the muscles the action excites, in order."""
+        return self.batch.muscles
+
+
+class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
     """
     ## Description
 
@@ -228,21 +252,6 @@ class SwayEnv(gym.Env[ObsArray, ActArray]):
         self._has_reset = False
         self._renderer: SwayRenderer | None = None
         self._geometry: Geometry | None = None
-
-    @property
-    def task(self) -> str:
-        """The task name."""
-        return self.batch.task
-
-    @property
-    def obs_names(self) -> list[str]:
-        """Names of the observation components, in order."""
-        return self.batch.obs_names
-
-    @property
-    def muscles(self) -> list[str]:
-        """Names of the muscles the action excites, in order."""
-        return self.batch.muscles
 
     @property
     def dt(self) -> float:

@@ -30,6 +30,7 @@ from swaygym.envs import (
     DEFAULT_TASK,
     RENDER_FPS,
     ActArray,
+    BatchView,
     ObsArray,
     action_space,
     batch_kwargs,
@@ -63,7 +64,7 @@ def parse_autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
     )
 
 
-class SwayVectorEnv(VectorEnv[ObsArray, ActArray, np.ndarray]):
+class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
     """``num_envs`` swaygym envs of one task in one Rust batch.
 
     Env i draws from its own stream seeded with ``seed + i``, so slot i matches a
@@ -150,21 +151,6 @@ class SwayVectorEnv(VectorEnv[ObsArray, ActArray, np.ndarray]):
         # DISABLED: envs whose episode ended and that were not reset since.
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)
         self._renderer: SwayRenderer | None = None
-
-    @property
-    def task(self) -> str:
-        """The task name."""
-        return self.batch.task
-
-    @property
-    def obs_names(self) -> list[str]:
-        """Names of the observation components, in order."""
-        return self.batch.obs_names
-
-    @property
-    def muscles(self) -> list[str]:
-        """Names of the muscles each env's action excites, in order."""
-        return self.batch.muscles
 
     def params(self, index: int) -> dict[str, Any]:
         """The model parameters of env ``index``'s current subject, with its reference state."""
