@@ -436,5 +436,6 @@ def test_task_docstring_is_complete(task):
     ):
         assert section in doc, section
     assert "{EPISODE_END}" not in doc and "{PARAMETERS}" not in doc
+    assert "{MG_SOL_SPACES}" not in doc
     assert "1. Termination: θ leaves [−0.035, 0.26] rad" in doc
     assert "| `obs_delay` | float | `0.0` |" in doc

@@ -365,34 +365,12 @@ _SHARED_DOC = {
     (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
     Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
     `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
-    parameters for that episode.""",
-}
-
-
-def _document(cls: type[SwayEnv]) -> type[SwayEnv]:
-    """Fill :data:`_SHARED_DOC` into a task class's docstring."""
-    doc = cls.__doc__ or ""
-    for token, text in _SHARED_DOC.items():
-        doc = doc.replace(token, text)
-    cls.__doc__ = doc
-    return cls
-
-
-@_document
-class QuietStandingEnv(SwayEnv):
-    """
-    ## Description
-
-    Quiet standing with both calf muscles (thesis ch. 4-5, §7.2): keep the body near the
-    reference equilibrium with a_MG = 0.13 (θ_ref = 1.98°, a_SOL = 0.167) against the
-    Ornstein-Uhlenbeck disturbance torque (σ = 0.64 N m, τ = 0.2 s, §7.2.4). The body is a single
-    inverted pendulum about the ankle held up by Hill-type medial gastrocnemius (MG) and soleus
-    (SOL) units with activation dynamics, compliant tendons and pennation, integrated as an
-    implicit ODE in Rust. Open loop the equilibrium is unstable (one real eigenvalue at
-    +2.96/s), and there is no dorsiflexor: the calf muscles can only pull the body back.
-
-    ## Action Space
-
+    parameters for that episode. The info of
+    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
+    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
+    `theta_ref` (rad), the three reward terms and `episode_step`.""",
+    # QuietStanding and PushRecovery share the a_MG = 0.13 reference, hence these sections.
+    "    {MG_SOL_SPACES}": """\
     A `ndarray` of shape `(2,)`, float32: the neural excitations [u_MG, u_SOL] ∈ [0, 1]² for the
     next control step `dt`. With `symmetric=True` the action is in [−1, 1]² and u = (a + 1) / 2.
     Values outside the bounds are clipped; a NaN or a wrong shape raises `ValueError`.
@@ -424,7 +402,35 @@ class QuietStandingEnv(SwayEnv):
       clipping).
 
     A step pays between 0.3 and 1 while upright, so standing always pays and a fall forfeits
-    every later step.
+    every later step.""",
+}
+
+
+def _document(cls: type[SwayEnv]) -> type[SwayEnv]:
+    """Fill :data:`_SHARED_DOC` into a task class's docstring."""
+    doc = cls.__doc__ or ""
+    for token, text in _SHARED_DOC.items():
+        doc = doc.replace(token, text)
+    cls.__doc__ = doc
+    return cls
+
+
+@_document
+class QuietStandingEnv(SwayEnv):
+    """
+    ## Description
+
+    Quiet standing with both calf muscles (thesis ch. 4-5, §7.2): keep the body near the
+    reference equilibrium with a_MG = 0.13 (θ_ref = 1.98°, a_SOL = 0.167) against the
+    Ornstein-Uhlenbeck disturbance torque (σ = 0.64 N m, τ = 0.2 s, §7.2.4). The body is a single
+    inverted pendulum about the ankle held up by Hill-type medial gastrocnemius (MG) and soleus
+    (SOL) units with activation dynamics, compliant tendons and pennation, integrated as an
+    implicit ODE in Rust. Open loop the equilibrium is unstable (one real eigenvalue at
+    +2.96/s), and there is no dorsiflexor: the calf muscles can only pull the body back.
+
+    ## Action Space
+
+    {MG_SOL_SPACES}
 
     ## Starting State
 
@@ -449,10 +455,7 @@ class QuietStandingEnv(SwayEnv):
 
     ```
 
-    {PARAMETERS} The info of
-    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
-    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
-    `theta_ref` (rad), the three reward terms and `episode_step`.
+    {PARAMETERS}
 
     ## Vectorized environment
 
@@ -541,10 +544,7 @@ class QuietStandingSoleusEnv(SwayEnv):
 
     ```
 
-    {PARAMETERS} The info of
-    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
-    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
-    `theta_ref` (rad), the three reward terms and `episode_step`.
+    {PARAMETERS}
 
     ## Vectorized environment
 
@@ -639,10 +639,7 @@ class ForwardSwayEnv(SwayEnv):
 
     ```
 
-    {PARAMETERS} The info of
-    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
-    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
-    `theta_ref` (rad), the three reward terms and `episode_step`.
+    {PARAMETERS}
 
     ## Vectorized environment
 
@@ -680,38 +677,7 @@ class PushRecoveryEnv(SwayEnv):
 
     ## Action Space
 
-    A `ndarray` of shape `(2,)`, float32: the neural excitations [u_MG, u_SOL] ∈ [0, 1]² for the
-    next control step `dt`. With `symmetric=True` the action is in [−1, 1]² and u = (a + 1) / 2.
-    Values outside the bounds are clipped; a NaN or a wrong shape raises `ValueError`.
-
-    ## Observation Space
-
-    A `ndarray` of shape `(6,)`, float32: the model state, delayed by `obs_delay`, with Gaussian
-    noise of standard deviation `obs_noise`, clipped into these bounds (the state is not):
-
-    | Num | Observation                         | Min   | Max  | Unit  |
-    |-----|-------------------------------------|-------|------|-------|
-    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
-    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
-    | 2   | MG fibre length l_MG                | 0     | 0.25 | m     |
-    | 3   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
-    | 4   | MG activation a_MG                  | 0     | 1    | -     |
-    | 5   | SOL activation a_SOL                | 0     | 1    | -     |
-
-    `env.unwrapped.obs_names` lists them: theta, omega, l_mg, l_sol, a_mg, a_sol.
-
-    ## Rewards
-
-    r = r_upright + r_sway + r_effort per control step, each term in `info` (`"reward_upright"`,
-    `"reward_sway"`, `"reward_effort"`):
-
-    - r_upright = 1 while the body has not fallen, 0 on the step that falls;
-    - r_sway = −0.5 (1 − exp(−((θ − θ_ref) / 2°)²)), with θ_ref = 1.98° (`info["theta_ref"]`);
-    - r_effort = −0.2 · (u_MG² + u_SOL²) / 2, over the excitations applied (after mapping and
-      clipping).
-
-    A step pays between 0.3 and 1 while upright, so standing always pays and a fall forfeits
-    every later step.
+    {MG_SOL_SPACES}
 
     ## Starting State
 
@@ -735,10 +701,7 @@ class PushRecoveryEnv(SwayEnv):
 
     ```
 
-    {PARAMETERS} The info of
-    `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
-    `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
-    `theta_ref` (rad), the three reward terms and `episode_step`.
+    {PARAMETERS}
 
     ## Vectorized environment
 
