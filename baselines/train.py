@@ -62,6 +62,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
+from swaygym.analysis import state_matches
 from swaygym.controllers import reference_equilibrium
 from tqdm.auto import tqdm
 
@@ -135,8 +136,8 @@ OBS_CLIP = 30.0
 def _scale_of(name: str) -> float:
     if name == "theta_target":
         return OBS_SCALE["theta"]
-    for prefix, value in OBS_SCALE.items():
-        if name == prefix or (prefix.endswith("_") and name.startswith(prefix)):
+    for pattern, value in OBS_SCALE.items():
+        if state_matches(name, pattern):
             return value
     raise ValueError(f"observation component {name!r} has no scale in OBS_SCALE")
 

@@ -61,11 +61,17 @@ def lqr_at(model: Model, eq, q: float = 1.0, r: float = 1.0) -> np.ndarray:
     return lqr(a, b, q * np.eye(a.shape[0]), r * np.eye(b.shape[1]))
 
 
+def state_matches(name: str, pattern: str) -> bool:
+    """Whether state (or observation) `name` matches `pattern`: equal to it, or starting with it
+    when it ends in "_" ("l_" matches l_mg and l_sol, "a_" the activations)."""
+    return name == pattern or (pattern.endswith("_") and name.startswith(pattern))
+
+
 def mask_gain(model: Model, k: np.ndarray, dropped: list[str]) -> np.ndarray:
-    """K with the columns of the state components whose names start with `dropped` set to 0."""
+    """K with the columns of the state components that match `dropped` set to 0."""
     k = k.copy()
     for j, name in enumerate(model.state_names):
-        if any(name == d or (d.endswith("_") and name.startswith(d)) for d in dropped):
+        if any(state_matches(name, d) for d in dropped):
             k[:, j] = 0.0
     return k
 

@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from swaygym._core import Model, SwitchingLaw
-from swaygym.analysis import lqr_at, mask_gain
+from swaygym.analysis import lqr_at, mask_gain, state_matches
 
 __all__ = [
     "TASK_REFERENCE",
@@ -283,11 +283,7 @@ class LQRController(_Controller):
         drop = (drop,) if isinstance(drop, str) else tuple(drop)
         model, eq = reference_equilibrium(name, params)
         names = model.state_names
-        unknown = [
-            d
-            for d in drop
-            if not any(n == d or (d.endswith("_") and n.startswith(d)) for n in names)
-        ]
+        unknown = [d for d in drop if not any(state_matches(n, d) for n in names)]
         if unknown:
             raise ValueError(f"drop = {unknown} match no state of {names}")
         k = mask_gain(model, lqr_at(model, eq, q, r), list(drop))
