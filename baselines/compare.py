@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 import time
@@ -381,8 +382,6 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
 def trained_delay(models: list[Path]) -> float:
     """The observation delay the saved ``models`` were trained with (their ``run.json``; 0
     without one); ``SystemExit`` if they differ."""
-    import json
-
     delays = set()
     for path in models:
         run = path.parent / "run.json"

@@ -273,11 +273,11 @@ def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rol
     excitation = excitation[:, :t_max]
     switch = cut.pop("switch")
     mg = muscles.index("mg") if "mg" in muscles else None
-    if not has_switch:
-        u_ref = [p["reference_excitation"][mg] for p in params] if mg is not None else []
-        switch = _threshold_switch(excitation[..., mg] if mg is not None else None, switch, u_ref)
-    elif mg is None:
+    if mg is None:
         switch[:] = np.nan
+    elif not has_switch:
+        u_ref = [p["reference_excitation"][mg] for p in params]
+        switch = _threshold_switch(excitation[..., mg], u_ref)
     time = (np.arange(1, t_max + 1) * float(envs.batch.dt))[None, :].repeat(n, axis=0)
     time[~(np.arange(t_max)[None, :] < length[:, None])] = np.nan
     return Rollout(
@@ -302,13 +302,11 @@ def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rol
 MG_OFF_FRACTION = 0.5
 
 
-def _threshold_switch(u_mg: FloatArray | None, out: FloatArray, u_ref: FloatArray) -> FloatArray:
+def _threshold_switch(u_mg: FloatArray, u_ref: Sequence[float]) -> FloatArray:
     """MG on/off per step for a policy without a gate of its own: on while u_MG is at least
     :data:`MG_OFF_FRACTION` of the env's reference MG excitation ``u_ref`` (one per env), so a
     policy that modulates the MG about its tonic level counts as always on and one that drops
-    it towards zero as switched off; NaN without an MG."""
-    if u_mg is None:
-        return out
+    it towards zero as switched off; NaN after the episode."""
     on = (u_mg >= MG_OFF_FRACTION * np.asarray(u_ref, dtype=np.float64)[:, None]).astype(float)
     return np.where(np.isfinite(u_mg), on, np.nan)
 
