@@ -429,7 +429,6 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     import torch
-    from swaygym.controllers import reference_equilibrium
     from tqdm.auto import tqdm
 
     from baselines.evaluate import metrics, rollout
@@ -491,11 +490,10 @@ def main(argv: list[str] | None = None) -> int:
         bar.set_postfix_str(f"{task}/{name}")
         if isinstance(policy, Path):
             policy = load(policy)
-        model, _ = reference_equilibrium(task)
         ro = rollout(
             policy, task, seeds, episode_steps=EPISODE_STEPS, obs_delay=obs_delay, symmetric=True
         )
-        stats = summarize_metrics(metrics(ro, model.params))
+        stats = summarize_metrics(metrics(ro))  # each episode's own subject (ro.params)
         results.setdefault(task, {})[name] = stats
         traces[task][name] = ro
         if name == "lqr":
