@@ -8,11 +8,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
-use super::to_py;
+use super::{integrator_options, set_params, to_py};
 use crate::batch::{default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range};
 use crate::config::ModelConfig;
 use crate::disturbance::DEFAULT_STD;
-use crate::integrator::{IntegratorOptions, Method};
 use crate::model::Model;
 use crate::params::{BodyParams, MuscleParams};
 use crate::task::Task;
@@ -91,17 +90,9 @@ fn parse_ranges(randomize: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Range>> {
     Ok(out)
 }
 
+/// `params` (a dict of `Model` keywords) onto `config`; errors name `params[key]`.
 fn apply_params(config: &mut ModelConfig, params: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
-    if let Some(params) = params {
-        for (k, v) in params.iter() {
-            let name: String = k.extract()?;
-            let value: f64 = v.extract().map_err(|_| {
-                PyValueError::new_err(format!("params[{name:?}] = {v} is not a number"))
-            })?;
-            config.set(&name, value).map_err(to_py)?;
-        }
-    }
-    Ok(())
+    set_params(config, params, |name| format!("params[{name:?}]"))
 }
 
 fn info_dict<'py, const M: usize>(
@@ -262,16 +253,7 @@ impl PyBatch {
         };
         let mut model = ModelConfig::new(task.variant());
         apply_params(&mut model, params)?;
-        let method = Method::by_name(method).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "method = {method:?} is not one of \"sdirk3\", \"sdirk2\", \"backward_euler\""
-            ))
-        })?;
-        if !(max_step.is_finite() && max_step > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "max_step = {max_step} must be finite and > 0"
-            )));
-        }
+        let integrator = integrator_options(method, max_step)?;
         let obs_dim = 2 + 2 * task.variant().muscles().len() + usize::from(task.observes_target());
         let noise = match obs_noise {
             None => vec![0.0; obs_dim],
@@ -296,11 +278,7 @@ impl PyBatch {
             autoreset: Autoreset::by_name(autoreset).map_err(to_py)?,
             randomize: parse_ranges(randomize)?,
             model,
-            integrator: IntegratorOptions {
-                method,
-                max_step,
-                ..IntegratorOptions::default()
-            },
+            integrator,
         };
         let muscles = task.variant().muscles().to_vec();
         let inner = if muscles.len() == 1 {

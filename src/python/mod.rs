@@ -12,11 +12,50 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::config::ModelConfig;
 use crate::error::ModelError;
+use crate::integrator::{IntegratorOptions, Method};
 use crate::params::{BodyParams, MuscleParams};
 
 pub(crate) fn to_py(e: ModelError) -> PyErr {
     PyValueError::new_err(e.to_string())
+}
+
+/// Set each `name = value` of `params` on `config`; a value that is not a number is reported as
+/// `label(name) = value`, an unknown name or bad value by `ModelConfig::set`.
+pub(crate) fn set_params(
+    config: &mut ModelConfig,
+    params: Option<&Bound<'_, PyDict>>,
+    label: impl Fn(&str) -> String,
+) -> PyResult<()> {
+    for (k, v) in params.into_iter().flat_map(|p| p.iter()) {
+        let name: String = k.extract()?;
+        let value: f64 = v.extract().map_err(|_| {
+            PyValueError::new_err(format!("{} = {v} is not a number", label(&name)))
+        })?;
+        config.set(&name, value).map_err(to_py)?;
+    }
+    Ok(())
+}
+
+/// The integrator options of the `method` and `max_step` (s) keywords of `Model` and `Batch`,
+/// checked, the rest at their defaults.
+pub(crate) fn integrator_options(method: &str, max_step: f64) -> PyResult<IntegratorOptions> {
+    let method = Method::by_name(method).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "method = {method:?} is not one of \"sdirk3\", \"sdirk2\", \"backward_euler\""
+        ))
+    })?;
+    if !(max_step.is_finite() && max_step > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "max_step = {max_step} must be finite and > 0"
+        )));
+    }
+    Ok(IntegratorOptions {
+        method,
+        max_step,
+        ..IntegratorOptions::default()
+    })
 }
 
 type Riccati = fn(

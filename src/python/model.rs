@@ -8,12 +8,12 @@ use pyo3::types::PyDict;
 
 use super::arrays::{self, from_smatrix, from_svector, rows, svector, In, Mat};
 use super::controllers::PyController;
-use super::to_py;
+use super::{integrator_options, set_params, to_py};
 use crate::activation::Branch;
 use crate::config::{ModelConfig, Variant};
 use crate::equilibrium::Equilibrium;
 use crate::force_length::ForceLength;
-use crate::integrator::{Integrand, IntegratorOptions, Method, StepStats};
+use crate::integrator::{Integrand, IntegratorOptions, StepStats};
 use crate::model::Model;
 use crate::params::{BodyParams, MuscleParams};
 use crate::simulate::SimConfig;
@@ -173,35 +173,13 @@ impl PyModel {
                 "force_length = {force_length:?} is not one of \"asymmetric_gaussian\", \"thelen\", \"ghj\""
             ))
         })?;
-        let method = Method::by_name(method).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "method = {method:?} is not one of \"sdirk3\", \"sdirk2\", \"backward_euler\""
-            ))
-        })?;
-        if !(max_step.is_finite() && max_step > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "max_step = {max_step} must be finite and > 0"
-            )));
-        }
-        if let Some(params) = params {
-            for (k, v) in params.iter() {
-                let name: String = k.extract()?;
-                let value: f64 = v
-                    .extract()
-                    .map_err(|_| PyValueError::new_err(format!("{name} = {v} is not a number")))?;
-                config.set(&name, value).map_err(to_py)?;
-            }
-        }
+        let options = integrator_options(method, max_step)?;
+        set_params(&mut config, params, |name| name.to_string())?;
         let model = match variant {
             Variant::MgSol => Any::Pair(Box::new(config.build_pair().map_err(to_py)?)),
             _ => Any::Single(Box::new(config.build_single().map_err(to_py)?)),
         };
         let config = config.tuned().map_err(to_py)?;
-        let options = IntegratorOptions {
-            method,
-            max_step,
-            ..IntegratorOptions::default()
-        };
         Ok(PyModel {
             model,
             config,
