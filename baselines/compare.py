@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 from swaygym import SwitchingLaw
+from swaygym.controllers import switching_law
 
 TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
 ALGOS = ("ppo", "sac")
@@ -179,7 +180,8 @@ def fit_agent(ro: Any, switch_rate: float) -> dict[str, Any]:
 
 
 def _ratio(fit: dict[str, Any]) -> str:
-    return f"{fit['kp'] / fit['kd']:.3f}" if fit["kd"] > 1e-9 else "∞"
+    """k_p/k_d of a fit, −(its boundary's slope); ∞ for k_d = 0."""
+    return f"{-fit['slope']:.3f}" if np.isfinite(fit["slope"]) else "∞"
 
 
 def _fmt(stat: tuple[float, float, float, int], fmt: str) -> str:
@@ -326,8 +328,7 @@ def plot_phase(out: Path, task: str, algo: str, ro: Any, fit: dict[str, Any]) ->
         xlim = np.percentile(x, [0.5, 99.5]) + np.array([-0.05, 0.05])
         ylim = np.percentile(w, [0.5, 99.5]) + np.array([-0.2, 0.2])
         gx, gy = np.meshgrid(np.linspace(xlim[0], xlim[1], 200), np.linspace(ylim[0], ylim[1], 200))
-        # eq. 6.1 in degrees: the sign of k_p (x − θ_0) + k_d ω is unit-free.
-        law_on = kp * (gx - np.degrees(th0)) + kd * gy > 0.0
+        law_on = switching_law(np.radians(gx), np.radians(gy), kp, kd, th0)
         ax.contourf(gx, gy, law_on, levels=[-0.5, 0.5, 1.5], colors=["#dde8f7", "#f7dddd"])
         if law_on.any() and not law_on.all():
             ax.contour(gx, gy, law_on.astype(float), levels=[0.5], colors="k", linewidths=1.2)

@@ -29,25 +29,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from scipy.optimize import differential_evolution
+from swaygym.controllers import switching_law  # eq. 6.1, re-exported here
 
 __all__ = ["BOUNDS", "fit_switching_law", "switching_law"]
 
 #: Search bounds: k_p, k_d ∈ [0, 5], θ_0 ∈ [−0.02, 0.02] rad.
 BOUNDS = ((0.0, 5.0), (0.0, 5.0), (-0.02, 0.02))
-
-
-def switching_law(
-    theta: npt.ArrayLike,
-    omega: npt.ArrayLike,
-    kp: float,
-    kd: float,
-    theta0: float,
-    theta_ref: npt.ArrayLike = 0.0,
-) -> npt.NDArray[np.bool_]:
-    """Eq. 6.1's switch s = H(k_p (θ − θ_ref − θ_0) + k_d θ̇) (H(0) = 1) as a bool array."""
-    theta = np.asarray(theta, dtype=np.float64)
-    omega = np.asarray(omega, dtype=np.float64)
-    return kp * (theta - np.asarray(theta_ref, dtype=np.float64) - theta0) + kd * omega >= 0.0
 
 
 def fit_switching_law(
@@ -107,8 +94,7 @@ def fit_switching_law(
         kp, kd, th0 = (
             (p[0], p[1], p[2]) if p.ndim == 1 else (p[0][:, None], p[1][:, None], p[2][:, None])
         )
-        s = kp * (dtheta - th0) + kd * omega >= 0.0
-        err = np.mean(s != target, axis=-1)
+        err = np.mean(switching_law(dtheta, omega, kp, kd, th0) != target, axis=-1)
         return float(err) if p.ndim == 1 else err
 
     result = differential_evolution(

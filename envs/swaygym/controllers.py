@@ -51,6 +51,7 @@ __all__ = [
     "LQRController",
     "SwitchingController",
     "reference_equilibrium",
+    "switching_law",
 ]
 
 #: Model variant and reference activation (a_MG; a_SOL for the SOL model) of each task's
@@ -78,6 +79,24 @@ def task_name(task: str) -> str:
     if name not in TASK_REFERENCE:
         raise ValueError(f"task = {task!r} is not one of {list(TASK_REFERENCE)} or their ids")
     return name
+
+
+def switching_law(
+    theta: npt.ArrayLike,
+    omega: npt.ArrayLike,
+    kp: npt.ArrayLike,
+    kd: npt.ArrayLike,
+    theta0: npt.ArrayLike,
+    theta_ref: npt.ArrayLike = 0.0,
+) -> npt.NDArray[np.bool_]:
+    """Eq. 6.1's switch s = H(k_p (θ − θ_ref − θ_0) + k_d θ̇) (H(0) = 1) as a bool array, with
+    θ, θ_ref, θ_0 in rad and θ̇ in rad/s; every argument broadcasts (the fit evaluates many
+    candidate parameter sets at once). The Rust core's ``SwitchingLaw::switch`` is the same law
+    for one state."""
+    th, om, ref = (np.asarray(v, dtype=np.float64) for v in (theta, omega, theta_ref))
+    p, d, th0 = (np.asarray(v, dtype=np.float64) for v in (kp, kd, theta0))
+    out: npt.NDArray[np.bool_] = p * (th - ref - th0) + d * om >= 0.0
+    return out
 
 
 def reference_equilibrium(task: str, params: Mapping[str, float] | None = None) -> tuple[Any, Any]:
@@ -388,8 +407,8 @@ class SwitchingController(LQRController):
 
     def _switch(self, x: FloatArray) -> FloatArray:
         law = self.law
-        value = law.kp * (x[:, 0] - self.theta_ref - law.theta0) + law.kd * x[:, 1]
-        return (value >= 0.0).astype(np.float64)
+        on = switching_law(x[:, 0], x[:, 1], law.kp, law.kd, law.theta0, self.theta_ref)
+        return on.astype(np.float64)
 
     def _excitation(self, x: FloatArray) -> FloatArray:
         u = super()._excitation(x)
