@@ -2,7 +2,7 @@
 //! batch with the GIL released, and moves the outputs into new NumPy arrays.
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
@@ -165,6 +165,17 @@ where
         trunc.into_any(),
         info,
     ))
+}
+
+/// An `(n, len)` float64 array whose row i is `row(i)` (every row the same length).
+fn rows<'py>(
+    py: Python<'py>,
+    n: usize,
+    row: impl Fn(usize) -> Vec<f64>,
+) -> Bound<'py, PyArray2<f64>> {
+    let data: Vec<Vec<f64>> = (0..n).map(row).collect();
+    let width = data.first().map_or(0, Vec::len);
+    Array2::from_shape_fn((n, width), |(i, j)| data[i][j]).into_pyarray(py)
 }
 
 fn check_actions(actions: &In<'_>, n: usize, m: usize) -> PyResult<Vec<f64>> {
@@ -490,6 +501,22 @@ impl PyBatch {
             d.set_item("reference_excitation", s.reference.excitation.as_slice().to_vec())?;
             Ok(d)
         })
+    }
+
+    /// The true (undelayed, noiseless) state of every env, `(num_envs, n_states)` float64: what
+    /// `render_state` gives for one env, for all of them in one call.
+    fn state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.z[i].y.as_slice().to_vec()))
+    }
+
+    /// Each env's reference equilibrium state (its current subject's), `(num_envs, n_states)`.
+    fn reference_state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.state.as_slice().to_vec()))
+    }
+
+    /// Each env's reference excitation (its current subject's), `(num_envs, n_muscles)`.
+    fn reference_excitation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.excitation.as_slice().to_vec()))
     }
 
     /// Integrator work counters summed over envs since construction.
