@@ -54,6 +54,7 @@ Observation delay and sensor noise (both off by default in the Rust env) are not
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -417,15 +418,38 @@ def validate(verbose: bool = True) -> dict[str, float]:
     2. From the a_MG = 0.13 equilibrium with its excitations and no disturbance: max |Δθ| over 1 s.
     3. A constant excitation step from that equilibrium: θ(t) over 1 s against
        ``Model.integrate`` (SDIRK3 at 10 ms, the env's integrator, and at 1 ms).
+    4. The task: the NumPy batch against the Rust batch from the same start states.
     """
     say = print if verbose else (lambda *a, **k: None)
     model = MgSolNumpy()
-    rust = model.rust
-    eq = rust.equilibrium(REFERENCE_ACTIVATION)
+    eq = model.rust.equilibrium(REFERENCE_ACTIVATION)
     y_e, u_e = np.asarray(eq.state), np.asarray(eq.excitation)
     res: dict[str, float] = {}
+    res |= _check_derivatives(model, y_e, u_e, say)
+    res |= _check_equilibrium(model, y_e, u_e, say)
+    res |= _check_step(model, y_e, u_e, say)
+    res |= _check_task(u_e, say)
+    ok = (
+        res["derivative_rel_err"] < 1e-8
+        and res["equilibrium_dtheta"] < 1e-4
+        and res["step_err_sdirk3_10ms"] < 1e-3
+        and res["task_same_end"] == 1.0
+        and res["task_flags_equal"] == 1.0
+        and res["task_reward_err"] < 1e-4
+    )
+    say("PASS" if ok else "FAIL")
+    res["ok"] = float(ok)
+    return res
 
-    # 1. Derivatives.
+
+Say = Callable[..., None]
+
+
+def _check_derivatives(
+    model: MgSolNumpy, y_e: FloatArray, u_e: FloatArray, say: Say
+) -> dict[str, float]:
+    """Check 1: ẏ at 200 random states against ``Model.derivatives``."""
+    rust = model.rust
     rng = np.random.default_rng(0)
     lm0 = model.k.lm0
     rel, rel_clamped, n_clamped = 0.0, 0.0, 0
@@ -446,7 +470,6 @@ def validate(verbose: bool = True) -> dict[str, float]:
             rel_clamped, n_clamped = max(rel_clamped, e), n_clamped + 1
         else:
             rel = max(rel, e)
-    res["derivative_rel_err"] = rel
     say(
         f"1. dy/dt vs Model.derivatives at 200 random states (θ_e − 0.02..+0.05 rad, l_m ± 10%, "
         f"a, u random): max relative error {rel:.2e} where no clamp binds; "
@@ -456,31 +479,37 @@ def validate(verbose: bool = True) -> dict[str, float]:
     say(f"   clamp counts (per muscle and evaluation): {model.clamp_counts}")
     d_eq = model.derivatives(y_e.reshape(1, 6), u_e.reshape(1, 2), np.zeros(1))[0]
     say(f"   at the equilibrium: |dy/dt| max {np.max(np.abs(d_eq)):.2e}")
+    return {"derivative_rel_err": rel}
 
-    # 2. Equilibrium holds.
+
+def _check_equilibrium(
+    model: MgSolNumpy, y_e: FloatArray, u_e: FloatArray, say: Say
+) -> dict[str, float]:
+    """Check 2: the equilibrium holds for 1 s without disturbance."""
     steps, dt = 100, 0.01
     traj = model.integrate(y_e, np.tile(u_e, (steps, 1)), dt)
     dtheta = float(np.max(np.abs(traj[:, 0] - y_e[0])))
-    res["equilibrium_dtheta"] = dtheta
     say(
         f"2. a_MG = 0.13 equilibrium (θ_e = {y_e[0]:.6f} rad), u = u_e = {u_e.round(6)}, "
         f"no disturbance, 1 s: max |Δθ| = {dtheta:.2e} rad, max |Δy| = "
         f"{np.max(np.abs(traj - y_e)):.2e}"
     )
+    return {"equilibrium_dtheta": dtheta}
 
-    # 3. Excitation step.
+
+def _check_step(model: MgSolNumpy, y_e: FloatArray, u_e: FloatArray, say: Say) -> dict[str, float]:
+    """Check 3: θ(t) after an excitation step against the Rust integrator at 10 ms and 1 ms."""
+    steps, dt = 100, 0.01
     du = np.array([0.02, 0.02])
     u_step = np.tile(u_e + du, (steps, 1))
     model.clamp_counts = dict.fromkeys(model.clamp_counts, 0)
     th_np = model.integrate(y_e, u_step, dt)[:, 0]
-    th_rs, _ = rust.integrate(y_e, u_step, dt)
+    th_rs, _ = model.rust.integrate(y_e, u_step, dt)
     th_rs = np.asarray(th_rs)[:, 0]
     fine = swaygym.Model("MG+SOL", max_step=0.001)
     th_fine = np.asarray(fine.integrate(y_e, u_step, dt)[0])[:, 0]
     err = float(np.max(np.abs(th_np - th_rs)))
     err_fine = float(np.max(np.abs(th_np - th_fine)))
-    res["step_err_sdirk3_10ms"] = err
-    res["step_err_sdirk3_1ms"] = err_fine
     say(f"3. excitation step u = u_e + {du} for 1 s from the equilibrium:")
     say("   t (s)   θ NumPy RK4 1 ms   θ Rust SDIRK3 10 ms   θ Rust SDIRK3 1 ms   NumPy − Rust")
     for i in range(0, steps + 1, 10):
@@ -492,14 +521,17 @@ def validate(verbose: bool = True) -> dict[str, float]:
         f"   max |θ_NumPy − θ_Rust| = {err:.2e} rad (SDIRK3 10 ms), {err_fine:.2e} rad "
         f"(SDIRK3 1 ms); clamps that bound: {model.clamp_counts}"
     )
+    return {"step_err_sdirk3_10ms": err, "step_err_sdirk3_1ms": err_fine}
 
-    # 4. The task: same start states as the Rust batch, no disturbance, open loop at u_e.
+
+def _check_task(u_e: FloatArray, say: Say) -> dict[str, float]:
+    """Check 4: the same start states as the Rust batch, no disturbance, open loop at u_e."""
     n, steps = 64, 300
     rb = swaygym.Batch("QuietStanding", n, num_threads=1, disturbance_std=0.0)
     rb.reset(seed=1)
     nb = NumpyQuietStanding(n, disturbance_std=0.0)
     nb.reset(seed=1)
-    nb.y[:, 0] = [rb.render_state(i)["theta"] for i in range(n)]
+    nb.y[:, 0] = rb.state()[:, 0]
     act = np.tile(u_e, (n, 1))
     first = np.full((2, n), steps)
     d_obs = d_rew = 0.0
@@ -514,7 +546,6 @@ def validate(verbose: bool = True) -> dict[str, float]:
         for k, done in enumerate((te_r | tr_r, te_n | tr_n)):
             first[k] = np.where(done & (first[k] == steps), t, first[k])
     same_end = bool(np.all(first[0] == first[1]))
-    res["task_obs_err"], res["task_reward_err"] = d_obs, d_rew
     say(
         f"4. task: {n} envs from the Rust batch's start states (seed 1), no disturbance, u = u_e, "
         f"{steps} steps: first episodes end at the same step in every env: {same_end} "
@@ -522,11 +553,12 @@ def validate(verbose: bool = True) -> dict[str, float]:
         f"{int(first[0][first[0] < steps].max(initial=0))}); terminated/truncated "
         f"agree: {flags_equal}; max |Δobs| {d_obs:.1e} (float32), max |Δreward| {d_rew:.1e}"
     )
-    ok = rel < 1e-8 and dtheta < 1e-4 and err < 1e-3 and same_end and flags_equal
-    ok = ok and d_rew < 1e-4
-    say("PASS" if ok else "FAIL")
-    res["ok"] = float(ok)
-    return res
+    return {
+        "task_obs_err": d_obs,
+        "task_reward_err": d_rew,
+        "task_same_end": float(same_end),
+        "task_flags_equal": float(flags_equal),
+    }
 
 
 if __name__ == "__main__":
