@@ -112,6 +112,11 @@ def controllers(task: str) -> dict[str, Any]:
     return out
 
 
+def controller_names(task: str) -> list[str]:
+    """The names of :func:`controllers` of ``task``, in table order."""
+    return list(controllers(task))
+
+
 def _finite(values: Any) -> np.ndarray:
     v = np.asarray(values, dtype=np.float64).ravel()
     return v[np.isfinite(v)]

@@ -1,0 +1,768 @@
+"""The multi-seed study: K independent training seeds per algorithm, task and delay, on Ray.
+
+    python -m baselines.study                 # K = 5, all tasks: PPO and SAC, and PPO at 58 ms
+    python -m baselines.study --quick         # CI smoke run (QuietStanding, 2 seeds, tiny budgets)
+    python -m baselines.study --address auto  # the same study on a running Ray cluster
+    python -m baselines.study --train-seeds 10 --tasks QuietStanding --algos ppo --obs-delay 0,0.058
+
+Every training run and every evaluation is a job of :mod:`baselines.schedule` (a Ray task of one
+CPU, seeded from its key, stored under ``--out`` and skipped when it has finished), so an
+interrupted study resumes where it stopped and a study on a cluster gives the same files as one
+on a laptop. ``python -m baselines.compare`` is the K = 1 case of the same plan, scheduler
+and evaluation.
+
+Protocol: each trained model and each model-based controller runs one episode on each evaluation
+seed 0..E−1 (the same initial states and disturbances for all; :func:`baselines.evaluate.rollout`).
+A run's score is its mean normalised return over those episodes, return / T for T-step episodes,
+which lies in [−0.7, 1] (a step pays at most 1 and costs at most 0.7, ``src/task.rs``); an
+LQR-level balance scores about 0.99 on QuietStanding.
+
+Statistics (Agarwal et al. 2021, ``rliable``), over the K training seeds:
+
+- per task and controller, the mean score, fall rate and RMS sway over runs with percentile
+  bootstrap intervals over runs (which cannot leave the metric's range), and the fall rate of the
+  pooled episodes with its Wilson interval;
+- aggregate scores over tasks, IQM and mean, with stratified bootstrap intervals;
+- the probability of improvement P(X > Y) of each pair of controllers, with stratified bootstrap
+  intervals, and performance profiles;
+- the fraction of seeds whose agent controls its MG intermittently
+  (:func:`baselines.compare.intermittent`), with its Wilson interval.
+
+The model-based controllers are deterministic on the shared seeds, so each has one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.schedule import Job, job_seed, run_jobs
+
+__all__ = [
+    "DEFAULT_PLAN",
+    "Plan",
+    "delay_tag",
+    "evaluate_job",
+    "main",
+    "run_study",
+    "train_job",
+]
+
+#: Training timesteps of each algorithm (as ``baselines.compare``'s default run).
+DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
+QUICK_TIMESTEPS = 2_000
+TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
+#: Episode length of the evaluation (control steps: 10 s).
+EPISODE_STEPS = 1000
+#: Score = return / T lies in [SCORE_MIN, 1]: a step pays at most 1 (upright) and costs at most
+#: 0.5 + 0.2 (sway and effort terms, ``src/task.rs``).
+SCORE_MIN = -0.7
+
+
+def delay_tag(obs_delay: float) -> str:
+    """The directory name of an observation delay: ``"0ms"``, ``"58ms"``."""
+    return f"{round(float(obs_delay) * 1e3):d}ms"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What a study trains and evaluates: the cross product of ``arms`` (algorithm, delay) with
+    ``tasks`` and ``train_seeds``, and the model-based controllers at every delay of an arm."""
+
+    tasks: tuple[str, ...]
+    #: (algorithm, observation delay in s) pairs.
+    arms: tuple[tuple[str, float], ...]
+    train_seeds: tuple[int, ...]
+    timesteps: dict[str, int] = field(default_factory=lambda: dict(DEFAULT_TIMESTEPS))
+    eval_seeds: tuple[int, ...] = tuple(range(20))
+    episode_steps: int = EPISODE_STEPS
+    #: Keep each evaluation's rollout (``rollout.npz``) for the trace and phase plots.
+    keep_rollouts: bool = False
+
+    @property
+    def delays(self) -> list[float]:
+        return sorted({d for _, d in self.arms})
+
+    def train_jobs(self) -> list[Job]:
+        """One job per (task, algorithm, delay, training seed), longest (SAC) first."""
+        jobs = []
+        for algo, delay in sorted(self.arms, key=lambda a: (a[0] != "sac", a[1])):
+            for task in self.tasks:
+                for k in self.train_seeds:
+                    key = ("models", task, delay_tag(delay), algo, f"seed{k}")
+                    jobs.append(
+                        Job(
+                            key=key,
+                            fn=train_job,
+                            kwargs={
+                                "algo": algo,
+                                "task": task,
+                                "timesteps": self.timesteps[algo],
+                                "seed": job_seed(algo, task, delay_tag(delay), str(k)),
+                                "obs_delay": delay,
+                            },
+                            total=self.timesteps[algo],
+                            label=f"{algo.upper()} {task} {delay_tag(delay)} seed {k}",
+                        )
+                    )
+        return jobs
+
+    def eval_jobs(self) -> list[Job]:
+        """One job per trained model, and per model-based controller, task and delay."""
+        from baselines.compare import controller_names
+
+        common = {"seeds": list(self.eval_seeds), "episode_steps": self.episode_steps}
+        common["keep_rollout"] = self.keep_rollouts
+        jobs = []
+        for train in self.train_jobs():
+            _, task, tag, algo, seed = train.key
+            jobs.append(
+                Job(
+                    key=("eval", task, tag, algo, seed),
+                    fn=evaluate_job,
+                    kwargs={**common, "task": task, "controller": algo, "obs_delay": _delay(tag)},
+                    inputs={name: train.path / name for name in MODEL_FILES},
+                    label=f"evaluate {algo.upper()} {task} {tag} {seed}",
+                )
+            )
+        for delay in self.delays:
+            for task in self.tasks:
+                for name in controller_names(task):
+                    jobs.append(
+                        Job(
+                            key=("eval", task, delay_tag(delay), name),
+                            fn=evaluate_job,
+                            kwargs={**common, "task": task, "controller": name, "obs_delay": delay},
+                            label=f"evaluate {name} {task} {delay_tag(delay)}",
+                        )
+                    )
+        return jobs
+
+
+def _delay(tag: str) -> float:
+    return int(tag.removesuffix("ms")) / 1e3
+
+
+#: The default study: PPO and SAC without delay, PPO with the thesis's 58 ms delay.
+DEFAULT_PLAN = Plan(
+    tasks=TASKS, arms=(("ppo", 0.0), ("sac", 0.0), ("ppo", 0.058)), train_seeds=tuple(range(5))
+)
+
+#: The files of a trained model that its evaluation needs.
+MODEL_FILES = ("model.zip", "frame.json", "run.json")
+
+
+# --- the jobs ----------------------------------------------------------------------------------
+
+
+def train_job(
+    work: Path, report: Any, *, algo: str, task: str, timesteps: int, seed: int, obs_delay: float
+) -> dict[str, Any]:
+    """Train one model into ``work`` (:func:`baselines.train.train`); returns its run facts."""
+    from baselines.train import train
+
+    start = time.perf_counter()
+    path = train(
+        algo, task, timesteps, seed, work, progress=False, report=report, obs_delay=obs_delay
+    )
+    # train() writes into work/<task>/<algo>/: the job's directory is already that run's.
+    for item in path.parent.iterdir():
+        item.rename(work / item.name)
+    for empty in (path.parent, path.parent.parent):
+        empty.rmdir()
+    run = json.loads((work / "run.json").read_text())
+    return {**run, "train_wall_s": time.perf_counter() - start}
+
+
+def evaluate_job(
+    work: Path,
+    report: Any,
+    *,
+    task: str,
+    controller: str,
+    obs_delay: float,
+    seeds: list[int],
+    episode_steps: int,
+    keep_rollout: bool = False,
+) -> dict[str, Any]:
+    """Evaluate a trained model (``work/model.zip``) or a model-based controller by name on
+    ``seeds``; writes ``episodes.csv`` (one row of :func:`baselines.evaluate.metrics` per
+    seed) and, with ``keep_rollout``, ``rollout.npz``. Returns the MG switching-law fit of agents
+    and switching laws (``None`` otherwise)."""
+    from baselines.compare import ALGOS, controllers, fit_agent
+    from baselines.evaluate import metrics, rollout
+    from baselines.train import load
+
+    if controller in ALGOS:
+        policy = load(work / "model.zip")
+    else:
+        policy = controllers(task)[controller]
+    ro = rollout(
+        policy, task, seeds, episode_steps=episode_steps, obs_delay=obs_delay, symmetric=True
+    )
+    m = metrics(ro)
+    write_episodes(work / "episodes.csv", seeds, m)
+    if keep_rollout:
+        save_rollout(ro, work / "rollout.npz")
+    fit = None
+    if "mg" in ro.muscles and (controller in ALGOS or controller.startswith("switch_")):
+        rate = float(np.nanmean(m["mg_switch_rate"]))
+        fit = {k: _jsonable(v) for k, v in fit_agent(ro, rate).items()}
+    report(1)
+    return {"fit": fit, "episodes": len(seeds)}
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, (np.floating, float)):
+        return float(v)
+    if isinstance(v, (np.integer, int)):
+        return int(v)
+    return v
+
+
+def write_episodes(path: Path, seeds: Sequence[int], m: dict[str, np.ndarray]) -> None:
+    """Per-episode metrics as CSV: ``eval_seed`` and one column per metric (``repr`` floats, so
+    the file round-trips exactly; booleans as 0/1)."""
+    keys = list(m)
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["eval_seed", *keys])
+        for i, s in enumerate(seeds):
+            w.writerow([s, *(repr(float(m[k][i])) for k in keys)])
+
+
+def read_episodes(path: Path) -> dict[str, np.ndarray]:
+    """:func:`write_episodes`' file back as arrays (``fall`` as bool)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    out = {k: np.array([float(r[k]) for r in rows]) for k in rows[0] if k != "eval_seed"}
+    out["fall"] = out["fall"].astype(bool)
+    return out
+
+
+def save_rollout(ro: Any, path: Path) -> None:
+    """A :class:`baselines.evaluate.Rollout` as ``.npz`` (arrays, and the rest as JSON)."""
+    from dataclasses import fields
+
+    arrays, meta = {}, {}
+    for f in fields(ro):
+        value = getattr(ro, f.name)
+        if isinstance(value, np.ndarray):
+            arrays[f.name] = value
+        else:
+            meta[f.name] = value
+    buf = io.BytesIO()
+    np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
+    path.write_bytes(buf.getvalue())
+
+
+def load_rollout(path: Path) -> Any:
+    """:func:`save_rollout`'s file back as a :class:`baselines.evaluate.Rollout`."""
+    from baselines.evaluate import Rollout
+
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+        arrays = {k: data[k] for k in data.files if k != "meta"}
+    return Rollout(**meta, **arrays)
+
+
+# --- collecting and aggregating ----------------------------------------------------------------
+
+
+@dataclass
+class Run:
+    """One evaluated run: an agent's training seed, or a model-based controller (``seed`` None)."""
+
+    task: str
+    delay: float
+    controller: str
+    seed: int | None
+    episodes: dict[str, np.ndarray]
+    fit: dict[str, Any] | None
+    rollout: Path | None = None
+
+    @property
+    def score(self) -> float:
+        """Mean normalised return (return / T) over the evaluation episodes."""
+        return float(np.mean(self.episodes["return"])) / EPISODE_STEPS
+
+
+def collect(plan: Plan, root: Path, results: dict[tuple[str, ...], dict[str, Any]]) -> list[Run]:
+    """The evaluated runs of ``plan`` under ``root`` (from each job's ``episodes.csv``)."""
+    runs = []
+    for job in plan.eval_jobs():
+        _, task, tag, name, *seed = job.key
+        out = root / job.path
+        rollout = out / "rollout.npz"
+        runs.append(
+            Run(
+                task=task,
+                delay=_delay(tag),
+                controller=name,
+                seed=int(seed[0].removeprefix("seed")) if seed else None,
+                episodes=read_episodes(out / "episodes.csv"),
+                fit=results[job.key].get("fit"),
+                rollout=rollout if rollout.exists() else None,
+            )
+        )
+    return runs
+
+
+class _GlobalSeed:
+    """rliable draws its strata from NumPy's global generator: seed it (and restore it after) so
+    that every interval is reproducible, and silence arch's notice that ``random_state`` is
+    deprecated (the only way rliable passes a generator on)."""
+
+    def __enter__(self) -> None:
+        import warnings
+
+        self._state = np.random.get_state()  # noqa: NPY002 (rliable uses the legacy state)
+        self._warnings = warnings.catch_warnings()
+        self._warnings.__enter__()
+        warnings.filterwarnings(
+            "ignore", message="random_state is deprecated", category=FutureWarning
+        )
+        np.random.seed(0)  # noqa: NPY002
+
+    def __exit__(self, *exc: Any) -> None:
+        self._warnings.__exit__(*exc)
+        np.random.set_state(self._state)  # noqa: NPY002
+
+
+#: Bootstrap resamples of every interval (rliable loops over them in Python: 5000 keep a study's
+#: statistics to seconds; the interval ends move by < 0.005 in score between 5000 and 20000).
+REPS = 5_000
+
+
+def _interval(scores: dict[str, np.ndarray], func: Any) -> tuple[dict, dict]:
+    """rliable's point estimates and 95% stratified percentile-bootstrap intervals."""
+    from rliable import library as rly
+
+    with _GlobalSeed():
+        return rly.get_interval_estimates(
+            scores, func, reps=REPS, random_state=np.random.RandomState(0)
+        )
+
+
+def arm_label(controller: str, delay: float) -> str:
+    """``"ppo"``, ``"ppo@58ms"``: a controller at a delay (no suffix without delay)."""
+    return controller if delay == 0 else f"{controller}@{delay_tag(delay)}"
+
+
+#: Per-task metrics of the runs table: (key, how a run's value is computed from its episodes).
+RUN_METRICS = {
+    "score": lambda e: float(np.mean(e["return"])) / EPISODE_STEPS,
+    "fall_rate": lambda e: float(np.mean(e["fall"])),
+    "rms_sway_deg": lambda e: (
+        float(np.nanmean(e["rms_sway_deg"])) if np.isfinite(e["rms_sway_deg"]).any() else math.nan
+    ),
+    "effort": lambda e: float(np.mean(e["effort"])),
+}
+
+
+def per_task(runs: list[Run]) -> list[dict[str, Any]]:
+    """Rows ``task, arm, metric, mean, ci_low, ci_high, runs``: the mean over runs of each run's
+    metric with a percentile bootstrap interval over runs (equal to the mean for one run), and
+    ``fall_pooled`` over all episodes with its Wilson interval."""
+    from baselines.evaluate import wilson_interval
+
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        groups.setdefault((r.task, arm_label(r.controller, r.delay)), []).append(r)
+    rows = []
+    for (task, arm), group in groups.items():
+        for metric, of in RUN_METRICS.items():
+            values = np.array([of(r.episodes) for r in group])
+            values = values[np.isfinite(values)]
+            if values.size == 0:
+                continue
+            mean = float(values.mean())
+            if values.size > 1:
+                _, ci = _interval({"x": values[:, None]}, lambda s: np.array([np.mean(s)]))
+                lo, hi = (float(v) for v in ci["x"][:, 0])
+            else:
+                lo = hi = mean
+            rows.append(_row(task, arm, metric, mean, lo, hi, values.size))
+        falls = np.concatenate([r.episodes["fall"] for r in group])
+        lo, hi = wilson_interval(float(falls.sum()), int(falls.size))
+        rows.append(_row(task, arm, "fall_pooled", float(falls.mean()), lo, hi, falls.size))
+    return rows
+
+
+def _row(task: str, arm: str, metric: str, mean: float, lo: float, hi: float, n: int) -> dict:
+    return {
+        "task": task,
+        "arm": arm,
+        "metric": metric,
+        "mean": mean,
+        "ci_low": lo,
+        "ci_high": hi,
+        "n": int(n),
+    }
+
+
+def score_matrix(runs: list[Run], tasks: Sequence[str]) -> dict[str, np.ndarray]:
+    """Each arm's ``(runs, tasks)`` score matrix (rliable's layout), runs ordered by seed."""
+    by_arm: dict[str, dict[str, list[tuple[int, float]]]] = {}
+    for r in runs:
+        arm = arm_label(r.controller, r.delay)
+        by_arm.setdefault(arm, {}).setdefault(r.task, []).append((r.seed or 0, r.score))
+    out = {}
+    for arm, per in by_arm.items():
+        if set(per) != set(tasks):
+            continue
+        cols = [[s for _, s in sorted(per[t])] for t in tasks]
+        k = min(len(c) for c in cols)
+        out[arm] = np.array([c[:k] for c in cols]).T
+    return out
+
+
+def aggregate(runs: list[Run], tasks: Sequence[str]) -> list[dict[str, Any]]:
+    """Rows ``arm, estimator, point, ci_low, ci_high, runs``: IQM, mean and median over tasks of
+    the runs' scores, with stratified bootstrap intervals (rliable)."""
+    from rliable import metrics as rm
+
+    scores = score_matrix(runs, tasks)
+    est = ("IQM", "mean", "median")
+
+    def func(s: np.ndarray) -> np.ndarray:
+        return np.array([rm.aggregate_iqm(s), rm.aggregate_mean(s), rm.aggregate_median(s)])
+
+    varied = {arm: m for arm, m in scores.items() if m.shape[0] > 1}
+    points, cis = _interval(varied, func) if varied else ({}, {})
+    rows = []
+    for arm, m in scores.items():
+        point = points[arm] if arm in points else func(m)
+        ci = cis[arm] if arm in cis else np.vstack([point, point])  # one run: no spread
+        for i, name in enumerate(est):
+            rows.append(
+                {
+                    "arm": arm,
+                    "estimator": name,
+                    "point": float(point[i]),
+                    "ci_low": float(ci[0, i]),
+                    "ci_high": float(ci[1, i]),
+                    "runs": int(m.shape[0]),
+                }
+            )
+    return rows
+
+
+def improvement_pairs(arms: Iterable[str]) -> list[tuple[str, str]]:
+    """The pairs (X, Y) whose P(X > Y) the study reports: each agent against LQR at the same delay,
+    and the agents against each other."""
+    arms = list(arms)
+    agents = [a for a in arms if a.split("@")[0] in ("ppo", "sac")]
+    pairs = []
+    for a in agents:
+        lqr = "lqr" + (a[a.index("@") :] if "@" in a else "")
+        if lqr in arms:
+            pairs.append((a, lqr))
+    for i, a in enumerate(agents):
+        for b in agents[i + 1 :]:
+            pairs.append((a, b))
+    return pairs
+
+
+def probability_of_improvement(runs: list[Run], tasks: Sequence[str]) -> list[dict[str, Any]]:
+    """Rows ``x, y, point, ci_low, ci_high``: P(X > Y) over tasks, with stratified bootstrap
+    intervals (rliable)."""
+    from rliable import metrics as rm
+
+    scores = score_matrix(runs, tasks)
+    pairs = {f"{x},{y}": (scores[x], scores[y]) for x, y in improvement_pairs(scores)}
+    if not pairs:
+        return []
+    points, cis = _interval(pairs, rm.probability_of_improvement)
+    return [
+        {
+            "x": key.split(",")[0],
+            "y": key.split(",")[1],
+            "point": float(points[key]),
+            "ci_low": float(cis[key][0].item()),
+            "ci_high": float(cis[key][1].item()),
+        }
+        for key in pairs
+    ]
+
+
+def intermittency(runs: list[Run]) -> list[dict[str, Any]]:
+    """Rows ``task, arm, intermittent, seeds, fraction, ci_low, ci_high``: how many training
+    seeds' agents switch their MG intermittently (:func:`baselines.compare.intermittent`), with a
+    Wilson interval."""
+    from baselines.compare import ALGOS, intermittent
+    from baselines.evaluate import wilson_interval
+
+    groups: dict[tuple[str, str], list[bool]] = {}
+    for r in runs:
+        if r.controller in ALGOS and r.fit is not None:
+            key = (r.task, arm_label(r.controller, r.delay))
+            groups.setdefault(key, []).append(intermittent(r.fit))
+    rows = []
+    for (task, arm), flags in groups.items():
+        k, n = int(sum(flags)), len(flags)
+        lo, hi = wilson_interval(k, n)
+        rows.append(
+            {"task": task, "arm": arm, "intermittent": k, "seeds": n, "fraction": k / n}
+            | {"ci_low": lo, "ci_high": hi}
+        )
+    return rows
+
+
+# --- writing -----------------------------------------------------------------------------------
+
+
+def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    """``rows`` as CSV, floats as ``repr`` (so that two studies compare byte for byte)."""
+    with open(path, "w", newline="") as fh:
+        if not rows:
+            return
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(list(rows[0]))
+        for row in rows:
+            w.writerow([repr(v) if isinstance(v, float) else v for v in row.values()])
+
+
+def _cell(mean: float, lo: float, hi: float, fmt: str = "{:.3f}") -> str:
+    if not np.isfinite(mean):
+        return "–"
+    return f"{fmt.format(mean)} [{fmt.format(lo)}, {fmt.format(hi)}]"
+
+
+def markdown(plan: Plan, tables: dict[str, list[dict[str, Any]]], wall_s: float) -> str:
+    """The study's tables as Markdown."""
+    k = len(plan.train_seeds)
+    lines = [
+        f"{k} training seeds per agent, evaluated on seeds 0..{len(plan.eval_seeds) - 1} "
+        f"({plan.episode_steps}-step episodes); score = return / {plan.episode_steps} "
+        f"∈ [{SCORE_MIN}, 1]. Intervals: 95% percentile bootstrap over training seeds "
+        "(stratified over tasks for the aggregates, rliable); pooled falls: Wilson. "
+        f"Model-based controllers are deterministic: one run each. Wall time {wall_s:.0f} s.",
+        "",
+        "### Aggregate score over tasks",
+        "",
+        "| arm | runs | IQM | mean | median |",
+        "|---|---|---|---|---|",
+    ]
+    agg: dict[str, dict[str, dict[str, Any]]] = {}
+    for row in tables["aggregate"]:
+        agg.setdefault(row["arm"], {})[row["estimator"]] = row
+    for arm, est in agg.items():
+        cells = [_cell(est[e]["point"], est[e]["ci_low"], est[e]["ci_high"]) for e in est]
+        lines.append(f"| {arm} | {next(iter(est.values()))['runs']} | " + " | ".join(cells) + " |")
+    lines += ["", "### Per task", ""]
+    lines += [
+        "| task | arm | runs | score | fall rate (runs) | falls (pooled episodes) | RMS sway (°) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    cell: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
+    for row in tables["per_task"]:
+        cell.setdefault((row["task"], row["arm"]), {})[row["metric"]] = row
+    for (task, arm), m in cell.items():
+
+        def c(key: str, fmt: str = "{:.3f}", m: dict = m) -> str:
+            r = m.get(key)
+            return _cell(r["mean"], r["ci_low"], r["ci_high"], fmt) if r else "–"
+
+        lines.append(
+            f"| {task} | {arm} | {m['score']['n']} | {c('score')} | {c('fall_rate', '{:.2f}')} | "
+            f"{c('fall_pooled', '{:.2f}')} | {c('rms_sway_deg')} |"
+        )
+    if tables["improvement"]:
+        lines += ["", "### Probability of improvement P(X > Y) over tasks", ""]
+        lines += ["| X | Y | P(X > Y) |", "|---|---|---|"]
+        for row in tables["improvement"]:
+            cells = _cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
+            lines.append(f"| {row['x']} | {row['y']} | {cells} |")
+    if tables["intermittency"]:
+        lines += [
+            "",
+            "### Intermittent MG control (eq. 6.1 fit; criterion of baselines.compare)",
+            "",
+        ]
+        lines += [
+            "| task | arm | intermittent seeds | fraction [Wilson 95%] |",
+            "|---|---|---|---|",
+        ]
+        for row in tables["intermittency"]:
+            frac = _cell(row["fraction"], row["ci_low"], row["ci_high"], "{:.2f}")
+            lines.append(
+                f"| {row['task']} | {row['arm']} | {row['intermittent']}/{row['seeds']} | {frac} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
+    """P(X > Y) with its interval, one row per pair (rliable's Fig. 8 style)."""
+    import matplotlib.pyplot as plt
+
+    if not rows:
+        return
+    fig, ax = plt.subplots(figsize=(5.5, 0.5 + 0.45 * len(rows)))
+    for i, row in enumerate(rows):
+        ax.plot([row["ci_low"], row["ci_high"]], [i, i], lw=6, color="tab:blue", alpha=0.5)
+        ax.plot(row["point"], i, "k|", ms=12)
+    ax.axvline(0.5, color="k", ls="--", lw=0.8)
+    ax.set_yticks(range(len(rows)), [f"P({r['x']} > {r['y']})" for r in rows])
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("probability of improvement (95% stratified bootstrap)")
+    fig.tight_layout()
+    fig.savefig(out / "probability_of_improvement.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_profiles(out: Path, scores: dict[str, np.ndarray]) -> None:
+    """Performance profiles: the fraction of runs (over tasks) scoring above τ (rliable)."""
+    import matplotlib.pyplot as plt
+    from rliable import library as rly
+
+    taus = np.linspace(0.5, 1.0, 51)
+    with _GlobalSeed():
+        profiles, cis = rly.create_performance_profile(scores, taus, reps=1000)
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    for arm in scores:
+        line = ax.plot(taus, profiles[arm], label=arm)[0]
+        ax.fill_between(taus, cis[arm][0], cis[arm][1], color=line.get_color(), alpha=0.2)
+    ax.set_xlabel("score τ (return / T)")
+    ax.set_ylabel("fraction of runs with score > τ")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "performance_profiles.png", dpi=110)
+    plt.close(fig)
+
+
+def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
+    """Write the study's CSV, Markdown and PNG files; returns the Markdown."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    tables = {
+        "per_task": per_task(runs),
+        "aggregate": aggregate(runs, plan.tasks),
+        "improvement": probability_of_improvement(runs, plan.tasks),
+        "intermittency": intermittency(runs),
+    }
+    write_csv(
+        out / "runs.csv",
+        [
+            {
+                "task": r.task,
+                "arm": arm_label(r.controller, r.delay),
+                "seed": "" if r.seed is None else r.seed,
+                **{k: of(r.episodes) for k, of in RUN_METRICS.items()},
+            }
+            for r in runs
+        ],
+    )
+    for name, rows in tables.items():
+        write_csv(out / f"{name}.csv", rows)
+    md = markdown(plan, tables, wall_s)
+    (out / "results.md").write_text(md)
+    plot_improvement(out, tables["improvement"])
+    plot_profiles(out, score_matrix(runs, plan.tasks))
+    return md
+
+
+def run_study(
+    plan: Plan, out: str | Path, *, address: str | None = None, progress: bool = True
+) -> list[Run]:
+    """Train and evaluate ``plan`` under ``out`` (skipping finished jobs); returns the runs."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    run_jobs(plan.train_jobs(), out, address=address, progress=progress, desc="train")
+    results = run_jobs(plan.eval_jobs(), out, address=address, progress=progress, desc="evaluate")
+    return collect(plan, out, results)
+
+
+# --- the command -------------------------------------------------------------------------------
+
+
+def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
+    from swaygym.envs import TASKS as ENV_TASKS
+
+    from baselines.compare import ALGOS
+
+    p = argparse.ArgumentParser(
+        prog="python -m baselines.study", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--quick", action="store_true", help="CI smoke run: QuietStanding, 2 seeds")
+    p.add_argument("--train-seeds", type=int, default=None, help="K training seeds (default 5)")
+    p.add_argument("--tasks", default=None, help="comma-separated (default: all three)")
+    p.add_argument("--algos", default=None, help="comma-separated: ppo,sac")
+    p.add_argument(
+        "--obs-delay",
+        default=None,
+        help="comma-separated delays in s (default: PPO and SAC at 0, PPO at 0.058)",
+    )
+    p.add_argument("--timesteps", type=int, default=None, help="training steps per run")
+    p.add_argument("--eval-seeds", type=int, default=None, help="evaluation seeds (default 20)")
+    p.add_argument("--out", default="runs/study", help="study directory (default runs/study)")
+    p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    a = p.parse_args(argv)
+
+    def split(text: str | None) -> list[str]:
+        return [t.strip() for t in (text or "").split(",") if t.strip()]
+
+    tasks = split(a.tasks) or (["QuietStanding"] if a.quick else list(TASKS))
+    bad = [t for t in tasks if t not in ENV_TASKS]
+    if bad:
+        p.error(f"--tasks {a.tasks!r}: {bad} not among {list(ENV_TASKS)}")
+    algos = split(a.algos)
+    bad = [x for x in algos if x not in ALGOS]
+    if bad:
+        p.error(f"--algos {a.algos!r}: {bad} not among {list(ALGOS)}")
+    try:
+        delays = [float(d) for d in split(a.obs_delay)]
+    except ValueError:
+        p.error(f"--obs-delay {a.obs_delay!r} must be comma-separated numbers of seconds")
+    if any(not 0.0 <= d <= 1.0 for d in delays):
+        p.error(f"--obs-delay {a.obs_delay!r}: each delay must be between 0 and 1 s")
+    k = a.train_seeds if a.train_seeds is not None else (2 if a.quick else 5)
+    if k < 2:
+        p.error(f"--train-seeds {k} must be at least 2 (claims across seeds need several)")
+    if a.timesteps is not None and a.timesteps < 1:
+        p.error(f"--timesteps {a.timesteps} must be at least 1")
+    n_eval = a.eval_seeds if a.eval_seeds is not None else (4 if a.quick else 20)
+    if n_eval < 2:
+        p.error(f"--eval-seeds {n_eval} must be at least 2")
+    if algos or delays:
+        arms = tuple((x, d) for x in (algos or list(ALGOS)) for d in (delays or [0.0]))
+    else:
+        arms = (("ppo", 0.0), ("sac", 0.0)) if a.quick else DEFAULT_PLAN.arms
+    steps = a.timesteps or (QUICK_TIMESTEPS if a.quick else None)
+    timesteps = {x: steps or DEFAULT_TIMESTEPS[x] for x in ALGOS}
+    plan = Plan(
+        tasks=tuple(tasks),
+        arms=arms,
+        train_seeds=tuple(range(k)),
+        timesteps=timesteps,
+        eval_seeds=tuple(range(n_eval)),
+    )
+    return a, plan
+
+
+def main(argv: list[str] | None = None) -> int:
+    args, plan = _args(argv)
+    start = time.perf_counter()
+    out = Path(args.out)
+    runs = run_study(plan, out, address=args.address, progress=not args.no_progress)
+    md = write_study(plan, out, runs, time.perf_counter() - start)
+    print(md)
+    print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
