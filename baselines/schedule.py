@@ -81,10 +81,10 @@ class Job:
         return self.label or "/".join(self.key)
 
 
-def connect(address: str | None = None) -> None:
+def connect(address: str | None = None, num_cpus: int | None = None) -> None:
     """Join the Ray cluster at ``address`` (``"auto"``, ``"ray://..."``; ``None``: the
-    ``RAY_ADDRESS`` environment variable, or else a new local Ray on this machine's CPUs). Does
-    nothing if this process is already connected."""
+    ``RAY_ADDRESS`` environment variable, or else a new local Ray on ``num_cpus`` CPUs, default
+    all of this machine's). Does nothing if this process is already connected."""
     import ray
 
     if ray.is_initialized():
@@ -92,7 +92,7 @@ def connect(address: str | None = None) -> None:
     address = address or os.environ.get("RAY_ADDRESS") or None
     kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True}
     if address is None:
-        kwargs["num_cpus"] = os.cpu_count() or 1
+        kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
     # Every node's workers import the harness (baselines/) from this copy, shipped by Ray; the
     # package itself (swaygym) must be installed on every node. A PYTHONPATH set here (a checkout
     # used without installing it) is passed on, which serves a cluster on this machine.
@@ -115,10 +115,12 @@ def run_jobs(
     root: str | Path,
     *,
     address: str | None = None,
+    num_cpus: int | None = None,
     progress: bool = True,
     desc: str = "jobs",
 ) -> dict[tuple[str, ...], dict[str, Any]]:
-    """Run every job that has not finished under ``root``, as Ray tasks of one CPU each.
+    """Run every job that has not finished under ``root``, as Ray tasks of one CPU each, on the
+    cluster at ``address`` or a local Ray of ``num_cpus`` (see :func:`connect`).
 
     Returns:
         Each job's result by key, the finished ones read back from ``done.json``.
@@ -144,7 +146,7 @@ def run_jobs(
             results[job.key] = result
     if not pending:
         return results
-    connect(address)
+    connect(address, num_cpus)
     with _Display(len(jobs), len(results), progress, desc) as display:
         _execute_all(pending, root, results, display)
     return results

@@ -675,13 +675,20 @@ def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
 
 
 def run_study(
-    plan: Plan, out: str | Path, *, address: str | None = None, progress: bool = True
+    plan: Plan,
+    out: str | Path,
+    *,
+    address: str | None = None,
+    num_cpus: int | None = None,
+    progress: bool = True,
 ) -> list[Run]:
-    """Train and evaluate ``plan`` under ``out`` (skipping finished jobs); returns the runs."""
+    """Train and evaluate ``plan`` under ``out`` (skipping finished jobs) on the Ray cluster at
+    ``address`` or a local Ray of ``num_cpus``; returns the runs."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    run_jobs(plan.train_jobs(), out, address=address, progress=progress, desc="train")
-    results = run_jobs(plan.eval_jobs(), out, address=address, progress=progress, desc="evaluate")
+    ray_kw: dict[str, Any] = {"address": address, "num_cpus": num_cpus, "progress": progress}
+    run_jobs(plan.train_jobs(), out, desc="train", **ray_kw)
+    results = run_jobs(plan.eval_jobs(), out, desc="evaluate", **ray_kw)
     return collect(plan, out, results)
 
 
@@ -709,6 +716,7 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     p.add_argument("--eval-seeds", type=int, default=None, help="evaluation seeds (default 20)")
     p.add_argument("--out", default="runs/study", help="study directory (default runs/study)")
     p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
+    p.add_argument("--cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     a = p.parse_args(argv)
 
@@ -737,6 +745,8 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     n_eval = a.eval_seeds if a.eval_seeds is not None else (4 if a.quick else 20)
     if n_eval < 2:
         p.error(f"--eval-seeds {n_eval} must be at least 2")
+    if a.cpus is not None and a.cpus < 1:
+        p.error(f"--cpus {a.cpus} must be at least 1")
     if algos or delays:
         arms = tuple((x, d) for x in (algos or list(ALGOS)) for d in (delays or [0.0]))
     else:
@@ -757,7 +767,9 @@ def main(argv: list[str] | None = None) -> int:
     args, plan = _args(argv)
     start = time.perf_counter()
     out = Path(args.out)
-    runs = run_study(plan, out, address=args.address, progress=not args.no_progress)
+    runs = run_study(
+        plan, out, address=args.address, num_cpus=args.cpus, progress=not args.no_progress
+    )
     md = write_study(plan, out, runs, time.perf_counter() - start)
     print(md)
     print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)
