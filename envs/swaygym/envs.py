@@ -26,6 +26,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch
+from swaygym.frame import ReferenceFrame
 from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
 __all__ = [
@@ -175,6 +176,7 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
     | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
     | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
     | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `reference_frame` | bool | `False` | Obs and actions about the reference (`swaygym.frame`). |
     | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
 
     `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
@@ -221,6 +223,7 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
         symmetric: bool = False,
         randomize: bool | Mapping[str, tuple[float, float]] | None = None,
         params: Mapping[str, float] | None = None,
+        reference_frame: bool = False,
         **batch_kwargs_: Any,
     ) -> None:
         fixed = type(self).task_name
@@ -243,10 +246,14 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
         )
         #: The constructor arguments (what pickling rebuilds the env from).
         self.init_kwargs: dict[str, Any] = {"task": task, "render_mode": render_mode, **kwargs}
+        self.init_kwargs["reference_frame"] = bool(reference_frame)
         #: The Rust batch of one env behind this env.
         self.batch = Batch(task, 1, num_threads=1, autoreset="disabled", **kwargs)
-        self.observation_space = observation_space(self.batch)
-        self.action_space = action_space(self.batch)
+        #: The agents' frame of ``reference_frame=True`` (:mod:`swaygym.frame`), else ``None``.
+        self.reference_frame = ReferenceFrame(self.batch) if reference_frame else None
+        frame = self.reference_frame
+        self.observation_space = frame.observation_space if frame else observation_space(self.batch)
+        self.action_space = frame.action_space if frame else action_space(self.batch)
         self.render_mode = render_mode
         self._action_shape = (self.batch.act_dim,)
         self._has_reset = False
@@ -284,6 +291,8 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
         if seed is None and not self._has_reset:
             seed = int(self.np_random.integers(2**63 - 1))
         obs, info = self.batch.reset(seed=seed, options=options)
+        if self.reference_frame is not None:
+            obs = self.reference_frame.reset(obs)
         self._has_reset = True
         self._geometry = None
         if self.render_mode == "human":
@@ -297,7 +306,11 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._action_shape:
             raise ValueError(f"action has shape {a.shape}, expected {self._action_shape}")
+        if self.reference_frame is not None:
+            a = self.reference_frame.action(a)
         obs, reward, terminated, truncated, info = self.batch.step(a.reshape(1, -1))
+        if self.reference_frame is not None:
+            obs = self.reference_frame.step(obs, info)
         if self.render_mode == "human":
             self.render()
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), _first(info)
@@ -359,6 +372,7 @@ _SHARED_DOC = {
     | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
     | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
     | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `reference_frame` | bool | `False` | Obs and actions about the reference (`swaygym.frame`). |
     | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
 
     `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`

@@ -27,7 +27,12 @@ import gymnasium as gym
 import numpy as np
 
 try:
-    from stable_baselines3.common.vec_env import VecEnv
+    from stable_baselines3.common.vec_env import (
+        VecEnv,
+        VecEnvWrapper,
+        VecNormalize,
+        is_vecenv_wrapped,
+    )
     from stable_baselines3.common.vec_env.base_vec_env import (
         VecEnvIndices,
         VecEnvObs,
@@ -47,9 +52,10 @@ from swaygym.envs import (
     batch_kwargs,
     observation_space,
 )
+from swaygym.frame import ReferenceFrame, _frame_for
 from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
-__all__ = ["SwayVecEnv", "make_vec_env"]
+__all__ = ["ReferenceFrameVecEnv", "SwayVecEnv", "make_vec_env"]
 
 #: Attributes fixed when the batch is built: ``set_attr`` refuses them.
 _FINAL_KEYS = frozenset({"final_obs", "_final_obs", "final_info", "_final_info"})
@@ -84,6 +90,8 @@ class SwayVecEnv(VecEnv):
         dt, max_steps, obs_delay, obs_noise, disturbance_std, symmetric, randomize, params:
             As for :class:`swaygym.envs.SwayEnv`; ``symmetric=True`` gives the [−1, 1] actions
             SB3 recommends.
+        reference_frame: Observations and actions in the agents' frame (:mod:`swaygym.frame`),
+            each env in its own reference; ``info["terminal_observation"]`` too.
         info_keys: The batch's info entries copied into each env's info dict (``None``: all,
             as ``DummyVecEnv`` over :class:`swaygym.envs.SwayEnv` gives). Splitting the batch's
             arrays into per-env dicts is most of this class's Python time (about 3 µs per env
@@ -108,6 +116,7 @@ class SwayVecEnv(VecEnv):
         randomize: bool | Mapping[str, tuple[float, float]] | None = None,
         params: Mapping[str, float] | None = None,
         info_keys: Sequence[str] | None = None,
+        reference_frame: bool = False,
         **batch_kwargs_: Any,
     ) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
@@ -132,8 +141,11 @@ class SwayVecEnv(VecEnv):
             "info_keys": info_keys,
             **kwargs,
         }
+        self.init_kwargs["reference_frame"] = bool(reference_frame)
         #: The Rust batch of all envs, in same-step autoreset mode.
         self.batch = Batch(task, num_envs, num_threads=num_threads, autoreset="same_step", **kwargs)
+        #: The agents' frame of ``reference_frame=True`` (:mod:`swaygym.frame`), else ``None``.
+        self.reference_frame = ReferenceFrame(self.batch) if reference_frame else None
         #: The registered spec when built by :func:`make_vec_env` (``VecMonitor`` logs its id).
         self.spec: gym.envs.registration.EnvSpec | None = None
         # Read by VecEnv.__init__ through get_attr("render_mode").
@@ -142,7 +154,12 @@ class SwayVecEnv(VecEnv):
         self._actions: np.ndarray | None = None
         self._info_keys = tuple(info_keys) if info_keys is not None else None
         self._renderer: SwayRenderer | None = None
-        super().__init__(num_envs, observation_space(self.batch), action_space(self.batch))
+        frame = self.reference_frame
+        super().__init__(
+            num_envs,
+            frame.observation_space if frame else observation_space(self.batch),
+            frame.action_space if frame else action_space(self.batch),
+        )
         self.metadata["render_fps"] = RENDER_FPS  # type: ignore[assignment]  # SB3 types lists
 
     # --- reset and step ----------------------------------------------------------------------
@@ -154,6 +171,8 @@ class SwayVecEnv(VecEnv):
         seed = _batch_seed(self._seeds)
         options = _common_options(self._options)
         obs, info = self.batch.reset(seed=seed, options=options)
+        if self.reference_frame is not None:
+            obs = self.reference_frame.reset(obs)
         self.reset_infos = _split(self._select(info), self.num_envs)
         self._reset_seeds()
         self._reset_options()
@@ -177,7 +196,11 @@ class SwayVecEnv(VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() called without step_async()")
         actions, self._actions = self._actions, None
+        if self.reference_frame is not None:
+            actions = self.reference_frame.action(actions)
         obs, rewards, terminated, truncated, info = self.batch.step(actions)
+        if self.reference_frame is not None:
+            obs = self.reference_frame.step(obs, info)
         info.pop("_final_obs")
         info.pop("_final_info")
         final_obs = info.pop("final_obs")
@@ -290,6 +313,8 @@ class SwayVecEnv(VecEnv):
             mask = np.zeros(self.num_envs, dtype=np.bool_)
             mask[idx] = True
             obs, info = self.batch.reset_envs(mask, seed=seed)
+            if self.reference_frame is not None:
+                obs = self.reference_frame.reset(obs)
             infos = _split(self._select(info), self.num_envs)
             for i in idx:
                 self.reset_infos[i] = infos[i]
@@ -408,3 +433,44 @@ def make_vec_env(
     if seed is not None:
         venv.action_space.seed(seed)
     return venv
+
+
+class ReferenceFrameVecEnv(VecEnvWrapper):
+    """A :class:`SwayVecEnv` seen in the agents' frame (:mod:`swaygym.frame`), each env in its own
+    reference, ``info["terminal_observation"]`` in the frame of the episode it ends.
+
+    Same as ``make_vec_env(id, n, reference_frame=True)``. Wrap the :class:`SwayVecEnv` directly
+    or under wrappers that leave observations alone (``VecMonitor``), and put ``VecNormalize``
+    outside, if at all.
+    """
+
+    def __init__(self, venv: VecEnv) -> None:
+        base = venv.unwrapped
+        if is_vecenv_wrapped(venv, VecNormalize):
+            raise ValueError("ReferenceFrameVecEnv must be inside VecNormalize, not over it")
+        frame = _frame_for(
+            base, venv.observation_space, base.observation_space, "ReferenceFrameVecEnv"
+        )
+        super().__init__(venv, frame.observation_space, frame.action_space)
+        #: The frame's equations and every env's reference.
+        self.reference_frame = frame
+
+    def reset(self) -> VecEnvObs:
+        """Reset the envs; observations in their new episodes' frames."""
+        return self.reference_frame.reset(self.venv.reset())
+
+    def step_async(self, actions: np.ndarray) -> None:
+        """Step with the excitation offsets ``actions`` ``(num_envs, M)``."""
+        self.venv.step_async(self.reference_frame.action(actions))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Observations (the reset one where an episode ended) and terminal observations in
+        the frame."""
+        obs, rewards, dones, infos = self.venv.step_wait()
+        previous = self.reference_frame.refresh()
+        for i, info in enumerate(infos):
+            if "terminal_observation" in info:
+                info["terminal_observation"] = self.reference_frame.observation(
+                    info["terminal_observation"], previous[i]
+                )
+        return self.reference_frame.observation(obs), rewards, dones, infos

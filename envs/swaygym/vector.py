@@ -36,6 +36,7 @@ from swaygym.envs import (
     batch_kwargs,
     observation_space,
 )
+from swaygym.frame import ReferenceFrame
 from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
 __all__ = ["SwayVectorEnv", "parse_autoreset_mode", "vector_entry_point"]
@@ -86,6 +87,8 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
         num_threads: Size of the batch's thread pool (``None``: one per core).
         dt, max_steps, obs_delay, obs_noise, disturbance_std, symmetric, randomize, params:
             As for :class:`swaygym.envs.SwayEnv`.
+        reference_frame: Observations and actions in the agents' frame (:mod:`swaygym.frame`),
+            each env in its own reference; ``infos["final_obs"]`` too.
         **batch_kwargs_: Further :class:`swaygym._core.Batch` keywords (``method``,
             ``max_step``).
     """
@@ -106,6 +109,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
         symmetric: bool = False,
         randomize: bool | Mapping[str, tuple[float, float]] | None = None,
         params: Mapping[str, float] | None = None,
+        reference_frame: bool = False,
         **batch_kwargs_: Any,
     ) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
@@ -131,14 +135,20 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             "num_threads": num_threads,
             **kwargs,
         }
+        self.init_kwargs["reference_frame"] = bool(reference_frame)
         #: The Rust batch of all envs.
         self.batch = Batch(
             task, num_envs, num_threads=num_threads, autoreset=_BATCH_AUTORESET[mode], **kwargs
         )
         self.num_envs = self.batch.num_envs
         self.autoreset_mode = mode
-        self.single_observation_space = observation_space(self.batch)
-        self.single_action_space = action_space(self.batch)
+        #: The agents' frame of ``reference_frame=True`` (:mod:`swaygym.frame`), else ``None``.
+        self.reference_frame = ReferenceFrame(self.batch) if reference_frame else None
+        frame = self.reference_frame
+        self.single_observation_space = (
+            frame.observation_space if frame else observation_space(self.batch)
+        )
+        self.single_action_space = frame.action_space if frame else action_space(self.batch)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.metadata = {
@@ -197,6 +207,8 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             self._ended[mask] = False
             for value in info.values():
                 value[~mask] = 0  # as SyncVectorEnv: no info where no env was reset
+        if self.reference_frame is not None:
+            obs = self.reference_frame.reset(obs)
         self._has_reset = True
         if self.render_mode == "human":
             self.render()
@@ -219,7 +231,11 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
                 f"envs {np.flatnonzero(self._ended).tolist()} ended and autoreset_mode is "
                 "DISABLED: reset them with reset(options={'reset_mask': mask}) before stepping"
             )
+        if self.reference_frame is not None:
+            actions = self.reference_frame.action(actions)
         obs, rewards, terminated, truncated, info = self.batch.step(actions)
+        if self.reference_frame is not None:
+            obs = self.reference_frame.step(obs, info)
         n = self.num_envs
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
             ended = info.pop("_final_obs")

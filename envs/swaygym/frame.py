@@ -1,0 +1,452 @@
+"""The agents' reference frame: observations and actions relative to each env's reference.
+
+A trained agent acts in this frame, so it ships with the package (as SB3's ``VecNormalize``
+does its statistics): a saved agent needs it to run, and another library needs it to train in
+the same frame.
+
+- Observation z = clip((o − o_ref) / s, −:data:`OBS_CLIP`, :data:`OBS_CLIP`) per component, with
+  o_ref the env's reference equilibrium (its current subject's, ``Batch.reference_state()``: the
+  equilibrium LQR is designed at; ForwardSway's target angle ``theta_target`` is taken relative
+  to θ_ref) and the scales s of :data:`OBS_SCALE`, float32.
+- Action b ∈ [−1, 1] per muscle: the excitation offset from the reference excitation,
+  u = clip(u_ref + b, 0, 1) (``Batch.reference_excitation()``), handed to the env as u, or as
+  2u − 1 where the env is ``symmetric``.
+
+Every env has its own reference, re-read after every reset and autoreset, so the frame follows
+randomised subjects (``randomize=True``); a terminal observation is taken in the frame of the
+episode it ends. :class:`ReferenceFrame` holds these equations once; everything below uses it:
+
+- the env option, ``gym.make(id, reference_frame=True)``, ``gym.make_vec(id, n,
+  reference_frame=True)``, ``swaygym.sb3.make_vec_env(id, n, reference_frame=True)``;
+- the wrappers :class:`ReferenceFrameWrapper` (single env), :class:`ReferenceFrameVectorWrapper`
+  (``gymnasium.vector``) and :class:`swaygym.sb3.ReferenceFrameVecEnv` (an SB3
+  ``VecEnvWrapper``; ``swaygym.frame.ReferenceFrameVecEnv`` imports it, and SB3, on first use).
+
+The option is for libraries that build their envs from an id and keywords (RLlib's
+``env_config``, rl-zoo3's ``env_kwargs``); it and the wrappers give the same observations and
+rewards. A model saved by the harness (``baselines.train``: ``model.zip`` with ``run.json`` and
+``frame.json`` beside it) loads with :func:`load_sb3`.
+
+Why: the raw state mixes radians, metres and activations whose informative variations are 0.1°
+and 0.1 mm, and its running statistics (``VecNormalize``) are dominated by falls; and the
+absolute excitation puts an untrained policy's mean at u = 0.5, which topples the body in a
+second. With the raw interface PPO and SAC fell on every seed; in this frame PPO stands on
+QuietStanding after ~4·10⁵ steps (issue 4).
+
+>>> import gymnasium as gym
+>>> import numpy as np
+>>> import swaygym
+>>> env = gym.make("swaygym/QuietStanding-v0", reference_frame=True)
+>>> env.observation_space, env.action_space
+(Box(-30.0, 30.0, (6,), float32), Box(-1.0, 1.0, (2,), float32))
+>>> z, info = env.reset(seed=0)
+>>> bool(np.abs(z[1:]).max() < 1e-3)  # an episode starts at the reference but for its lean
+True
+>>> z, reward, terminated, truncated, info = env.step(np.zeros(2))  # b = 0: u = u_ref
+>>> info["excitation"].round(4).tolist()
+[0.13, 0.1674]
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, cast
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+from gymnasium.vector import VectorEnv, VectorWrapper
+from gymnasium.vector.utils import batch_space
+
+from swaygym._core import Batch
+
+__all__ = [
+    "OBS_CLIP",
+    "OBS_SCALE",
+    "TARGET",
+    "ReferenceFrame",
+    "ReferenceFrameVectorWrapper",
+    "ReferenceFrameWrapper",
+    "SavedAgent",
+    "load_sb3",
+    "scale_of",
+]
+
+#: Scale of each observation component (SI units, radians), by name prefix: about the
+#: quiet-standing excursion of each under LQR, so that a unit means the same to the network in
+#: every component.
+OBS_SCALE: dict[str, float] = {
+    "theta": math.radians(0.5),  # rad: 0.5° of lean (quiet stance sways ~0.1-0.3°)
+    "omega": math.radians(2.0),  # rad/s: 2°/s
+    "l_": 5e-4,  # m: 0.5 mm of fibre length (l_mg, l_sol)
+    "a_": 0.05,  # activation (dimensionless; a_mg, a_sol)
+}
+#: Observations are clipped to ±OBS_CLIP scale units (ForwardSway starts 5° = 10 units away).
+OBS_CLIP = 30.0
+#: ForwardSway's observed target angle, the one component that is not a state: scaled as θ and
+#: taken relative to θ_ref.
+TARGET = "theta_target"
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def scale_of(name: str) -> float:
+    """The scale of observation component ``name`` (:data:`OBS_SCALE`)."""
+    if name == TARGET:
+        return OBS_SCALE["theta"]
+    for prefix, value in OBS_SCALE.items():
+        if name == prefix or (prefix.endswith("_") and name.startswith(prefix)):
+            return value
+    raise ValueError(f"observation component {name!r} has no scale in OBS_SCALE")
+
+
+class ReferenceFrame:
+    """The frame's equations for the envs of one :class:`swaygym._core.Batch`.
+
+    Holds each env's reference o_ref ``(n, D)`` and u_ref ``(n, M)``, read from the batch by
+    :meth:`refresh`; the env option and the three wrappers call :meth:`reset` after a reset,
+    :meth:`action` before a step and :meth:`step` after it.
+
+    Args:
+        batch: The batch whose envs are seen in the frame (its current subjects' references
+            are read at once).
+    """
+
+    def __init__(self, batch: Batch) -> None:
+        self.batch = batch
+        #: Observation component names, in order.
+        self.obs_names: list[str] = list(batch.obs_names)
+        #: Muscle names, in order.
+        self.muscles: list[str] = list(batch.muscles)
+        #: Scale of each observation component (:data:`OBS_SCALE`).
+        self.scale: FloatArray = np.array([scale_of(n) for n in self.obs_names])
+        #: Whether the env's actions are 2u − 1 (``symmetric=True``) rather than u.
+        self.symmetric = bool(np.all(np.asarray(batch.act_low) == -1.0))
+        # The observation is the state [θ, θ̇, l..., a...] (plus the target): the column of the
+        # reference state each component is measured from.
+        states = [n for n in self.obs_names if n != TARGET]
+        n_states = batch.reference_state().shape[1]
+        if len(states) != n_states or self.obs_names[:n_states] != states:
+            raise ValueError(
+                f"observations {self.obs_names} are not the {n_states} states (plus {TARGET!r})"
+            )
+        theta = self.obs_names.index("theta")
+        self._columns = np.array(
+            [theta if n == TARGET else j for j, n in enumerate(self.obs_names)]
+        )
+        #: Each env's reference observation, ``(n, D)``.
+        self.o_ref: FloatArray = np.empty((0, len(self.obs_names)))
+        #: Each env's reference excitation, ``(n, M)``.
+        self.u_ref: FloatArray = np.empty((0, len(self.muscles)))
+        self.refresh()
+
+    @property
+    def observation_space(self) -> spaces.Box:
+        """One env's observation space in the frame: [−30, 30] per component, float32."""
+        d = len(self.obs_names)
+        return spaces.Box(-OBS_CLIP, OBS_CLIP, shape=(d,), dtype=np.float32)
+
+    @property
+    def action_space(self) -> spaces.Box:
+        """One env's action space in the frame: offsets in [−1, 1] per muscle, float32."""
+        return spaces.Box(-1.0, 1.0, shape=(len(self.muscles),), dtype=np.float32)
+
+    def refresh(self) -> FloatArray:
+        """Read every env's reference from the batch (after a reset: each env's current subject).
+
+        Returns:
+            The previous o_ref, the frame of the episodes that just ended.
+        """
+        previous = self.o_ref
+        self.o_ref = np.asarray(self.batch.reference_state(), dtype=np.float64)[:, self._columns]
+        self.u_ref = np.asarray(self.batch.reference_excitation(), dtype=np.float64)
+        return previous
+
+    def observation(self, obs: npt.ArrayLike, o_ref: npt.ArrayLike | None = None) -> np.ndarray:
+        """z = clip((o − o_ref) / s, ±30) of raw observations ``(n, D)`` (or ``(D,)`` of a single
+        env), float32; ``o_ref`` defaults to the envs' current references."""
+        o = np.asarray(obs, dtype=np.float64)
+        ref = self.o_ref if o_ref is None else np.asarray(o_ref, dtype=np.float64)
+        z = ((o - ref) / self.scale).reshape(_fit(o, ref, "observation"))
+        return np.clip(z, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+    def action(self, action: npt.ArrayLike) -> np.ndarray:
+        """The env actions (u, or 2u − 1 if symmetric, float32) of offsets b ``(n, M)`` (or
+        ``(M,)``): u = clip(u_ref + clip(b, −1, 1), 0, 1)."""
+        b = np.asarray(action, dtype=np.float64)
+        u = (self.u_ref + np.clip(b, -1.0, 1.0)).reshape(_fit(b, self.u_ref, "action"))
+        u = np.clip(u, 0.0, 1.0)
+        return (2.0 * u - 1.0 if self.symmetric else u).astype(np.float32)
+
+    def reset(self, obs: npt.ArrayLike) -> np.ndarray:
+        """The observations after a reset (of all envs or some): :meth:`refresh`, then
+        :meth:`observation`."""
+        self.refresh()
+        return self.observation(obs)
+
+    def step(self, obs: npt.ArrayLike, info: dict[str, Any]) -> np.ndarray:
+        """The observations after a batch step; refreshes the references (envs that autoreset
+        have new subjects) and maps the batch's ``info["final_obs"]``, if any, in place in the
+        frame of the episodes that ended."""
+        previous = self.refresh()
+        if "final_obs" in info:
+            info["final_obs"] = self.observation(info["final_obs"], previous)
+        return self.observation(obs)
+
+    def to_json(self) -> dict[str, Any]:
+        """The frame's settings, as saved beside a model (``frame.json``): the references are
+        each env's own and are not saved."""
+        return {"names": self.obs_names, "scale": self.scale.tolist(), "clip": OBS_CLIP}
+
+    def check_json(self, saved: Mapping[str, Any]) -> None:
+        """Raise ``ValueError`` unless ``saved`` (a ``frame.json``, this version's or one with
+        ``names`` and ``scale``) is this frame's: a model trained in another frame would
+        misread every observation."""
+        names = list(saved.get("names", []))
+        if names != self.obs_names:
+            raise ValueError(f"the model observes {names}, the env {self.obs_names}")
+        scale = np.asarray(saved.get("scale", []), dtype=np.float64)
+        if scale.shape != self.scale.shape or not np.allclose(scale, self.scale, rtol=1e-12):
+            raise ValueError(
+                f"the model was trained with scales {scale.tolist()}, swaygym.frame has "
+                f"{self.scale.tolist()}"
+            )
+        clip = float(saved.get("clip", OBS_CLIP))
+        if clip != OBS_CLIP:
+            raise ValueError(
+                f"the model was trained with clip {clip}, swaygym.frame has {OBS_CLIP}"
+            )
+
+
+def _fit(value: np.ndarray, ref: np.ndarray, what: str) -> tuple[int, ...]:
+    """The shape of ``value``, checked against the references ``ref`` it is combined with: the
+    same shape, one row of it, or rows of a single-row ``ref``; else a ``ValueError``."""
+    try:
+        shape = np.broadcast_shapes(value.shape, ref.shape)
+    except ValueError:
+        shape = ()
+    if value.ndim == 0 or math.prod(shape) != value.size:
+        rows = ref.shape[-1:]
+        raise ValueError(f"{what} has shape {value.shape}, expected {ref.shape} or {rows}")
+    return value.shape
+
+
+def _frame_for(env: Any, raw_space: Any, base_space: Any, wrapper: str) -> ReferenceFrame:
+    """The frame of swaygym env ``env`` (``env.unwrapped``), checked for ``wrapper``."""
+    batch = getattr(env, "batch", None)
+    if not isinstance(batch, Batch):
+        raise TypeError(
+            f"{wrapper} wraps a swaygym env (its batch), not {type(env).__name__}; or pass "
+            "reference_frame=True when making the env"
+        )
+    if getattr(env, "reference_frame", None) is not None:
+        raise ValueError(f"{env} is already in the reference frame (reference_frame=True)")
+    if raw_space != base_space:
+        raise ValueError(
+            f"{wrapper} needs the env's own observations {base_space}, got {raw_space}: wrap the "
+            "swaygym env itself (or under wrappers that leave observations alone)"
+        )
+    return ReferenceFrame(batch)
+
+
+class ReferenceFrameWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
+    """A :class:`swaygym.envs.SwayEnv` (e.g. ``gym.make(id)``) seen in the reference frame.
+
+    Same as ``gym.make(id, reference_frame=True)``. Wrap the env directly or over wrappers that
+    leave observations and actions alone (``gym.make``'s, ``RecordEpisodeStatistics``).
+    """
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        base = env.unwrapped
+        _reject_normalizer(env, gym.wrappers.NormalizeObservation, "ReferenceFrameWrapper")
+        #: The frame's equations and each episode's reference.
+        self.reference_frame = _frame_for(
+            base, env.observation_space, base.observation_space, "ReferenceFrameWrapper"
+        )
+        self.observation_space = self.reference_frame.observation_space
+        self.action_space = self.reference_frame.action_space
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the env; the observation in the new episode's frame."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        return self.reference_frame.reset(obs), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, Any, bool, bool, dict[str, Any]]:
+        """Step with the excitation offsets ``action``."""
+        obs, reward, terminated, truncated, info = self.env.step(self.action(action))
+        return self.observation(obs), reward, terminated, truncated, info
+
+    def observation(self, observation: Any) -> np.ndarray:
+        """The frame's observation of a raw one."""
+        return self.reference_frame.observation(observation)
+
+    def action(self, action: Any) -> np.ndarray:
+        """The env's action for an excitation offset."""
+        return self.reference_frame.action(action)
+
+
+class ReferenceFrameVectorWrapper(VectorWrapper):
+    """A :class:`swaygym.vector.SwayVectorEnv` (``gym.make_vec(id, n)``) in the reference frame,
+    each env in its own; ``infos["final_obs"]`` (``SAME_STEP``) in the frame of the episode it
+    ends. Same as ``gym.make_vec(id, n, reference_frame=True)``.
+
+    A ``SyncVectorEnv`` of single envs has no batch: pass ``reference_frame=True`` to
+    ``gym.make_vec`` instead, which frames each env.
+    """
+
+    def __init__(self, env: VectorEnv) -> None:
+        super().__init__(env)
+        base = env.unwrapped
+        _reject_normalizer(
+            env, gym.wrappers.vector.NormalizeObservation, "ReferenceFrameVectorWrapper"
+        )
+        #: The frame's equations and every env's reference.
+        self.reference_frame = _frame_for(
+            base,
+            env.single_observation_space,
+            getattr(base, "single_observation_space", None),
+            "ReferenceFrameVectorWrapper",
+        )
+        self.single_observation_space = self.reference_frame.observation_space
+        self.single_action_space = self.reference_frame.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def reset(
+        self, *, seed: Any = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the envs (all, or ``options["reset_mask"]``); observations in their frames."""
+        obs, infos = self.env.reset(seed=seed, options=options)
+        return self.reference_frame.reset(obs), infos
+
+    def step(self, actions: Any) -> tuple[np.ndarray, Any, Any, Any, dict[str, Any]]:
+        """Step with excitation offsets ``actions`` ``(num_envs, M)``."""
+        frame = self.reference_frame
+        obs, rewards, terminated, truncated, infos = self.env.step(frame.action(actions))
+        previous = frame.refresh()
+        if "final_obs" in infos:
+            final = np.asarray(infos["final_obs"], dtype=object).copy()
+            for i in np.flatnonzero(infos["_final_obs"]):
+                final[i] = frame.observation(final[i], previous[i])
+            infos["final_obs"] = final
+        return frame.observation(obs), rewards, terminated, truncated, infos
+
+
+def _reject_normalizer(env: Any, normalizer: type, wrapper: str) -> None:
+    """Refuse a wrapped env whose observations a ``normalizer`` already changed (its space is
+    unchanged, so the space check cannot tell)."""
+    while env is not None:
+        if isinstance(env, normalizer):
+            raise ValueError(f"{wrapper} must be inside {normalizer.__name__}, not over it")
+        env = getattr(env, "env", None)
+
+
+def __getattr__(name: str) -> Any:
+    """:class:`swaygym.sb3.ReferenceFrameVecEnv`, imported on first use (it needs SB3)."""
+    if name == "ReferenceFrameVecEnv":
+        from swaygym.sb3 import ReferenceFrameVecEnv
+
+        return ReferenceFrameVecEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+# --- saved agents ------------------------------------------------------------------------------
+
+
+@dataclass
+class SavedAgent:
+    """An SB3 model saved with its ``run.json`` (by ``baselines.train``), and the env it was
+    trained in: ``make()`` / ``make_vec(n)`` / ``make_sb3(n)`` build that env in the frame,
+    ``predict`` is the model's (on frame observations, returning frame actions)."""
+
+    #: The stable-baselines3 model.
+    model: Any
+    #: The registered id of its task (``"swaygym/QuietStanding-v0"``).
+    env_id: str
+    #: The env keywords it was trained with (``obs_delay``, ``symmetric``,
+    #: ``reference_frame``).
+    env_kwargs: dict[str, Any]
+    #: The whole ``run.json``.
+    run: dict[str, Any] = field(default_factory=dict)
+
+    def make(self, **kwargs: Any) -> gym.Env[Any, Any]:
+        """``gym.make(env_id, **env_kwargs, **kwargs)``."""
+        return gym.make(self.env_id, **{**self.env_kwargs, **kwargs})
+
+    def make_vec(self, num_envs: int, **kwargs: Any) -> VectorEnv:
+        """``gym.make_vec(env_id, num_envs, **env_kwargs, **kwargs)`` (one Rust batch)."""
+        return gym.make_vec(self.env_id, num_envs, **{**self.env_kwargs, **kwargs})
+
+    def make_sb3(self, n_envs: int, seed: int | None = None, **kwargs: Any) -> Any:
+        """``swaygym.sb3.make_vec_env(env_id, n_envs, seed, **env_kwargs, **kwargs)``."""
+        from swaygym.sb3 import make_vec_env
+
+        return make_vec_env(self.env_id, n_envs, seed, **{**self.env_kwargs, **kwargs})
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """The model's actions for observations of an env from :meth:`make` (deterministic by
+        default)."""
+        return cast(
+            "tuple[np.ndarray, Any]",
+            self.model.predict(observation, state, episode_start, deterministic=deterministic),
+        )
+
+
+def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
+    """Load a stable-baselines3 ``model.zip`` saved with a ``run.json`` beside it.
+
+    ``run.json`` names the ``algo`` (``"ppo"``, ``"sac"``, or another SB3 class), the ``task``
+    (or ``env_id``), ``obs_delay``, ``symmetric`` and ``reference_frame`` (absent: true where a
+    ``frame.json`` lies beside the model, as the first saved models have). A ``frame.json`` is
+    checked against this package's frame (:meth:`ReferenceFrame.check_json`).
+
+    Args:
+        path: The ``model.zip`` (or its directory).
+        device: The torch device to load onto.
+
+    Raises:
+        FileNotFoundError: The model or its ``run.json`` is missing.
+        ValueError: ``run.json`` names an unknown algorithm or task, or the frame differs.
+    """
+    import stable_baselines3
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "model.zip"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist")
+    run_path, frame_path = path.parent / "run.json", path.parent / "frame.json"
+    if not run_path.exists():
+        raise FileNotFoundError(f"{run_path} is missing: {path} was not saved with its run.json")
+    run = json.loads(run_path.read_text())
+    algo = str(run.get("algo", ""))
+    cls = getattr(stable_baselines3, algo.upper(), None)
+    if not algo or cls is None:
+        raise ValueError(f"{run_path}: algo = {algo!r} is not a stable-baselines3 algorithm")
+    env_id = run.get("env_id") or f"swaygym/{run.get('task')}-v0"
+    spec = gym.spec(env_id)  # raises NameNotFound for an unknown task
+    framed = bool(run.get("reference_frame", frame_path.exists()))
+    env_kwargs = {
+        "obs_delay": float(run.get("obs_delay", 0.0)),
+        "symmetric": bool(run.get("symmetric", True)),
+        "reference_frame": framed,
+    }
+    if framed and frame_path.exists():
+        frame = ReferenceFrame(Batch(spec.kwargs["task"], 1))
+        frame.check_json(json.loads(frame_path.read_text()))
+    model = cls.load(path, device=device)
+    return SavedAgent(model, env_id, env_kwargs, run)
