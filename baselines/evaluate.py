@@ -252,11 +252,10 @@ def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rol
             rec[key][idx, k] = info[key][idx]
         rec["reward"][idx, k] = reward[idx]
         excitation[idx, k] = info["excitation"][idx]
-        for i in idx:
-            state = envs.batch.render_state(int(i))
-            rec["theta"][i, k] = state["theta"]
-            rec["omega"][i, k] = state["omega"]
-            activation[i, k] = state["a"]
+        state = envs.batch.state()[idx]  # [θ, θ̇, l..., a...] of every env, in one call
+        rec["theta"][idx, k] = state[:, 0]
+        rec["omega"][idx, k] = state[:, 1]
+        activation[idx, k] = state[:, 2 + m : 2 + 2 * m]
         ended = active & (terminated | truncated)
         fell |= active & terminated
         length[idx] = k + 1

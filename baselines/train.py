@@ -5,16 +5,20 @@
     model = load(path)  # model.predict(raw_obs) -> (actions in [-1, 1], None)
 
 Each run trains on ``swaygym.sb3.make_vec_env(f"swaygym/{task}-v0", n_envs, seed=seed,
-symmetric=True, num_threads=1)`` seen through the :class:`AgentFrame` (observations relative to
-the task's reference equilibrium over physical scales; actions are excitation offsets from the
-reference excitation) under ``VecMonitor``, seeded through ``seed=`` on the model and
-``set_random_seed``, with ``torch.set_num_threads(1)``: one run per core (``baselines.compare``
-runs two at a time), and the batch of 8-16 envs steps serially anyway (below its 64-env
+symmetric=True, num_threads=1, reference_frame=True)``, the package's agents' frame
+(:mod:`swaygym.frame`: observations relative to each env's reference equilibrium over physical
+scales; actions are excitation offsets from the reference excitation) under ``VecMonitor``,
+seeded through ``seed=`` on the model and ``set_random_seed``, with
+``torch.set_num_threads(1)``: one run per core (``baselines.compare`` runs two at a time), and
+the batch of 8-16 envs steps serially anyway (below its 64-env
 threshold). It writes to ``run_dir/<task>/<algo>/``:
 
 - ``model.zip``: the SB3 model;
-- ``frame.json``: its :class:`AgentFrame` (reference, scales), read back by :func:`load`;
-- ``run.json``: algo, task, timesteps, seed, n_envs and obs_delay of the run;
+- ``run.json``: algo, task, env_id, timesteps, seed, n_envs, and the env's obs_delay, symmetric
+  and reference_frame: what ``swaygym.frame.load_sb3`` needs to load the model and rebuild its
+  env with the package alone;
+- ``frame.json``: the frame's observation names, scales and clip (``ReferenceFrame.to_json``),
+  which ``load_sb3`` checks against the installed package's;
 - ``progress.csv``: SB3's CSV logger;
 - ``monitor.csv``: every finished training episode (timesteps at its end, return, length);
 - ``learning_curve.csv``: ``timesteps, mean_return, n_episodes``, the mean return of the training
@@ -43,15 +47,13 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import multiprocessing
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import swaygym  # noqa: F401  (registers the ids)
 import swaygym.sb3
@@ -61,16 +63,13 @@ from stable_baselines3.common.buffers import NStepReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
-from swaygym.analysis import state_matches
-from swaygym.controllers import reference_equilibrium
+from stable_baselines3.common.vec_env import VecMonitor
+from swaygym.frame import ReferenceFrame, load_sb3
 from tqdm.auto import tqdm
 
 __all__ = [
     "ALGOS",
     "HYPERPARAMS",
-    "AgentFrame",
-    "AgentFrameVecEnv",
     "LoadedModel",
     "load",
     "make_env",
@@ -118,134 +117,23 @@ N_ENVS = {"ppo": 16, "sac": 8}
 #: Slices of a run's learning curve.
 CURVE_POINTS = 50
 
-# --- the agents' frame -------------------------------------------------------------------------
-
-#: Scale of each observation component in the agents' frame (SI units, radians), by name prefix:
-#: about the quiet-standing excursion of each under LQR, so that a unit of observation means the
-#: same to the network in every component.
-OBS_SCALE: dict[str, float] = {
-    "theta": math.radians(0.5),  # rad: 0.5° of lean (quiet stance sways ~0.1-0.3°)
-    "omega": math.radians(2.0),  # rad/s: 2°/s
-    "l_": 5e-4,  # m: 0.5 mm of fibre length
-    "a_": 0.05,  # activation (dimensionless)
-}
-#: The agents' observations are clipped to ±OBS_CLIP (ForwardSway starts 5° = 10 units away).
-OBS_CLIP = 30.0
-
-
-def _scale_of(name: str) -> float:
-    if name == "theta_target":
-        return OBS_SCALE["theta"]
-    for pattern, value in OBS_SCALE.items():
-        if state_matches(name, pattern):
-            return value
-    raise ValueError(f"observation component {name!r} has no scale in OBS_SCALE")
-
-
-class AgentFrame:
-    """The agents' view of a task: what the model-based controllers know, and no more.
-
-    - Observation z = (o − o_ref) / scale, clipped to ±:data:`OBS_CLIP`, with o_ref the task's
-      reference equilibrium (the same one LQR is designed at, :func:`reference_equilibrium`;
-      ForwardSway's target angle is taken relative to θ_ref) and the scales of
-      :data:`OBS_SCALE`.
-    - Action b ∈ [−1, 1] per muscle: the excitation offset from the reference excitation,
-      u = clip(u_ref + b, 0, 1), returned to the env as its symmetric action 2u − 1.
-
-    Why: the raw state mixes radians, metres and activations whose informative variations are
-    0.1° and 0.1 mm, and its running statistics (``VecNormalize``) are dominated by falls; and the
-    absolute excitation puts the untrained policy's mean at u = 0.5, which topples the body in a
-    second. With the raw interface PPO and SAC fell on every seed after 4·10⁵ and 3·10⁴ steps;
-    in this frame PPO stands on QuietStanding after ~4·10⁵ (see the closing note of issue 4).
-    """
-
-    def __init__(self, names: list[str], o_ref: np.ndarray, scale: np.ndarray, u_ref: np.ndarray):
-        self.names = list(names)
-        self.o_ref = np.asarray(o_ref, dtype=np.float64)
-        self.scale = np.asarray(scale, dtype=np.float64)
-        self.u_ref = np.asarray(u_ref, dtype=np.float64)
-        if self.o_ref.shape != (len(self.names),) or self.scale.shape != self.o_ref.shape:
-            raise ValueError(f"o_ref and scale must have one entry per name {self.names}")
-        if not np.all(self.scale > 0.0):
-            raise ValueError(f"scale = {self.scale} must be positive")
-
-    @classmethod
-    def for_task(cls, task: str, obs_names: list[str]) -> AgentFrame:
-        """The frame of ``task`` (default subject) for observations named ``obs_names``."""
-        model, eq = reference_equilibrium(task)
-        state = dict(zip(model.state_names, np.asarray(eq.state, dtype=np.float64), strict=True))
-        state["theta_target"] = state["theta"]
-        try:
-            o_ref = np.array([state[name] for name in obs_names])
-        except KeyError as err:
-            raise ValueError(f"observation {err} is not a state of {task}") from None
-        scale = np.array([_scale_of(name) for name in obs_names])
-        return cls(obs_names, o_ref, scale, np.asarray(eq.excitation, dtype=np.float64))
-
-    def observation(self, obs: np.ndarray) -> np.ndarray:
-        """The agents' observation of raw env observations ``(..., D)``, float32."""
-        z = (np.asarray(obs, dtype=np.float64) - self.o_ref) / self.scale
-        return np.clip(z, -OBS_CLIP, OBS_CLIP).astype(np.float32)
-
-    def env_action(self, action: np.ndarray) -> np.ndarray:
-        """The env's symmetric action 2u − 1 for agent actions ``(..., M)``, float32."""
-        b = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        u = np.clip(self.u_ref + b, 0.0, 1.0)
-        return (2.0 * u - 1.0).astype(np.float32)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "names": self.names,
-            "o_ref": self.o_ref.tolist(),
-            "scale": self.scale.tolist(),
-            "u_ref": self.u_ref.tolist(),
-        }
-
-    @classmethod
-    def from_json(cls, d: dict[str, Any]) -> AgentFrame:
-        return cls(d["names"], np.array(d["o_ref"]), np.array(d["scale"]), np.array(d["u_ref"]))
-
-
-class AgentFrameVecEnv(VecEnvWrapper):
-    """A symmetric-action swaygym SB3 VecEnv seen through an :class:`AgentFrame` (terminal
-    observations in ``infos`` included)."""
-
-    def __init__(self, venv: VecEnv, frame: AgentFrame) -> None:
-        space = venv.action_space
-        if not isinstance(space, gym.spaces.Box) or float(space.low.min()) != -1.0:
-            raise ValueError("AgentFrameVecEnv needs the env's symmetric action space [-1, 1]")
-        d = len(frame.names)
-        obs_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, shape=(d,), dtype=np.float32)
-        super().__init__(venv, observation_space=obs_space)
-        self.frame = frame
-
-    def reset(self) -> np.ndarray:
-        return self.frame.observation(np.asarray(self.venv.reset()))
-
-    def step_async(self, actions: np.ndarray) -> None:
-        self.venv.step_async(self.frame.env_action(actions))
-
-    def step_wait(self) -> Any:
-        obs, rewards, dones, infos = self.venv.step_wait()
-        for info in infos:
-            if "terminal_observation" in info:
-                info["terminal_observation"] = self.frame.observation(info["terminal_observation"])
-        return self.frame.observation(np.asarray(obs)), rewards, dones, infos
-
 
 def env_id(task: str) -> str:
     """The registered id of ``task`` (``"QuietStanding"`` -> ``"swaygym/QuietStanding-v0"``)."""
     return task if task.startswith("swaygym/") else f"swaygym/{task}-v0"
 
 
+#: The env keywords of every run besides ``obs_delay`` (saved in ``run.json``).
+ENV_KWARGS: dict[str, Any] = {"symmetric": True, "reference_frame": True}
+
+
 def make_env(task: str, n_envs: int = 8, seed: int = 0, obs_delay: float = 0.0) -> VecMonitor:
-    """The training env: ``task``'s symmetric-action SB3 VecEnv (observations delayed by
-    ``obs_delay`` s) in the :class:`AgentFrame`, under ``VecMonitor``."""
+    """The training env: ``task``'s SB3 VecEnv in the agents' frame (:mod:`swaygym.frame`,
+    observations delayed by ``obs_delay`` s), under ``VecMonitor``."""
     venv = swaygym.sb3.make_vec_env(
-        env_id(task), n_envs, seed=seed, symmetric=True, num_threads=1, obs_delay=obs_delay
+        env_id(task), n_envs, seed=seed, num_threads=1, obs_delay=obs_delay, **ENV_KWARGS
     )
-    frame = AgentFrame.for_task(task, list(venv.batch.obs_names))
-    return VecMonitor(AgentFrameVecEnv(venv, frame))
+    return VecMonitor(venv)
 
 
 def model_dir(run_dir: str | Path, task: str, algo: str) -> Path:
@@ -348,10 +236,11 @@ def train(
     model.logger.close()  # flushes and closes progress.csv
     path = out / "model.zip"
     model.save(path)
-    frame = cast(AgentFrameVecEnv, env.venv).frame
+    frame = env.unwrapped.reference_frame
     (out / "frame.json").write_text(json.dumps(frame.to_json(), indent=1) + "\n")
-    run = {"algo": algo, "task": task, "timesteps": int(model.num_timesteps), "seed": seed}
-    run |= {"n_envs": n_envs, "obs_delay": float(obs_delay)}
+    run = {"algo": algo, "task": task, "env_id": env_id(task)}
+    run |= {"timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n_envs}
+    run |= {"obs_delay": float(obs_delay), **ENV_KWARGS}
     (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()
@@ -360,12 +249,16 @@ def train(
 
 class LoadedModel:
     """A saved model with ``predict`` on raw env observations, returning the env's symmetric
-    actions (both through the model's :class:`AgentFrame`)."""
+    actions, through the package's :class:`swaygym.frame.ReferenceFrame` of the task's default
+    subject (the subject of the evaluation's envs; an env with ``randomize`` needs the frame of
+    each env's own subject: run the model on ``gym.make(..., reference_frame=True)`` instead)."""
 
     #: Actions are in [−1, 1] (the env's ``symmetric=True``).
     symmetric = True
 
-    def __init__(self, model: Any, frame: AgentFrame):
+    def __init__(self, model: Any, frame: ReferenceFrame):
+        if not frame.symmetric:
+            raise ValueError("LoadedModel needs the frame of a symmetric env (actions 2u - 1)")
         self.model = model
         self.frame = frame
 
@@ -380,27 +273,18 @@ class LoadedModel:
         action, state = self.model.predict(
             self.frame.observation(observation), state, episode_start, deterministic=deterministic
         )
-        return self.frame.env_action(action), state
+        return self.frame.action(action), state
 
 
 def load(path: str | Path) -> LoadedModel:
-    """Load ``model.zip`` (PPO or SAC, from its directory name or by trying both) with the
-    ``frame.json`` beside it."""
+    """Load ``model.zip`` with the ``run.json`` beside it (``swaygym.frame.load_sb3``), in the
+    frame of its task's default subject."""
     torch.set_num_threads(1)
-    path = Path(path)
-    frame_path = path.parent / "frame.json"
-    if not frame_path.exists():
-        raise FileNotFoundError(f"{frame_path} is missing: {path} was not saved by train()")
-    frame = AgentFrame.from_json(json.loads(frame_path.read_text()))
-    cls = ALGOS.get(path.parent.name)
-    if cls is not None:
-        return LoadedModel(cls.load(path, device="cpu"), frame)
-    for cls in ALGOS.values():
-        try:
-            return LoadedModel(cls.load(path, device="cpu"), frame)
-        except Exception:  # noqa: BLE001
-            continue
-    raise ValueError(f"{path} is neither a PPO nor a SAC model")
+    agent = load_sb3(path, device="cpu")
+    if not agent.env_kwargs["reference_frame"]:
+        raise ValueError(f"{path} was not trained in the reference frame")
+    env = agent.make()  # its frame: the default subject's reference, with the run's settings
+    return LoadedModel(agent.model, env.unwrapped.reference_frame)
 
 
 # --- several runs, one per core ----------------------------------------------------------------
