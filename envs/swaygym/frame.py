@@ -172,14 +172,16 @@ class ReferenceFrame:
         env), float32; ``o_ref`` defaults to the envs' current references."""
         o = np.asarray(obs, dtype=np.float64)
         ref = self.o_ref if o_ref is None else np.asarray(o_ref, dtype=np.float64)
-        z = ((o - ref) / self.scale).reshape(_fit(o, ref, "observation"))
+        shape = _fit(o, ref, "observation")
+        z = ((o - ref) / self.scale).reshape(shape)
         return np.clip(z, -OBS_CLIP, OBS_CLIP).astype(np.float32)
 
     def action(self, action: npt.ArrayLike) -> np.ndarray:
         """The env actions (u, or 2u − 1 if symmetric, float32) of offsets b ``(n, M)`` (or
         ``(M,)``): u = clip(u_ref + clip(b, −1, 1), 0, 1)."""
         b = np.asarray(action, dtype=np.float64)
-        u = (self.u_ref + np.clip(b, -1.0, 1.0)).reshape(_fit(b, self.u_ref, "action"))
+        shape = _fit(b, self.u_ref, "action")
+        u = (self.u_ref + np.clip(b, -1.0, 1.0)).reshape(shape)
         u = np.clip(u, 0.0, 1.0)
         return (2.0 * u - 1.0 if self.symmetric else u).astype(np.float32)
 
@@ -254,7 +256,9 @@ def _frame_for(env: Any, raw_space: Any, base_space: Any, wrapper: str) -> Refer
     return ReferenceFrame(batch)
 
 
-class ReferenceFrameWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
+class ReferenceFrameWrapper(
+    gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray], gym.utils.RecordConstructorArgs
+):
     """A :class:`swaygym.envs.SwayEnv` (e.g. ``gym.make(id)``) seen in the reference frame.
 
     Same as ``gym.make(id, reference_frame=True)``. Wrap the env directly or over wrappers that
@@ -262,7 +266,8 @@ class ReferenceFrameWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.n
     """
 
     def __init__(self, env: gym.Env[Any, Any]) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
         base = env.unwrapped
         _reject_normalizer(env, gym.wrappers.NormalizeObservation, "ReferenceFrameWrapper")
         #: The frame's equations and each episode's reference.
@@ -293,7 +298,7 @@ class ReferenceFrameWrapper(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.n
         return self.reference_frame.action(action)
 
 
-class ReferenceFrameVectorWrapper(VectorWrapper):
+class ReferenceFrameVectorWrapper(VectorWrapper, gym.utils.RecordConstructorArgs):
     """A :class:`swaygym.vector.SwayVectorEnv` (``gym.make_vec(id, n)``) in the reference frame,
     each env in its own; ``infos["final_obs"]`` (``SAME_STEP``) in the frame of the episode it
     ends. Same as ``gym.make_vec(id, n, reference_frame=True)``.
@@ -303,7 +308,8 @@ class ReferenceFrameVectorWrapper(VectorWrapper):
     """
 
     def __init__(self, env: VectorEnv) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        VectorWrapper.__init__(self, env)
         base = env.unwrapped
         _reject_normalizer(
             env, gym.wrappers.vector.NormalizeObservation, "ReferenceFrameVectorWrapper"
