@@ -264,6 +264,21 @@ def test_sb3_frame_follows_the_raw_vec_env_with_terminal_observations(task):
     assert terminal >= n
 
 
+def test_sb3_env_method_reset_returns_the_frames_observation_of_the_new_subject():
+    raw = swaygym.sb3.make_vec_env(ID_OF["ForwardSway"], 3, seed=0, randomize=True)
+    option = swaygym.sb3.make_vec_env(
+        ID_OF["ForwardSway"], 3, seed=0, randomize=True, reference_frame=True
+    )
+    raw.reset()
+    option.reset()
+    ((o, _),) = raw.env_method("reset", indices=[1], seed=7)
+    ((z, _),) = option.env_method("reset", indices=[1], seed=7)
+    assert_z(z, expected_z(o, raw.batch.obs_names, raw.batch.reference_state()[1]))
+    zs, *_ = option.step(np.zeros((3, 2), dtype=np.float32))  # env 1 steps in its new frame
+    os_, *_ = raw.step(excitation(np.zeros((3, 2)), raw.batch.reference_excitation()))
+    assert_z(zs, expected_z(os_, raw.batch.obs_names, raw.batch.reference_state()))
+
+
 @pytest.mark.parametrize("task", TASKS)
 def test_single_env_option_wrapper_and_sync_vector_env_agree_with_the_raw_env(task):
     raw = gym.make(ID_OF[task], **RANDOM)

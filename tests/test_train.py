@@ -1,62 +1,40 @@
-"""The agents' frame and the saved-model round trip of ``baselines.train``.
+"""The training env and the saved-model round trip of ``baselines.train``.
 
-Expected values come from the model's own definition of an equilibrium (its residual is zero
-there, so holding its excitation keeps the body still without a disturbance), from the SB3
-model's predictions before saving, and from the frame's stated formulas, not from printed output.
+Expected values come from the frame's stated definition (issue 8: z = (o − o_ref) / s about each
+env's ``Batch.reference_state()`` with s = 0.5°, 2°/s, 0.5 mm, 0.05; actions u = clip(u_ref + b,
+0, 1), handed to the symmetric env as 2u − 1), computed here by hand, from the thesis's start
+state of QuietStanding (src/task.rs: the reference with θ + N(0, 0.2°)), and from the SB3
+model's own predictions, not from printed output.
 """
 
 import json
+import math
 
 import numpy as np
 import pytest
 import swaygym
 import swaygym.sb3
 from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecMonitor
 
-from baselines.train import (
-    OBS_CLIP,
-    OBS_SCALE,
-    AgentFrame,
-    AgentFrameVecEnv,
-    load,
-    make_env,
-    train,
-)
+from baselines.train import LoadedModel, load, make_env, train
+
+DEG = math.pi / 180.0
+SCALE = np.array([0.5 * DEG, 2.0 * DEG, 5e-4, 5e-4, 0.05, 0.05])  # theta ... a_sol
+QUIET = "swaygym/QuietStanding-v0"
 
 
-def _frame(task="QuietStanding"):
-    venv = swaygym.sb3.make_vec_env(f"swaygym/{task}-v0", 1, seed=0, symmetric=True)
-    return AgentFrame.for_task(task, list(venv.batch.obs_names)), venv
-
-
-def test_reference_state_is_the_origin_and_zero_action_its_excitation():
-    frame, _ = _frame()
-    eq = swaygym.Model("MG+SOL").equilibrium(0.13)
-    np.testing.assert_array_equal(frame.observation(eq.state), np.zeros(6, dtype=np.float32))
-    u = (frame.env_action(np.zeros(2)) + 1.0) / 2.0
-    np.testing.assert_allclose(u, eq.excitation, atol=1e-7)
-
-
-def test_scales_are_the_documented_physical_ones():
-    frame, _ = _frame("ForwardSway")
-    eq = swaygym.Model("MG+SOL").equilibrium(0.52)
-    one = np.radians(0.5)
-    obs = np.array(eq.state.tolist() + [eq.state[0]]) + np.array(
-        [one, np.radians(2.0), 5e-4, 5e-4, 0.05, 0.05, -one]
-    )
-    np.testing.assert_allclose(frame.observation(obs), [1, 1, 1, 1, 1, 1, -1], rtol=1e-6)
-    assert OBS_SCALE["theta"] == pytest.approx(np.pi / 360)
-    far = frame.observation(obs + 1.0)
-    assert far.max() == OBS_CLIP
-
-
-def test_actions_are_offsets_clipped_into_the_excitation_range():
-    frame, _ = _frame()
-    u_ref = frame.u_ref
-    u = (frame.env_action(np.array([[0.1, -0.1], [1.0, -1.0], [5.0, -5.0]])) + 1.0) / 2.0
-    np.testing.assert_allclose(u[0], u_ref + [0.1, -0.1], atol=1e-7)
-    np.testing.assert_allclose(u[1], [1.0, 0.0], atol=1e-7)
-    np.testing.assert_allclose(u[2], [1.0, 0.0], atol=1e-7)
+def test_training_env_is_the_packages_frame_under_vec_monitor():
+    env = make_env("QuietStanding", n_envs=3, seed=0, obs_delay=0.02)
+    assert isinstance(env, VecMonitor)
+    base = env.unwrapped
+    assert base.reference_frame is not None and base.init_kwargs["symmetric"] is True
+    assert base.init_kwargs["obs_delay"] == 0.02 and base.num_envs == 3
+    assert env.observation_space == swaygym.frame.ReferenceFrame(base.batch).observation_space
+    raw = swaygym.sb3.make_vec_env(QUIET, 3, seed=0, obs_delay=0.02)
+    z = env.reset()
+    want = (np.asarray(raw.reset(), dtype=np.float64) - base.batch.reference_state()) / SCALE
+    np.testing.assert_allclose(z, want, rtol=1e-6, atol=2e-5)
 
 
 def test_a_fresh_episode_starts_at_the_reference_but_for_its_lean():
@@ -68,37 +46,36 @@ def test_a_fresh_episode_starts_at_the_reference_but_for_its_lean():
     assert 0.12 < lean.std() < 0.28 and abs(lean.mean()) < 0.08
 
 
-def test_wrapper_rejects_the_unit_action_space_and_maps_terminal_observations():
-    frame, _ = _frame()
-    plain = swaygym.sb3.make_vec_env("swaygym/QuietStanding-v0", 1, seed=0)
-    with pytest.raises(ValueError, match="symmetric"):
-        AgentFrameVecEnv(plain, frame)
-    env = make_env("QuietStanding", n_envs=2, seed=3)
-    env.reset()
-    for _ in range(400):  # the constant reference excitation falls within ~2 s
-        _, _, dones, infos = env.step(np.zeros((2, 2), dtype=np.float32))
-        if dones.any():
-            i = int(np.flatnonzero(dones)[0])
-            term = infos[i]["terminal_observation"]
-            assert term.dtype == np.float32 and np.abs(term).max() <= OBS_CLIP
-            # the fall left θ at least 2° from the reference: 4 or more units of 0.5°
-            assert abs(term[0]) >= 4.0
-            return
-    pytest.fail("the constant excitation did not fall in 4 s")
-
-
-def test_saved_model_predicts_as_before_saving(tmp_path):
+def test_saved_model_predicts_through_the_packages_frame(tmp_path):
     path = train("ppo", "QuietStanding", 2048, seed=1, run_dir=tmp_path, n_envs=2, progress=False)
-    frame = AgentFrame.from_json(json.loads((path.parent / "frame.json").read_text()))
+    run = json.loads((path.parent / "run.json").read_text())
+    assert run["algo"] == "ppo" and run["task"] == "QuietStanding" and run["env_id"] == QUIET
+    assert run["obs_delay"] == 0.0 and run["symmetric"] is True
+    assert run["reference_frame"] is True
+    frame = json.loads((path.parent / "frame.json").read_text())
+    assert frame["names"] == ["theta", "omega", "l_mg", "l_sol", "a_mg", "a_sol"]
+    np.testing.assert_allclose(frame["scale"], SCALE, rtol=1e-15)
+    assert frame["clip"] == 30.0
     model = PPO.load(path, device="cpu")
     loaded = load(path)
-    obs = np.asarray(swaygym.sb3.make_vec_env("swaygym/QuietStanding-v0", 4, seed=5).reset())
-    raw, _ = model.predict(frame.observation(obs), deterministic=True)
-    act, _ = loaded.predict(obs)
-    np.testing.assert_array_equal(act, frame.env_action(raw))
+    assert isinstance(loaded, LoadedModel) and loaded.symmetric
+    venv = swaygym.sb3.make_vec_env(QUIET, 4, seed=5, symmetric=True)
+    obs = np.asarray(venv.reset(), dtype=np.float64)
+    ref = venv.batch.reference_state()
+    z = np.clip((obs - ref) / SCALE, -30.0, 30.0).astype(np.float32)
+    b, _ = model.predict(z, deterministic=True)
+    u = np.clip(venv.batch.reference_excitation() + np.clip(b, -1.0, 1.0), 0.0, 1.0)
+    act, _ = loaded.predict(obs.astype(np.float32))
     assert act.shape == (4, 2) and act.dtype == np.float32
-    (path.parent / "frame.json").unlink()
-    with pytest.raises(FileNotFoundError, match="frame.json"):
+    np.testing.assert_allclose(act, 2.0 * u - 1.0, atol=1e-6)
+    one, _ = loaded.predict(obs[0].astype(np.float32))  # a single env's observation
+    np.testing.assert_array_equal(one, act[0])
+    bad = dict(frame, scale=[2.0 * s for s in frame["scale"]])
+    (path.parent / "frame.json").write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match="scales"):
+        load(path)
+    (path.parent / "run.json").unlink()
+    with pytest.raises(FileNotFoundError, match="run.json"):
         load(path)
 
 
