@@ -26,6 +26,7 @@ True
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import sys
@@ -102,12 +103,43 @@ def connect(address: str | None = None, num_cpus: int | None = None) -> None:
     ray.init(address=address, runtime_env=runtime_env, **kwargs)
 
 
+def spec(root: Path, job: Job) -> dict[str, Any]:
+    """What determines a job's result: its keyword arguments and the SHA-256 of each input file
+    (JSON-normalised, so that it compares with the stored one)."""
+    inputs = {
+        name: hashlib.sha256((root / path).read_bytes()).hexdigest()
+        for name, path in sorted(job.inputs.items())
+    }
+    return dict(json.loads(json.dumps({"kwargs": dict(job.kwargs), "inputs": inputs})))
+
+
 def finished(root: Path, job: Job) -> dict[str, Any] | None:
-    """The stored result of ``job`` under ``root`` (``None`` if it has not finished)."""
+    """The stored result of ``job`` under ``root`` (``None`` if it has not finished).
+
+    Raises:
+        ValueError: The directory holds a finished job of the same key with other settings (say
+            another ``timesteps``, or another model to evaluate): its result would be wrong for
+            this job, and it is not overwritten either.
+    """
     done = root / job.path / DONE
     if not done.exists():
         return None
-    return dict(json.loads(done.read_text())["result"])
+    stored = json.loads(done.read_text())
+    want = spec(root, job)
+    if stored.get("spec") != want:
+        old = stored.get("spec", {})
+        diff = {
+            k: (old.get("kwargs", {}).get(k), v)
+            for k, v in want["kwargs"].items()
+            if old.get("kwargs", {}).get(k) != v
+        }
+        if old.get("inputs") != want["inputs"]:
+            diff["inputs"] = ("other files", "these files")
+        raise ValueError(
+            f"{root / job.path} holds a finished job with other settings (stored, wanted: "
+            f"{diff}); use another output directory or delete that one"
+        )
+    return dict(stored["result"])
 
 
 def run_jobs(
@@ -165,7 +197,8 @@ def _execute_all(
     refs = {}
     for job in pending:
         inputs = {name: (root / path).read_bytes() for name, path in job.inputs.items()}
-        refs[task.remote(job.fn, dict(job.kwargs), inputs, job.key, tracker)] = job
+        ref = task.remote(job.fn, dict(job.kwargs), inputs, job.key, tracker)
+        refs[ref] = job
     waiting = list(refs)
     try:
         while waiting:
@@ -177,7 +210,7 @@ def _execute_all(
                     files, result, wall, node = ray.get(ref)
                 except Exception as error:
                     raise RuntimeError(f"job {job.name} failed: {error}") from error
-                _store(root / job.path, files, result, wall, node)
+                _store(root / job.path, files, result, wall, node, spec(root, job))
                 results[job.key] = result
                 display.finished(job, wall)
     except BaseException:
@@ -187,16 +220,23 @@ def _execute_all(
 
 
 def _store(
-    out: Path, files: Mapping[str, bytes], result: dict[str, Any], wall: float, node: str
+    out: Path,
+    files: Mapping[str, bytes],
+    result: dict[str, Any],
+    wall: float,
+    node: str,
+    job_spec: dict[str, Any],
 ) -> None:
-    """Write a job's files under ``out``, then ``done.json`` (atomically, last)."""
+    """Write a job's files under ``out``, then ``done.json`` (atomically, last): its result,
+    wall time, node and :func:`spec`."""
     out.mkdir(parents=True, exist_ok=True)
     for name, data in files.items():
         target = out / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(data)
     tmp = out / (DONE + ".tmp")
-    tmp.write_text(json.dumps({"result": result, "wall_s": wall, "node": node}, indent=1) + "\n")
+    done = {"result": result, "wall_s": wall, "node": node, "spec": job_spec}
+    tmp.write_text(json.dumps(done, indent=1) + "\n")
     tmp.replace(out / DONE)
 
 
