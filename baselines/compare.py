@@ -16,7 +16,9 @@ torch thread), so ``--load`` with the same seeds reproduces ``results.csv`` exac
 
 Writes to ``--out`` (default ``runs/compare``; trained models go there too):
 
-- ``results.csv``: ``task, controller, metric, mean, ci_low, ci_high, n`` (95% CI over episodes);
+- ``results.csv``: ``task, controller, metric, mean, ci_low, ci_high, n`` (95% CI over episodes:
+  Wilson for the fall rate, the seeded BCa bootstrap of the mean for the rest; each inside the
+  metric's range, :func:`baselines.evaluate.metric_ranges`);
 - ``results.md``: one table per task (controllers × metrics, "mean [lo, hi]") beside the
   thesis's figures, and the switching law fitted to each learned agent's MG excitation;
 - ``switching_fit.csv``: those fits (k_p, k_d, θ_0, agreement, n, MG duty);
@@ -117,13 +119,30 @@ def _finite(values: Any) -> np.ndarray:
     return v[np.isfinite(v)]
 
 
-def summarize_metrics(m: dict[str, np.ndarray]) -> dict[str, tuple[float, float, float, int]]:
-    """``metric -> (mean, lo, hi, n)`` over the finite per-episode values."""
+def summarize_metrics(
+    m: dict[str, np.ndarray], ranges: dict[str, tuple[float, float]] | None = None
+) -> dict[str, tuple[float, float, float, int]]:
+    """``metric -> (mean, lo, hi, n)`` over the finite per-episode values
+    (:func:`baselines.evaluate.summarize`).
+
+    Args:
+        m: Per-episode metrics (:func:`baselines.evaluate.metrics`).
+        ranges: ``metric -> (low, high)`` (:func:`baselines.evaluate.metric_ranges`): a value
+            outside its metric's range raises ``ValueError`` naming the metric and the value.
+    """
     from baselines.evaluate import summarize
 
     out = {}
     for key, values in m.items():
-        n = int(_finite(values).size)
+        finite = _finite(values)
+        if ranges is not None and key in ranges:
+            low, high = ranges[key]
+            bad = finite[(finite < low) | (finite > high)]
+            if bad.size:
+                raise ValueError(
+                    f"metric {key!r} = {float(bad[0])!r} is outside its range [{low}, {high}]"
+                )
+        n = int(finite.size)
         if n == 0:
             out[key] = (math.nan, math.nan, math.nan, 0)
             continue
@@ -201,7 +220,7 @@ def markdown(
     lines = [
         f"Evaluation on seeds 0..{seeds - 1} ({seeds} episodes of {EPISODE_STEPS} steps, 10 s"
         + (f", observations delayed by {obs_delay * 1e3:g} ms" if obs_delay > 0 else "")
-        + "); mean [95% CI].",
+        + "); mean [95% CI: Wilson for the fall rate, BCa bootstrap of the mean for the rest].",
         "",
     ]
     for task, table in results.items():
@@ -432,7 +451,7 @@ def main(argv: list[str] | None = None) -> int:
     import torch
     from tqdm.auto import tqdm
 
-    from baselines.evaluate import metrics, rollout
+    from baselines.evaluate import metric_ranges, metrics, rollout
     from baselines.train import load, model_dir, train_many
 
     torch.set_num_threads(1)
@@ -494,7 +513,8 @@ def main(argv: list[str] | None = None) -> int:
         ro = rollout(
             policy, task, seeds, episode_steps=EPISODE_STEPS, obs_delay=obs_delay, symmetric=True
         )
-        stats = summarize_metrics(metrics(ro))  # each episode's own subject (ro.params)
+        ranges = metric_ranges(EPISODE_STEPS, ro.dt, len(ro.muscles))
+        stats = summarize_metrics(metrics(ro), ranges)  # each episode's own subject (ro.params)
         results.setdefault(task, {})[name] = stats
         traces[task][name] = ro
         if name == "lqr":

@@ -5,8 +5,11 @@
   and records every step as ``(n_envs, T)`` arrays (:class:`Rollout`), NaN after an env's end.
 - :func:`metrics` scores each episode (fall, sway, centre of pressure, effort, MG duty cycle,
   return; settling time and overshoot for ForwardSway).
-- :func:`summarize` gives a mean with its 95% confidence interval over episodes (Student t; the
-  Wilson score interval for a proportion such as the fall rate).
+- :func:`summarize` gives a mean with its 95% confidence interval over episodes: the BCa bootstrap
+  interval of the mean (:func:`bootstrap_interval`, seeded, so a rerun gives the same interval),
+  or the Wilson score interval for a proportion such as the fall rate. Both stay inside the
+  metric's range (:func:`metric_ranges`), which a Student t interval of bounded, bimodal
+  per-episode values (a few falls among standing episodes) does not.
 
 Seeds: env i of the vector env is seeded from ``seeds[0] + i`` (its convention), so the seeds
 must be consecutive, ``[s, s + 1, ..., s + n - 1]``; any other list raises ``ValueError``. The
@@ -29,6 +32,7 @@ that time, ``excitation`` the excitation applied during the step, ``reward`` its
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -40,13 +44,16 @@ import swaygym  # noqa: F401 (registers the envs)
 from scipy import stats
 
 __all__ = [
+    "BOOTSTRAP_RESAMPLES",
+    "BOOTSTRAP_SEED",
     "SETTLING_BAND_DEG",
     "Rollout",
+    "bootstrap_interval",
     "cop",
+    "metric_ranges",
     "metrics",
     "rollout",
     "summarize",
-    "t_interval",
     "wilson_interval",
 ]
 
@@ -424,8 +431,61 @@ def metrics(
     return out
 
 
+#: Per-step reward weights of ``src/task.rs`` (``W_UPRIGHT``, ``W_SWAY``, ``W_EFFORT``): a step
+#: pays r = upright + sway + effort with upright ∈ {0, 1}, sway ∈ [−0.5, 0], effort ∈ [−0.2, 0].
+_REWARD_STEP_RANGE = (-0.5 - 0.2, 1.0)
+
+
+def metric_ranges(steps: int, dt: float, n_muscles: int) -> dict[str, tuple[float, float]]:
+    """The range ``(low, high)`` of each per-episode metric of :func:`metrics`, for episodes of at
+    most ``steps`` control steps of ``dt`` seconds with ``n_muscles`` muscles.
+
+    Where each bound comes from:
+
+    - ``fall``: an indicator, [0, 1];
+    - ``rms_sway_deg``, ``p2p_sway_deg``, ``cop_rms_mm``: an RMS or a max − min, ≥ 0;
+      ``cop_mean_velocity_mm_s``: a mean of |dx/dt|, ≥ 0 (no finite upper bound is used);
+    - ``effort``: the mean over steps of Σ_i u_i² with each applied excitation u_i ∈ [0, 1]
+      (the env clips it): [0, n_muscles]; ``effort_mg``, ``effort_sol``: one term, [0, 1];
+    - ``mg_duty``: the mean of an on/off switch, [0, 1];
+    - ``mg_switch_rate``: at most one change per step after the first over length · dt
+      seconds: [0, 1/dt];
+    - ``return``: a sum of at most ``steps`` rewards r ∈ [−0.7, 1] (:data:`_REWARD_STEP_RANGE`,
+      ``src/task.rs``): [−0.7 steps, steps];
+    - ``settling_time_s``: the end of a step, (k + 1) dt, or 0: [0, steps · dt];
+    - ``overshoot_deg``: max(0, ·), ≥ 0.
+
+    Raises:
+        ValueError: ``steps`` < 1, ``dt`` ≤ 0 or ``n_muscles`` < 1, naming the value.
+    """
+    if steps < 1:
+        raise ValueError(f"steps = {steps} must be at least 1")
+    if not dt > 0.0:
+        raise ValueError(f"dt = {dt} must be positive")
+    if n_muscles < 1:
+        raise ValueError(f"n_muscles = {n_muscles} must be at least 1")
+    inf = math.inf
+    low, high = _REWARD_STEP_RANGE
+    return {
+        "fall": (0.0, 1.0),
+        "rms_sway_deg": (0.0, inf),
+        "p2p_sway_deg": (0.0, inf),
+        "cop_rms_mm": (0.0, inf),
+        "cop_mean_velocity_mm_s": (0.0, inf),
+        "effort": (0.0, float(n_muscles)),
+        "effort_mg": (0.0, 1.0),
+        "effort_sol": (0.0, 1.0),
+        "mg_duty": (0.0, 1.0),
+        "mg_switch_rate": (0.0, 1.0 / dt),
+        "return": (low * steps, high * steps),
+        "settling_time_s": (0.0, steps * dt),
+        "overshoot_deg": (0.0, inf),
+    }
+
+
 def wilson_interval(successes: float, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a proportion ``successes / n``."""
+    """Wilson score interval of a proportion ``successes / n``; it always holds the proportion
+    and lies in [0, 1] (both ends are clamped there against rounding); NaN for n = 0."""
     if n <= 0:
         return math.nan, math.nan
     z = float(stats.norm.ppf(0.5 + confidence / 2.0))
@@ -433,21 +493,65 @@ def wilson_interval(successes: float, n: int, confidence: float = 0.95) -> tuple
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2.0 * n)) / denom
     half = z / denom * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    return max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half))
 
 
-def t_interval(values: npt.ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
-    """Student-t interval of the mean of ``values`` (finite ones; NaN for fewer than 2)."""
+#: Bootstrap resamples per interval (scipy's default).
+BOOTSTRAP_RESAMPLES = 9999
+#: Seed of the bootstrap's generator, fresh for each interval: the same values always give the
+#: same interval, so ``python -m baselines.compare --load`` rewrites ``results.csv`` byte for byte.
+BOOTSTRAP_SEED = 0
+
+
+def _bootstrap(
+    x: FloatArray, method: str, confidence: float, n_resamples: int, seed: int
+) -> tuple[float, float]:
+    res = stats.bootstrap(
+        (x,),
+        np.mean,
+        n_resamples=n_resamples,
+        vectorized=True,
+        confidence_level=confidence,
+        method=method,
+        rng=np.random.default_rng(seed),
+    )
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def bootstrap_interval(
+    values: npt.ArrayLike,
+    confidence: float = 0.95,
+    *,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """Bootstrap interval of the mean of ``values`` (finite ones): BCa (``scipy.stats.bootstrap``,
+    Efron 1987), or the percentile interval where BCa is degenerate (its acceleration or bias
+    correction is not finite). A constant sample gives ``(v, v)``; fewer than 2 values NaN.
+
+    Both are quantiles of the bootstrap distribution of the mean, which lies in [min, max] of
+    the sample, so the interval never leaves the range the values come from (the ends are
+    clamped to [min, max] against rounding in the resampled means).
+    """
     x = np.asarray(values, dtype=np.float64)
     x = x[np.isfinite(x)]
     if x.size < 2:
         return math.nan, math.nan
-    mean = float(x.mean())
-    sem = float(x.std(ddof=1)) / math.sqrt(x.size)
-    if sem == 0.0:
-        return mean, mean
-    half = float(stats.t.ppf(0.5 + confidence / 2.0, x.size - 1)) * sem
-    return mean - half, mean + half
+    lo, hi = float(x.min()), float(x.max())
+    if lo == hi:
+        return lo, hi
+    # BCa divides by the jackknife's spread and inverts the normal CDF at the bootstrap's bias;
+    # where that is 0/0 or infinite scipy warns (DegenerateDataWarning, RuntimeWarning) and
+    # returns NaN, and the percentile interval is used instead.
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("error", stats.DegenerateDataWarning)
+        try:
+            low, high = _bootstrap(x, "BCa", confidence, n_resamples, seed)
+        except stats.DegenerateDataWarning:
+            low = high = math.nan
+    if not (math.isfinite(low) and math.isfinite(high)):
+        low, high = _bootstrap(x, "percentile", confidence, n_resamples, seed)
+    return min(max(low, lo), hi), max(min(high, hi), lo)
 
 
 def summarize(
@@ -455,9 +559,12 @@ def summarize(
 ) -> tuple[float, float, float]:
     """``(mean, ci_low, ci_high)`` of per-episode ``values`` (NaNs dropped).
 
-    The interval is the 95% Student-t interval of the mean, or for a proportion (``proportion``
-    True; ``None``: when ``values`` is a bool array, as :func:`metrics`' ``fall``) the Wilson
-    score interval. Intervals are NaN for fewer than 2 finite values; all NaN gives NaN for all.
+    The interval is the 95% BCa bootstrap interval of the mean (:func:`bootstrap_interval`), or
+    for a proportion (``proportion`` True; ``None``: when ``values`` is a bool array, as
+    :func:`metrics`' ``fall``) the Wilson score interval (:func:`wilson_interval`). Either lies
+    in [min, max] of the values (a proportion's in [0, 1]), hence in the metric's range
+    (:func:`metric_ranges`). Intervals are NaN for fewer than 2 finite values; all NaN gives NaN
+    for all.
     """
     x = np.asarray(values)
     if proportion is None:
@@ -466,11 +573,13 @@ def summarize(
     x = x[np.isfinite(x)]
     if x.size == 0:
         return math.nan, math.nan, math.nan
-    mean = float(x.mean())
+    # The mean of values in [min, max] (clamped there against rounding: a constant sample's
+    # float mean can differ from its value in the last bit).
+    mean = min(max(float(x.mean()), float(x.min())), float(x.max()))
     if x.size < 2:
         return mean, math.nan, math.nan
     if proportion:
         low, high = wilson_interval(float(x.sum()), int(x.size), confidence)
     else:
-        low, high = t_interval(x, confidence)
+        low, high = bootstrap_interval(x, confidence)
     return mean, low, high

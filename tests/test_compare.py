@@ -6,10 +6,12 @@ excitation (§7.2.1) fall on every seed; the switching law with Ch. 6's GA param
 """
 
 import csv
+import math
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,6 +102,65 @@ def test_switching_fit_recovers_the_thesis_laws(quick_run):
         assert 0.5 < float(row["switch_rate"]) < 10.0
     md = (out / "results.md").read_text()
     assert "| QuietStanding | switch_ga_fit |" in md and "| yes |" in md
+
+
+#: The range of each per-episode metric of a benchmark episode (1000 control steps of 0.01 s,
+#: MG+SOL), from the definitions: the reward per step is upright (0 or 1) + sway (−0.5 to 0) +
+#: effort (−0.2 to 0) (src/task.rs), so a return lies in [−0.7 T, T]; effort is the mean of
+#: u_MG² + u_SOL² with u ∈ [0, 1]; duty and the fall indicator are means of 0/1 values; the MG
+#: changes state at most once per step (≤ 100/s); settling happens within the 10 s episode; RMS,
+#: peak-to-peak, speeds and the overshoot max(0, ·) are non-negative.
+T, DT = 1000, 0.01
+RANGES = {
+    "fall": (0.0, 1.0),
+    "rms_sway_deg": (0.0, math.inf),
+    "p2p_sway_deg": (0.0, math.inf),
+    "cop_rms_mm": (0.0, math.inf),
+    "cop_mean_velocity_mm_s": (0.0, math.inf),
+    "effort": (0.0, 2.0),
+    "effort_mg": (0.0, 1.0),
+    "effort_sol": (0.0, 1.0),
+    "mg_duty": (0.0, 1.0),
+    "mg_switch_rate": (0.0, 1.0 / DT),
+    "return": (-0.7 * T, 1.0 * T),
+    "settling_time_s": (0.0, T * DT),
+    "overshoot_deg": (0.0, math.inf),
+}
+
+
+@pytest.mark.slow
+def test_every_interval_holds_its_mean_inside_the_metrics_range(quick_run):
+    out, _ = quick_run
+    rows = list(_results(out / "results.csv").values())
+    assert len(rows) == 8 * 11  # 8 controllers x 11 metrics on QuietStanding
+    for row in rows:
+        where = f"{row['controller']} {row['metric']}: {row}"
+        low, high = RANGES[row["metric"]]
+        n = int(row["n"])
+        mean, lo, hi = (float(row[k]) for k in ("mean", "ci_low", "ci_high"))
+        if n == 0:
+            assert all(np.isnan([mean, lo, hi])), where
+            continue
+        assert low <= mean <= high, where
+        if n == 1:
+            assert np.isnan(lo) and np.isnan(hi), where
+            continue
+        assert low <= lo <= mean <= hi <= high, where
+    # The fall rate's is the Wilson interval: 0 of 4 gives [0, 0.490] (z = 1.96: the upper end
+    # is (z²/n)/(1 + z²/n) = 0.9604/1.9604 = 0.4899).
+    lqr = _results(out / "results.csv")[("QuietStanding", "lqr", "fall")]
+    assert (float(lqr["ci_low"]), float(lqr["ci_high"])) == pytest.approx((0.0, 0.4899), abs=1e-4)
+
+
+def test_summarize_metrics_rejects_a_value_outside_its_range():
+    sys.path.insert(0, str(ROOT))
+    from baselines.compare import summarize_metrics
+
+    m = {"return": np.array([990.0, 1000.5, 980.0]), "fall": np.zeros(3, dtype=bool)}
+    with pytest.raises(ValueError, match=r"'return' = 1000.5 is outside its range"):
+        summarize_metrics(m, {"return": (-700.0, 1000.0)})
+    stats = summarize_metrics({"return": np.array([990.0, np.nan, 980.0])}, RANGES)
+    assert stats["return"][0] == 985.0 and stats["return"][3] == 2  # NaN: a fall, not counted
 
 
 @pytest.mark.parametrize(
