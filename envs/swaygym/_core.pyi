@@ -1,15 +1,30 @@
 """Type stubs for the Rust extension ``swaygym._core`` (hand-written; see src/python/)."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
+from numpy.typing import ArrayLike
 
 FloatArray = npt.NDArray[np.float64]
-ArrayLike = npt.ArrayLike
+
+__all__ = [
+    "Model",
+    "Batch",
+    "Equilibrium",
+    "SwitchingLaw",
+    "Controller",
+    "lqr",
+    "care",
+    "eigenvalues",
+    "controllability_rank",
+    "parameter_table",
+    "DEFAULT_DISTURBANCE_STD",
+]
 
 DEFAULT_DISTURBANCE_STD: float
 
+@final
 class Equilibrium:
     @property
     def state(self) -> FloatArray: ...
@@ -18,8 +33,9 @@ class Equilibrium:
     @property
     def torque(self) -> float: ...
 
+@final
 class SwitchingLaw:
-    def __init__(self, kp: float, kd: float, theta0: float) -> None: ...
+    def __new__(cls, kp: float, kd: float, theta0: float) -> SwitchingLaw: ...
     @staticmethod
     def ga_fit() -> SwitchingLaw: ...
     @staticmethod
@@ -32,6 +48,7 @@ class SwitchingLaw:
     def theta0(self) -> float: ...
     def __call__(self, theta: float, omega: float, theta_ref: float = 0.0) -> float: ...
 
+@final
 class Controller:
     @staticmethod
     def constant(u: FloatArray) -> Controller: ...
@@ -42,16 +59,17 @@ class Controller:
         x_e: FloatArray, u_e: FloatArray, k: FloatArray, law: SwitchingLaw, gated: int = 0
     ) -> Controller: ...
 
+@final
 class Model:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         variant: str = "MG+SOL",
         *,
         force_length: str = "asymmetric_gaussian",
         method: str = "sdirk3",
         max_step: float = 0.01,
         **params: float,
-    ) -> None: ...
+    ) -> Model: ...
     @property
     def variant(self) -> str: ...
     @property
@@ -97,7 +115,7 @@ class Model:
         disturbance_std: float = 0.0,
         disturbance_tau: float = 0.2,
         seed: int = 0,
-        fall_min: float = -0.035,
+        fall_min: float = ...,  # -0.035 rad (pyo3's signature writes a negative default as ...)
         fall_max: float = 0.26,
     ) -> dict[str, Any]: ...
 
@@ -107,9 +125,10 @@ def eigenvalues(a: FloatArray) -> npt.NDArray[np.complex128]: ...
 def controllability_rank(a: FloatArray, b: FloatArray) -> int: ...
 def parameter_table() -> list[dict[str, Any]]: ...
 
+@final
 class Batch:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         task: str,
         num_envs: int,
         *,
@@ -125,7 +144,7 @@ class Batch:
         params: dict[str, float] | None = None,
         method: str = "sdirk3",
         max_step: float = 0.01,
-    ) -> None: ...
+    ) -> Batch: ...
     @property
     def init_kwargs(self) -> dict[str, Any]: ...
     @property
@@ -179,3 +198,4 @@ class Batch:
     def stats(self) -> dict[str, int]: ...
     @staticmethod
     def default_ranges() -> dict[str, tuple[float, float]]: ...
+    def __getnewargs_ex__(self) -> tuple[tuple[str, int], dict[str, Any]]: ...
