@@ -48,7 +48,7 @@ TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
 ALGOS = ("ppo", "sac")
 #: Training timesteps per algorithm in the default run. Two runs at a time on the 2-core
 #: machine, PPO takes ~6,500 env-steps/s and SAC ~420, so each run takes about 2.5 minutes
-#: and the six about 8 (measured; see the README).
+#: and the six about 8 (measured; see docs/results.md).
 DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
 QUICK_TIMESTEPS = 2_000
 #: Training order: SAC's runs take longest, so they start first.
@@ -152,7 +152,7 @@ def summarize_metrics(
 
 
 #: Intermittent MG control, as the thesis's laws show it (1.4-3.9 switches a second on these
-#: tasks in the README's run): eq. 6.1 explains the on/off (agreement), the MG is on 5-95% of
+#: tasks in docs/results.md's run): eq. 6.1 explains the on/off (agreement), the MG is on 5-95% of
 #: the time (an always-on or always-off MG agrees trivially), it switches between 0.5 and 10
 #: times a second (sustained on and off phases, neither a one-off nor chatter at the 100 Hz
 #: control rate), and the agent stands in most episodes.

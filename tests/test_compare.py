@@ -150,6 +150,7 @@ def test_every_interval_holds_its_mean_inside_the_metrics_range(quick_run):
     # is (z²/n)/(1 + z²/n) = 0.9604/1.9604 = 0.4899).
     lqr = _results(out / "results.csv")[("QuietStanding", "lqr", "fall")]
     assert (float(lqr["ci_low"]), float(lqr["ci_high"])) == pytest.approx((0.0, 0.4899), abs=1e-4)
+    assert "Wilson for the fall rate, BCa bootstrap of the mean" in (out / "results.md").read_text()
 
 
 def test_summarize_metrics_rejects_a_value_outside_its_range():
