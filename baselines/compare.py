@@ -1,21 +1,29 @@
 """The learned-vs-model-based benchmark: SB3 PPO and SAC against the thesis's controllers.
 
-    python -m baselines.compare                       # train and evaluate (~10 min, 2 cores)
-    python -m baselines.compare --quick               # smoke run (< 2 min)
+    python -m baselines.compare                       # train and evaluate (~8 min, 2 cores)
+    python -m baselines.compare --quick               # smoke run (~1 min)
     python -m baselines.compare --load runs/compare   # evaluate saved models, no training
     python -m baselines.compare --tasks QuietStanding --seeds 20 --algos ppo --timesteps 50000
     python -m baselines.compare --obs-delay 0.058     # with the thesis's 58 ms feedback delay
+    python -m baselines.compare --address auto        # on a running Ray cluster
 
-For each task it trains PPO and SAC (:mod:`baselines.train`; ``--load DIR`` reads
-``DIR/<task>/<algo>/model.zip`` instead), then runs every controller on the same seeds 0..K-1
-(hence the same initial states and disturbance realisations; :func:`baselines.evaluate.rollout`)
-for 1000 control steps (10 s): the learned agents, LQR, LQR without θ̇, LQR without l_m and a,
-the switching law with Ch. 6's GA fit and Table B.3's parameters (MG+SOL tasks), and the constant
+This is the K = 1 case of :mod:`baselines.study`: the same plan, scheduler
+(:mod:`baselines.schedule`: each training and evaluation run a Ray task of one CPU, resumed if
+it finished before) and evaluation, with one training seed (``--train-seed``, default 0) and
+the per-episode tables and plots below. For each task it trains PPO and SAC
+(:mod:`baselines.train`; ``--load DIR`` evaluates the models of a previous compare or study
+under ``DIR/models/`` instead), then runs every controller on the same seeds 0..E-1 (hence the
+same initial states and disturbance realisations; :func:`baselines.evaluate.rollout`) for 1000
+control steps (10 s): the learned agents, LQR, LQR without θ̇, LQR without l_m and a, the
+switching law with Ch. 6's GA fit and Table B.3's parameters (MG+SOL tasks), and the constant
 equilibrium excitation. Evaluation is deterministic (deterministic policies, seeded envs, one
-torch thread), so ``--load`` with the same seeds reproduces ``results.csv`` exactly.
+torch thread), so ``--load`` with the same seeds reproduces ``results.csv`` exactly. Rerunning
+into the same ``--out`` reuses its finished runs (and refuses ones made with other settings).
 
-Writes to ``--out`` (default ``runs/compare``; trained models go there too):
+Writes to ``--out`` (default ``runs/compare``):
 
+- ``models/<task>/<delay>/<algo>/seed<k>/``: each trained model (:mod:`baselines.train`'s files),
+  and ``eval/...``: each evaluation's episodes and rollout;
 - ``results.csv``: ``task, controller, metric, mean, ci_low, ci_high, n`` (95% CI over episodes:
   Wilson for the fall rate, the seeded BCa bootstrap of the mean for the rest; each inside the
   metric's range, :func:`baselines.evaluate.metric_ranges`);
@@ -33,7 +41,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
+import dataclasses
 import math
 import sys
 import time
@@ -51,8 +59,6 @@ ALGOS = ("ppo", "sac")
 #: and the six about 8 (measured; see docs/results.md).
 DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
 QUICK_TIMESTEPS = 2_000
-#: Training order: SAC's runs take longest, so they start first.
-LONGEST_FIRST = ("sac", "ppo")
 EPISODE_STEPS = 1000
 
 #: Metrics in table order: (key, column heading, format).
@@ -279,14 +285,21 @@ def markdown(
 # --- plots -------------------------------------------------------------------------------------
 
 
-def plot_learning_curves(out: Path, model_root: Path, tasks, algos, lqr_return) -> None:
+def plot_learning_curves(
+    out: Path,
+    curves: dict[tuple[str, str], Path],
+    tasks: list[str],
+    algos: list[str],
+    lqr_return: dict[str, float],
+) -> None:
+    """Each run's ``learning_curve.csv`` (``curves[(task, algo)]``) against LQR's return."""
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.4), squeeze=False)
     for ax, task in zip(axes[0], tasks, strict=True):
         for algo in algos:
-            path = model_root / task / algo / "learning_curve.csv"
-            if not path.exists():
+            path = curves.get((task, algo))
+            if path is None or not path.exists():
                 continue
             data = np.genfromtxt(path, delimiter=",", names=True, ndmin=1)
             if data.size:
@@ -390,7 +403,8 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--load", default=None, help="evaluate the models saved under DIR")
     p.add_argument("--out", default="runs/compare", help="output directory")
     p.add_argument("--train-seed", type=int, default=0, help="training seed")
-    p.add_argument("--workers", type=int, default=2, help="training runs at a time (default 2)")
+    p.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     p.add_argument(
         "--obs-delay",
         type=float,
@@ -404,18 +418,28 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
-def trained_delay(models: list[Path]) -> float:
-    """The observation delay the saved ``models`` were trained with (their ``run.json``; 0
-    without one); ``SystemExit`` if they differ."""
-    delays = set()
-    for path in models:
-        run = path.parent / "run.json"
-        delays.add(float(json.loads(run.read_text())["obs_delay"]) if run.exists() else 0.0)
+def trained_delay(root: Path, tasks: list[str], algos: list[str], train_seed: int) -> float:
+    """The observation delay of the models saved under ``root`` (``models/<task>/<delay>/<algo>/
+    seed<k>/``, as :class:`baselines.study.Plan` lays them out); ``SystemExit`` naming them if
+    there are none or they were trained with different delays."""
+    from baselines.study import parse_delay_tag
+
+    delays = {
+        parse_delay_tag(done.parents[2].name)
+        for task in tasks
+        for algo in algos
+        for done in (root / "models" / task).glob(f"*/{algo}/seed{train_seed}/done.json")
+    }
+    if not delays:
+        raise SystemExit(
+            f"--load {root}: no models/<task>/<delay>/<algo>/seed{train_seed}/ for "
+            f"{tasks} x {algos}"
+        )
     if len(delays) > 1:
         raise SystemExit(
-            f"the models were trained with different delays {sorted(delays)} s: pass --obs-delay"
+            f"--load {root}: models trained with delays {sorted(delays)} s: pass --obs-delay"
         )
-    return delays.pop() if delays else 0.0
+    return delays.pop()
 
 
 def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -438,8 +462,8 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         p.error(f"--seeds {args.seeds} must be at least 2 (a confidence interval needs two)")
     if args.timesteps is not None and args.timesteps < 1:
         p.error(f"--timesteps {args.timesteps} must be at least 1")
-    if args.workers < 1:
-        p.error(f"--workers {args.workers} must be at least 1")
+    if args.cpus is not None and args.cpus < 1:
+        p.error(f"--cpus {args.cpus} must be at least 1")
     if args.train_seed < 0:
         p.error(f"--train-seed {args.train_seed} must be non-negative")
     if args.obs_delay is not None and not 0.0 <= args.obs_delay <= 1.0:
@@ -448,90 +472,102 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         p.error(f"--load {args.load!r} is not a directory")
 
 
+def plan(args: argparse.Namespace, obs_delay: float) -> Any:
+    """The K = 1 study of the options: one training seed, each algorithm at ``obs_delay``."""
+    from baselines.study import Plan
+
+    steps = args.timesteps or (QUICK_TIMESTEPS if args.quick else None)
+    n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else 20)
+    return Plan(
+        tasks=tuple(args.task_list),
+        arms=tuple((algo, obs_delay) for algo in args.algo_list),
+        train_seeds=(args.train_seed,),
+        timesteps={algo: steps or DEFAULT_TIMESTEPS[algo] for algo in ALGOS},
+        eval_seeds=tuple(range(n_seeds)),
+        episode_steps=EPISODE_STEPS,
+        keep_rollouts=True,
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _args(argv)
     import matplotlib
 
     matplotlib.use("Agg")
-    import torch
-    from tqdm.auto import tqdm
+    from baselines.evaluate import metric_ranges
+    from baselines.schedule import run_jobs
+    from baselines.study import collect, load_rollout
 
-    from baselines.evaluate import metric_ranges, metrics, rollout
-    from baselines.train import load, model_dir, train_many
-
-    torch.set_num_threads(1)
     start = time.perf_counter()
-    tasks, algos = args.task_list, args.algo_list
-    n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else 20)
-    seeds = list(range(n_seeds))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    model_root = Path(args.load) if args.load else out
-    progress = not args.no_progress
-
-    # Train, two runs at a time (one per core), the longest first.
-    if not args.load:
-        jobs = [
-            (
-                algo,
-                task,
-                args.timesteps or (QUICK_TIMESTEPS if args.quick else DEFAULT_TIMESTEPS[algo]),
-            )
-            for algo in sorted(algos, key=LONGEST_FIRST.index)
-            for task in tasks
-        ]
-        tqdm.write(f"training {len(jobs)} runs, {args.workers} at a time")
-        times = train_many(
-            jobs,
-            args.train_seed,
-            out,
-            workers=args.workers,
-            progress=progress,
-            obs_delay=args.obs_delay or 0.0,
+    models = Path(args.load) if args.load else out
+    obs_delay = args.obs_delay
+    if args.load and obs_delay is None:
+        obs_delay = trained_delay(models, args.task_list, args.algo_list, args.train_seed)
+    the_plan = plan(args, obs_delay or 0.0)
+    ray_kw = {"address": args.address, "num_cpus": args.cpus, "progress": not args.no_progress}
+    train_jobs = the_plan.train_jobs()
+    if args.load:  # evaluate what is there, train nothing
+        missing = [j for j in train_jobs if not (models / j.path / "done.json").exists()]
+        for job in missing:
+            print(f"no model at {models / job.path}; skipped", file=sys.stderr)
+        if len(missing) == len(train_jobs):
+            raise SystemExit(f"--load {models}: none of the models {[j.name for j in missing]}")
+        the_plan = dataclasses.replace(
+            the_plan,
+            arms=tuple(
+                arm
+                for arm in the_plan.arms
+                if any(j.kwargs["algo"] == arm[0] for j in train_jobs if j not in missing)
+            ),
         )
-        for (algo, task, steps), seconds in times.items():
-            tqdm.write(f"trained {algo} on {task}: {steps} steps, {seconds:.0f} s")
+    else:
+        run_jobs(train_jobs, out, desc="train", **ray_kw)
+    evaluated = run_jobs(
+        the_plan.eval_jobs(models if args.load else None), out, desc="evaluate", **ray_kw
+    )
+    runs = collect(the_plan, out, evaluated)
 
-    # Evaluate.
     results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]] = {}
     fits: dict[tuple[str, str], dict[str, Any]] = {}
     lqr_return: dict[str, float] = {}
-    jobs = []
-    for task in tasks:
-        for algo in algos:
-            path = model_dir(model_root, task, algo) / "model.zip"
-            if path.exists():
-                jobs.append((task, algo, path))
-            else:
-                tqdm.write(f"no {algo} model for {task} at {path}; skipped")
-        jobs += [(task, name, ctrl) for name, ctrl in controllers(task).items()]
-    models = [job[2] for job in jobs if isinstance(job[2], Path)]
-    if args.load and not models:
-        raise SystemExit(f"--load {args.load}: no <task>/<algo>/model.zip for {tasks} x {algos}")
-    obs_delay = args.obs_delay if args.obs_delay is not None else trained_delay(models)
-    traces: dict[str, dict[str, Any]] = {t: {} for t in tasks}
-    bar = tqdm(jobs, desc="evaluate", unit="controller", disable=not progress)
-    for task, name, policy in bar:
-        bar.set_postfix_str(f"{task}/{name}")
-        if isinstance(policy, Path):
-            policy = load(policy)
-        ro = rollout(
-            policy, task, seeds, episode_steps=EPISODE_STEPS, obs_delay=obs_delay, symmetric=True
-        )
+    traces: dict[str, dict[str, Any]] = {t: {} for t in args.task_list}
+    for run in runs:
+        ro = load_rollout(run.rollout)  # the plan keeps every rollout
         ranges = metric_ranges(EPISODE_STEPS, ro.dt, len(ro.muscles))
-        stats = summarize_metrics(metrics(ro), ranges)  # each episode's own subject (ro.params)
-        results.setdefault(task, {})[name] = stats
-        traces[task][name] = ro
-        if name == "lqr":
-            lqr_return[task] = stats["return"][0]
-        has_mg = "mg" in ro.muscles
-        if has_mg and (name in ALGOS or name.startswith("switch_")):  # the laws check the fit
-            fit = fit_agent(ro, stats["mg_switch_rate"][0])
-            fits[(task, name)] = fit
-            if name in ALGOS or name == "switch_ga_fit":
-                plot_phase(out, task, name, ro, fit)
+        stats = summarize_metrics(run.episodes, ranges)
+        results.setdefault(run.task, {})[run.controller] = stats
+        if run.controller == "lqr":
+            lqr_return[run.task] = stats["return"][0]
+        traces[run.task][run.controller] = ro
+        if run.fit is not None:
+            fits[(run.task, run.controller)] = run.fit
+            if run.controller in ALGOS or run.controller == "switch_ga_fit":
+                plot_phase(out, run.task, run.controller, ro, run.fit)
+    write_outputs(out, results, fits, len(the_plan.eval_seeds), obs_delay or 0.0)
+    for task in args.task_list:
+        plot_traces(out, task, traces[task])
+    curves = {
+        (task, algo): models / job.path / "learning_curve.csv"
+        for job in train_jobs
+        for task, algo in [(job.kwargs["task"], job.kwargs["algo"])]
+    }
+    plot_learning_curves(out, curves, args.task_list, args.algo_list, lqr_return)
+    print()
+    print((out / "results.md").read_text())
+    print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    return 0
 
-    # Write.
+
+def write_outputs(
+    out: Path,
+    results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]],
+    fits: dict[tuple[str, str], dict[str, Any]],
+    n_seeds: int,
+    obs_delay: float,
+) -> None:
+    """``results.csv``, ``switching_fit.csv`` and ``results.md``."""
     with open(out / "results.csv", "w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(["task", "controller", "metric", "mean", "ci_low", "ci_high", "n"])
@@ -545,15 +581,7 @@ def main(argv: list[str] | None = None) -> int:
         w.writerow(["task", "agent", *keys])
         for (task, algo), fit in fits.items():
             w.writerow([task, algo, *(repr(fit[k]) if k != "n" else fit[k] for k in keys)])
-    md = markdown(results, fits, n_seeds, obs_delay)
-    (out / "results.md").write_text(md + "\n")
-    for task in tasks:
-        plot_traces(out, task, traces[task])
-    plot_learning_curves(out, model_root, tasks, algos, lqr_return)
-    print()
-    print(md)
-    print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)
-    return 0
+    (out / "results.md").write_text(markdown(results, fits, n_seeds, obs_delay) + "\n")
 
 
 if __name__ == "__main__":

@@ -118,8 +118,9 @@ class Plan:
                     )
         return jobs
 
-    def eval_jobs(self) -> list[Job]:
-        """One job per trained model, and per model-based controller, task and delay."""
+    def eval_jobs(self, models: Path | None = None) -> list[Job]:
+        """One job per trained model, and per model-based controller, task and delay; the
+        models are read from the study directory, or from the study directory ``models``."""
         from baselines.compare import controller_names
 
         common = {"seeds": list(self.eval_seeds), "episode_steps": self.episode_steps}
@@ -131,8 +132,16 @@ class Plan:
                 Job(
                     key=("eval", task, tag, algo, seed),
                     fn=evaluate_job,
-                    kwargs={**common, "task": task, "controller": algo, "obs_delay": _delay(tag)},
-                    inputs={name: train.path / name for name in MODEL_FILES},
+                    kwargs={
+                        **common,
+                        "task": task,
+                        "controller": algo,
+                        "obs_delay": parse_delay_tag(tag),
+                    },
+                    inputs={
+                        name: (models / train.path if models else train.path) / name
+                        for name in MODEL_FILES
+                    },
                     label=f"evaluate {algo.upper()} {task} {tag} {seed}",
                 )
             )
@@ -150,7 +159,8 @@ class Plan:
         return jobs
 
 
-def _delay(tag: str) -> float:
+def parse_delay_tag(tag: str) -> float:
+    """The delay (s) of a :func:`delay_tag`: ``"58ms"`` -> 0.058."""
     return int(tag.removesuffix("ms")) / 1e3
 
 
@@ -173,14 +183,7 @@ def train_job(
     from baselines.train import train
 
     start = time.perf_counter()
-    path = train(
-        algo, task, timesteps, seed, work, progress=False, report=report, obs_delay=obs_delay
-    )
-    # train() writes into work/<task>/<algo>/: the job's directory is already that run's.
-    for item in path.parent.iterdir():
-        item.rename(work / item.name)
-    for empty in (path.parent, path.parent.parent):
-        empty.rmdir()
+    train(algo, task, timesteps, seed, work, progress=False, report=report, obs_delay=obs_delay)
     run = json.loads((work / "run.json").read_text())
     return {**run, "train_wall_s": time.perf_counter() - start}
 
@@ -308,7 +311,7 @@ def collect(plan: Plan, root: Path, results: dict[tuple[str, ...], dict[str, Any
         runs.append(
             Run(
                 task=task,
-                delay=_delay(tag),
+                delay=parse_delay_tag(tag),
                 controller=name,
                 seed=int(seed[0].removeprefix("seed")) if seed else None,
                 episodes=read_episodes(out / "episodes.csv"),

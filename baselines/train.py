@@ -1,7 +1,7 @@
 """Train stable-baselines3 PPO and SAC on the swaygym tasks, and load the saved models.
 
     from baselines.train import train, load
-    path = train("ppo", "QuietStanding", 100_000, seed=0, run_dir="runs/compare")
+    path = train("ppo", "QuietStanding", 100_000, seed=0, out="runs/ppo")
     model = load(path)  # model.predict(raw_obs) -> (actions in [-1, 1], None)
 
 Each run trains on ``swaygym.sb3.make_vec_env(f"swaygym/{task}-v0", n_envs, seed=seed,
@@ -9,9 +9,9 @@ symmetric=True, num_threads=1, reference_frame=True)``, the package's agents' fr
 (:mod:`swaygym.frame`: observations relative to each env's reference equilibrium over physical
 scales; actions are excitation offsets from the reference excitation) under ``VecMonitor``,
 seeded through ``seed=`` on the model and ``set_random_seed``, with
-``torch.set_num_threads(1)``: one run per core (``baselines.compare`` runs two at a time), and
-the batch of 8-16 envs steps serially anyway (below its 64-env
-threshold). It writes to ``run_dir/<task>/<algo>/``:
+``torch.set_num_threads(1)``: one run per CPU (:mod:`baselines.schedule` runs each as a Ray
+task of one CPU), and the batch of 8-16 envs steps serially anyway (below its 64-env
+threshold). It writes to the run's directory ``out``:
 
 - ``model.zip``: the SB3 model;
 - ``run.json``: algo, task, env_id, timesteps, seed, n_envs, and the env's obs_delay, symmetric
@@ -47,10 +47,7 @@ from __future__ import annotations
 
 import csv
 import json
-import multiprocessing
-import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
@@ -73,9 +70,7 @@ __all__ = [
     "LoadedModel",
     "load",
     "make_env",
-    "model_dir",
     "train",
-    "train_many",
 ]
 
 ALGOS: dict[str, type[PPO] | type[SAC]] = {"ppo": PPO, "sac": SAC}
@@ -134,11 +129,6 @@ def make_env(task: str, n_envs: int = 8, seed: int = 0, obs_delay: float = 0.0) 
         env_id(task), n_envs, seed=seed, num_threads=1, obs_delay=obs_delay, **ENV_KWARGS
     )
     return VecMonitor(venv)
-
-
-def model_dir(run_dir: str | Path, task: str, algo: str) -> Path:
-    """``run_dir/<task>/<algo>``."""
-    return Path(run_dir) / task / algo
 
 
 class _Progress(BaseCallback):
@@ -202,7 +192,7 @@ def train(
     task: str,
     timesteps: int,
     seed: int,
-    run_dir: str | Path,
+    out: str | Path,
     n_envs: int | None = None,
     progress: bool = True,
     report: Callable[[int], None] | None = None,
@@ -215,13 +205,13 @@ def train(
     the run instead (for a worker process whose parent shows the bars).
 
     Returns:
-        The path of the saved ``model.zip`` (in ``run_dir/<task>/<algo>/``).
+        The path of the saved ``model.zip`` (in ``out``, with the files listed above).
     """
     if algo not in ALGOS:
         raise ValueError(f"algo = {algo!r} is not one of {list(ALGOS)}")
     torch.set_num_threads(1)
     set_random_seed(seed)
-    out = model_dir(run_dir, task, algo)
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n_envs = N_ENVS[algo] if n_envs is None else int(n_envs)
     env = make_env(task, n_envs, seed, obs_delay)
@@ -285,74 +275,3 @@ def load(path: str | Path) -> LoadedModel:
         raise ValueError(f"{path} was not trained in the reference frame")
     env = agent.make()  # its frame: the default subject's reference, with the run's settings
     return LoadedModel(agent.model, env.unwrapped.reference_frame)
-
-
-# --- several runs, one per core ----------------------------------------------------------------
-
-#: One training run: ``(algo, task, timesteps)``.
-Job = tuple[str, str, int]
-
-
-def _worker(job: Job, seed: int, run_dir: str, obs_delay: float, queue: Any) -> tuple[Job, float]:
-    algo, task, steps = job
-    t0 = time.perf_counter()
-
-    def report(n: int) -> None:
-        queue.put((job, n))
-
-    train(algo, task, steps, seed, run_dir, report=report, obs_delay=obs_delay)
-    return job, time.perf_counter() - t0
-
-
-def train_many(
-    jobs: list[Job],
-    seed: int,
-    run_dir: str | Path,
-    workers: int = 2,
-    progress: bool = True,
-    obs_delay: float = 0.0,
-) -> dict[Job, float]:
-    """Run :func:`train` for each job (with ``obs_delay``), ``workers`` at a time in spawned
-    processes (one per core), with a progress bar per job in this process.
-
-    Each run is seeded by ``seed`` alone, so the models do not depend on the scheduling.
-
-    Returns:
-        Each job's wall time (s).
-    """
-    if workers < 1:
-        raise ValueError(f"workers = {workers} must be at least 1")
-    ctx = multiprocessing.get_context("spawn")
-    times: dict[Job, float] = {}
-    with ctx.Manager() as manager:
-        queue = manager.Queue()
-        bars: dict[Job, Any] = {}
-
-        def bar_of(job: Job) -> Any:  # opened at the run's first report, so its clock is the run's
-            if job not in bars:
-                bars[job] = tqdm(
-                    total=job[2],
-                    desc=f"{job[0].upper()} {job[1]}",
-                    unit="step",
-                    position=jobs.index(job),
-                    disable=not progress,
-                )
-            return bars[job]
-
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            futures = [
-                pool.submit(_worker, job, seed, str(run_dir), obs_delay, queue) for job in jobs
-            ]
-            pending = set(futures)
-            while pending:
-                done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
-                while not queue.empty():
-                    job, n = queue.get()
-                    bar_of(job).update(min(n, job[2]) - bar_of(job).n)
-                for future in done:
-                    job, seconds = future.result()  # re-raises a worker's exception
-                    bar_of(job).update(job[2] - bar_of(job).n)
-                    times[job] = seconds
-        for bar in bars.values():
-            bar.close()
-    return times

@@ -50,9 +50,9 @@ def test_quick_run_writes_outputs(quick_run):
     assert (out / "traces_QuietStanding.png").stat().st_size > 0
     for algo in ("ppo", "sac"):
         assert (out / f"phase_QuietStanding_{algo}.png").stat().st_size > 0
-        assert (out / "QuietStanding" / algo / "model.zip").exists()
-        assert (out / "QuietStanding" / algo / "learning_curve.csv").exists()
-        assert (out / "QuietStanding" / algo / "frame.json").exists()
+        run = out / "models" / "QuietStanding" / "0ms" / algo / "seed0"
+        for name in ("model.zip", "learning_curve.csv", "frame.json", "run.json", "done.json"):
+            assert (run / name).exists(), name
     md = (out / "results.md").read_text()
     assert "| lqr |" in md and "| ppo |" in md and "agreement" in md
     assert "| lqr |" in proc.stdout  # the table is printed at the end
@@ -171,7 +171,7 @@ def test_summarize_metrics_rejects_a_value_outside_its_range():
         (["--algos", "ppo,td3"], "'td3'"),
         (["--seeds", "1"], "--seeds 1"),
         (["--timesteps", "0"], "--timesteps 0"),
-        (["--workers", "0"], "--workers 0"),
+        (["--cpus", "0"], "--cpus 0"),
         (["--train-seed", "-3"], "--train-seed -3"),
         (["--load", "/nonexistent/models"], "/nonexistent/models"),
     ],
@@ -196,7 +196,7 @@ def test_load_without_models_says_so(tmp_path):
         timeout=TIMEOUT,
     )
     assert proc.returncode != 0
-    assert "no <task>/<algo>/model.zip" in proc.stderr
+    assert "no models/<task>/<delay>/<algo>/seed0/" in proc.stderr
     assert not (tmp_path / "out" / "results.csv").exists()
 
 
@@ -204,14 +204,16 @@ def test_load_evaluates_with_the_delay_the_models_were_trained_with(tmp_path):
     sys.path.insert(0, str(ROOT))
     from baselines.compare import trained_delay
 
-    paths = []
-    for algo, delay in (("ppo", 0.058), ("sac", 0.058)):
-        d = tmp_path / "QuietStanding" / algo
+    def saved(algo, tag):
+        d = tmp_path / "models" / "QuietStanding" / tag / algo / "seed0"
         d.mkdir(parents=True)
-        (d / "run.json").write_text(f'{{"obs_delay": {delay}}}')
-        paths.append(d / "model.zip")
-    assert trained_delay(paths) == 0.058
-    assert trained_delay([tmp_path / "none" / "model.zip"]) == 0.0  # no run.json: undelayed
-    (tmp_path / "QuietStanding" / "sac" / "run.json").write_text('{"obs_delay": 0.0}')
-    with pytest.raises(SystemExit, match="different delays"):
-        trained_delay(paths)
+        (d / "done.json").write_text("{}")
+
+    saved("ppo", "58ms")
+    saved("sac", "58ms")
+    assert trained_delay(tmp_path, ["QuietStanding"], ["ppo", "sac"], 0) == 0.058
+    with pytest.raises(SystemExit, match="no models"):
+        trained_delay(tmp_path, ["QuietStanding"], ["ppo"], 1)  # no seed1
+    saved("sac", "0ms")
+    with pytest.raises(SystemExit, match=r"delays \[0.0, 0.058\]"):
+        trained_delay(tmp_path, ["QuietStanding"], ["ppo", "sac"], 0)

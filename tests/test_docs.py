@@ -79,8 +79,6 @@ def test_readme_starts_with_the_main_and_the_test_command():
     )
 
 
-#: Paths the Layout names before they exist on this branch (another branch adds them).
-PENDING = {"envs/swaygym/frame.py"}
 #: The directories whose every module the Layout must name.
 MODULE_DIRS = {"src": "*.rs", "src/python": "*.rs", "envs/swaygym": "*.py*", "baselines": "*.py"}
 
@@ -122,8 +120,7 @@ def test_layout_names_only_what_exists():
         assert (ROOT / directory).is_dir(), f"the Layout names {directory}/, which does not exist"
     for directory, name in files:
         path = f"{directory}/{name}" if directory else name
-        if path not in PENDING:
-            assert (ROOT / path).is_file(), f"the Layout names {path}, which does not exist"
+        assert (ROOT / path).is_file(), f"the Layout names {path}, which does not exist"
 
 
 def _results_md_cells(path):

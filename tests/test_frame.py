@@ -485,7 +485,7 @@ def test_a_saved_ppo_agent_runs_from_a_plain_install_as_the_harness_runs_it(tmp_
         "QuietStanding",
         2048,
         seed=1,
-        run_dir=tmp_path / "runs",
+        out=tmp_path / "runs",
         n_envs=2,
         progress=False,
         obs_delay=0.02,

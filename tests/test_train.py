@@ -47,7 +47,7 @@ def test_a_fresh_episode_starts_at_the_reference_but_for_its_lean():
 
 
 def test_saved_model_predicts_through_the_packages_frame(tmp_path):
-    path = train("ppo", "QuietStanding", 2048, seed=1, run_dir=tmp_path, n_envs=2, progress=False)
+    path = train("ppo", "QuietStanding", 2048, seed=1, out=tmp_path, n_envs=2, progress=False)
     run = json.loads((path.parent / "run.json").read_text())
     assert run["algo"] == "ppo" and run["task"] == "QuietStanding" and run["env_id"] == QUIET
     assert run["obs_delay"] == 0.0 and run["symmetric"] is True
@@ -93,7 +93,7 @@ def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, algo, step
             "QuietStanding",
             steps,
             seed=4,
-            run_dir=tmp_path / str(k),
+            out=tmp_path / str(k),
             n_envs=2,
             progress=False,
         )
@@ -102,7 +102,7 @@ def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, algo, step
     for key in weights[0]:
         assert torch.equal(weights[0][key], weights[1][key]), key
     other = train(
-        algo, "QuietStanding", steps, seed=5, run_dir=tmp_path / "other", n_envs=2, progress=False
+        algo, "QuietStanding", steps, seed=5, out=tmp_path / "other", n_envs=2, progress=False
     )
     changed = cls.load(other, device="cpu").policy.state_dict()
     assert any(not torch.equal(weights[0][k], changed[k]) for k in changed)
