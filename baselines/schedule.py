@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import sys
 import tempfile
@@ -91,7 +92,12 @@ def connect(address: str | None = None, num_cpus: int | None = None) -> None:
     if ray.is_initialized():
         return
     address = address or os.environ.get("RAY_ADDRESS") or None
-    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True}
+    # Ray's start-up INFO lines would land between the progress bars; warnings still show.
+    kwargs: dict[str, Any] = {
+        "include_dashboard": False,
+        "log_to_driver": True,
+        "logging_level": logging.WARNING,
+    }
     if address is None:
         kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
     # Every node's workers import the harness (baselines/) from this copy, shipped by Ray; the
