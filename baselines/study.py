@@ -625,12 +625,22 @@ def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
     plt.close(fig)
 
 
+#: The arms of the performance-profile plot: the agents, LQR and the GA switching law (the
+#: ablations and the open loop fall and would sit at 0).
+PROFILE_ARMS = ("ppo", "sac", "lqr", "switch_ga_fit")
+
+
 def plot_profiles(out: Path, scores: dict[str, np.ndarray]) -> None:
-    """Performance profiles: the fraction of runs (over tasks) scoring above τ (rliable)."""
+    """Performance profiles: the fraction of runs (over tasks) scoring above τ (rliable). A run
+    that stands in every episode scores about 0.99 and each fall in 20 episodes costs about
+    0.04, so τ spans [0.8, 1]."""
     import matplotlib.pyplot as plt
     from rliable import library as rly
 
-    taus = np.linspace(0.5, 1.0, 51)
+    scores = {a: m for a, m in scores.items() if a.split("@")[0] in PROFILE_ARMS}
+    if not scores:
+        return
+    taus = np.linspace(0.8, 1.0, 81)
     with _GlobalSeed():
         profiles, cis = rly.create_performance_profile(scores, taus, reps=1000)
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
