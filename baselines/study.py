@@ -618,7 +618,7 @@ def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
         ax.plot(row["point"], i, "k|", ms=12)
     ax.axvline(0.5, color="k", ls="--", lw=0.8)
     ax.set_yticks(range(len(rows)), [f"P({r['x']} > {r['y']})" for r in rows])
-    ax.set_xlim(0, 1)
+    ax.set_xlim(-0.02, 1.02)
     ax.set_xlabel("probability of improvement (95% stratified bootstrap)")
     fig.tight_layout()
     fig.savefig(out / "probability_of_improvement.png", dpi=110)
