@@ -50,8 +50,8 @@ fn lyapunov(f: &DMatrix<f64>, w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     Some((&x + x.transpose()) * 0.5)
 }
 
-/// The stabilising solution P of the CARE, or an error naming what is wrong.
-pub fn care(
+/// Shapes, finiteness, Q symmetric positive semi-definite and R symmetric positive definite; R⁻¹.
+fn check_inputs(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     q: &DMatrix<f64>,
@@ -85,29 +85,40 @@ pub fn care(
         .clone()
         .cholesky()
         .ok_or_else(|| ModelError::Input("R must be symmetric positive definite".into()))?;
-    let r_inv = r_chol.inverse();
-    let s = b * &r_inv * b.transpose();
+    Ok(r_chol.inverse())
+}
 
+fn no_solution() -> ModelError {
+    ModelError::NoSolution(
+        "the Riccati equation has no stabilising solution: (A, B) is not stabilisable or \
+         (A, Q) has unobservable modes on the imaginary axis"
+            .into(),
+    )
+}
+
+/// The Hamiltonian [[A, −S], [−Q, −Aᵀ]] with S = BR⁻¹Bᵀ.
+fn hamiltonian(a: &DMatrix<f64>, s: &DMatrix<f64>, q: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&s));
+    h.view_mut((0, n), (n, n)).copy_from(&(-s));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    h
+}
 
-    let no_solution = || {
-        ModelError::NoSolution(
-            "the Riccati equation has no stabilising solution: (A, B) is not stabilisable or \
-             (A, Q) has unobservable modes on the imaginary axis"
-                .into(),
-        )
-    };
+/// sign(H) by the Newton iteration Z ← (cZ + Z⁻¹/c)/2 with determinant scaling
+/// c = |det Z|^(−1/2n) (Byers 1987), or `None` where Z becomes singular (an eigenvalue of H on
+/// the imaginary axis).
+fn matrix_sign(h: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let two_n = h.nrows() as f64;
     let mut z = h;
     for _ in 0..100 {
         let lu = z.clone().lu();
         let det = lu.determinant().abs();
-        let zi = lu.try_inverse().ok_or_else(no_solution)?;
+        let zi = lu.try_inverse()?;
         let c = if det.is_finite() && det > 0.0 {
-            det.powf(-1.0 / (2 * n) as f64)
+            det.powf(-1.0 / two_n)
         } else {
             1.0
         };
@@ -118,33 +129,59 @@ pub fn care(
             break;
         }
     }
-    // sign(H) = W: P solves [W12; W22 + I] P = −[W11 + I; W21] (least squares).
+    Some(z)
+}
+
+/// P from W = sign(H): the least-squares solution of [W12; W22 + I] P = −[W11 + I; W21]
+/// (Roberts 1980), symmetrised.
+fn stable_subspace_solution(w: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = w.nrows() / 2;
     let eye = DMatrix::<f64>::identity(n, n);
     let mut lhs = DMatrix::<f64>::zeros(2 * n, n);
     lhs.view_mut((0, 0), (n, n))
-        .copy_from(&z.view((0, n), (n, n)));
+        .copy_from(&w.view((0, n), (n, n)));
     lhs.view_mut((n, 0), (n, n))
-        .copy_from(&(z.view((n, n), (n, n)) + &eye));
+        .copy_from(&(w.view((n, n), (n, n)) + &eye));
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
     rhs.view_mut((0, 0), (n, n))
-        .copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
+        .copy_from(&(-(w.view((0, 0), (n, n)) + &eye)));
     rhs.view_mut((n, 0), (n, n))
-        .copy_from(&(-z.view((n, 0), (n, n))));
-    let p = lhs
-        .svd(true, true)
-        .solve(&rhs, 1e-14)
-        .map_err(|_| no_solution())?;
-    let mut p = (&p + p.transpose()) * 0.5;
+        .copy_from(&(-w.view((n, 0), (n, n))));
+    let p = lhs.svd(true, true).solve(&rhs, 1e-14).ok()?;
+    Some((&p + p.transpose()) * 0.5)
+}
 
-    // Newton-Kleinman refinement: (A − SP)ᵀ X + X (A − SP) = −(Q + P S P).
+/// Up to three Newton-Kleinman steps from P: (A − SP)ᵀ X + X (A − SP) = −(Q + P S P), P ← X,
+/// stopping early where a Lyapunov solve fails.
+fn newton_kleinman(
+    a: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    mut p: DMatrix<f64>,
+) -> DMatrix<f64> {
     for _ in 0..3 {
-        let f = a - &s * &p;
-        let w = q + &p * &s * &p;
+        let f = a - s * &p;
+        let w = q + &p * s * &p;
         match lyapunov(&f, &w) {
             Some(x) if x.iter().all(|v| v.is_finite()) => p = x,
             _ => break,
         }
     }
+    p
+}
+
+/// The stabilising solution P of the CARE, or an error naming what is wrong.
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, ModelError> {
+    let r_inv = check_inputs(a, b, q, r)?;
+    let s = b * &r_inv * b.transpose();
+    let w = matrix_sign(hamiltonian(a, &s, q)).ok_or_else(no_solution)?;
+    let p = stable_subspace_solution(&w).ok_or_else(no_solution)?;
+    let p = newton_kleinman(a, &s, q, p);
     let closed = a - &s * &p;
     if closed.complex_eigenvalues().iter().any(|e| e.re >= 0.0) || !p.iter().all(|v| v.is_finite())
     {
