@@ -5,8 +5,10 @@
 //! - The switching law, eq. 6.1: s = H(k_p(θ − θ_ref − θ_0) + k_d θ̇), H(x) = 1 for x ≥ 0.
 //!   θ_0 was fitted (Ch. 6) to sway about each subject's own mean posture, so it is applied
 //!   relative to the reference equilibrium θ_ref of the task: the thesis reads θ_0 as "the
-//!   equilibrium about which the body sways", and Fig. 7.10 switches about the 7.08° target. Taking
-//!   θ_0 = −0.0011 rad as an absolute angle would hold the MG on for any forward lean.
+//!   equilibrium about which the body sways", and Fig. 7.10 switches about its target (7.08° in
+//!   the thesis, a_MG = 0.49; this model's targets are 6.97° for the ForwardSway task and 6.50° in
+//!   the analysis CLI, see `task.rs`). Taking θ_0 = −0.0011 rad as an absolute angle would hold
+//!   the MG on for any forward lean.
 //! - Gated feedback (Fig. 7.2): the MG's linear-feedback excitation is multiplied by s while the SOL
 //!   stays continuous.
 

@@ -39,6 +39,14 @@ THESIS_P2P_SWAY_DEG = 0.127
 LORAM_P2P_SWAY_DEG = (0.13, 0.23)
 #: Feedback delay (s) and the disturbance of §7.2.4.
 DELAY = 0.058
+#: MG activations of Fig. 7.10's start and target equilibria as the thesis gives them: the start
+#: a_MG = 0.12 (§7.3, Table 5.2 row 3) and the target a_MG = 0.47 of Table 5.2 row 7 (θ = 6.96°
+#: there). The thesis's own figure ends at a_MG = 0.49, θ = 7.08° (§7.3, Table B.3's u_r, θ_r).
+#: This model leans less at a given a_MG: 0.47 gives 6.50° (0.49 gives 6.69°). The CLI keeps the
+#: thesis's activation, to run the thesis's controller as it was designed; the ForwardSway task
+#: keeps the angle instead (a_MG = 0.52, 6.97°; see ``src/task.rs``).
+FIG_7_10_START = 0.12
+FIG_7_10_TARGET = 0.47
 
 ABLATIONS = {
     "full state": [],
@@ -204,10 +212,11 @@ class ForwardSway:
 def forward_sway(
     law_name: str = "ga_fit", seeds: int = 20, duration: float = 10.0, progress: bool = True
 ) -> ForwardSway:
-    """From the a_MG = 0.12 to the a_MG = 0.47 equilibrium: LQR at the target, MG gated by eq. 6.1,
-    58 ms delay and the disturbance torque. Sway statistics over the last half of each run."""
+    """From the a_MG = 0.12 to the a_MG = 0.47 equilibrium (:data:`FIG_7_10_TARGET`): LQR at the
+    target, MG gated by eq. 6.1, 58 ms delay and the disturbance torque. Sway statistics over the
+    last half of each run."""
     model = Model("MG+SOL")
-    start, target = model.equilibrium(0.12), model.equilibrium(0.47)
+    start, target = model.equilibrium(FIG_7_10_START), model.equilibrium(FIG_7_10_TARGET)
     k = lqr_at(model, target)
     law = getattr(SwitchingLaw, law_name)()
     ctrl = Controller.gated(target.state, target.excitation, k, law)
@@ -275,7 +284,7 @@ def plot_fig_7_10(path: Path, seed: int = 0) -> None:
     import matplotlib.pyplot as plt
 
     model = Model("MG+SOL")
-    start, target = model.equilibrium(0.12), model.equilibrium(0.47)
+    start, target = model.equilibrium(FIG_7_10_START), model.equilibrium(FIG_7_10_TARGET)
     ctrl = Controller.gated(
         target.state, target.excitation, lqr_at(model, target), SwitchingLaw.ga_fit()
     )
@@ -349,11 +358,10 @@ def _fmt_eigs(lam: np.ndarray) -> str:
     )
 
 
-def report(seeds: int = 20, progress: bool = True) -> str:
-    """The whole analysis as text."""
-    out: list[str] = []
+def _report_equilibria() -> list[str]:
+    """Table 5.1, the MG-only maximum and Table 5.2 beside the thesis's values."""
+    out = ["Table 5.1 - SOL-only equilibria (model | thesis)"]
     w = out.append
-    w("Table 5.1 - SOL-only equilibria (model | thesis)")
     w(f"{'a':>5} {'theta (deg)':>16} {'dl_SOL (mm)':>16} {'dl_t (mm)':>16} {'T_e (N m)':>16}")
     for r in table_5_1():
         t = r["thesis"]
@@ -378,18 +386,22 @@ def report(seeds: int = 20, progress: bool = True) -> str:
             f"{r['theta_deg']:6.3f} | {t['theta_deg']:5.2f} {r['torque_nm']:6.2f} | "
             f"{t['torque_nm']:6.2f}  {r['how']}"
         )
+    return out
 
+
+def _report_eigenvalues() -> list[str]:
+    """Open-loop eigenvalues of the SOL model at a = 0.8 (both branches, v_max = 10) and 0.2."""
     sol = Model("SOL")
     eq8 = sol.equilibrium(0.8)
-    w("\nOpen-loop eigenvalues, SOL at the a = 0.8 equilibrium (1/s)")
+    out = ["\nOpen-loop eigenvalues, SOL at the a = 0.8 equilibrium (1/s)"]
+    w = out.append
     for branch in ("activation", "deactivation"):
         a, _ = sol.linearize(eq8.state, eq8.excitation, branch=branch)
         w(f"  {branch:>12} branch: {_fmt_eigs(eigenvalues(a))}")
-    for vmax in (10.0,):
-        m10 = Model("SOL", sol_vmax=vmax)
-        e = m10.equilibrium(0.8)
-        a, _ = m10.linearize(e.state, e.excitation, branch="activation")
-        w(f"  with sol_vmax = {vmax:g}: {_fmt_eigs(eigenvalues(a))}")
+    m10 = Model("SOL", sol_vmax=10.0)
+    e = m10.equilibrium(0.8)
+    a, _ = m10.linearize(e.state, e.excitation, branch="activation")
+    w(f"  with sol_vmax = 10: {_fmt_eigs(eigenvalues(a))}")
     w(
         "  thesis (§7.2.1):            "
         + ", ".join(f"{v:.2f}" for v in THESIS_OPEN_LOOP_EIGENVALUES)
@@ -398,47 +410,63 @@ def report(seeds: int = 20, progress: bool = True) -> str:
     a, _ = sol.linearize(eq2.state, eq2.excitation, branch="activation")
     n_unstable = int((eigenvalues(a).real > 0).sum())
     w(f"  at a = 0.2: {_fmt_eigs(eigenvalues(a))}  ({n_unstable} with positive real part)")
+    return out
 
-    k = lqr_at(sol, eq8)
-    w("\nLQR gains, SOL at a = 0.8, Q = I, R = 1 (u = u_e - K(x - x_e); thesis k_f = -K)")
+
+def _report_lqr() -> list[str]:
+    """LQR gains of §7.2.2 (SOL at a = 0.8) and §7.3 (MG+SOL at the Fig. 7.10 target)."""
+    sol = Model("SOL")
+    k = lqr_at(sol, sol.equilibrium(0.8))
+    out = ["\nLQR gains, SOL at a = 0.8, Q = I, R = 1 (u = u_e - K(x - x_e); thesis k_f = -K)"]
+    w = out.append
     w(f"  K      = {np.array2string(k[0], precision=3)}  [theta, omega, l_SOL, a_SOL]")
     w(f"  thesis = {np.array2string(-np.array(THESIS_SOL_GAINS), precision=3)}")
     pair = Model("MG+SOL")
-    eq47 = pair.equilibrium(0.47)
-    w("LQR gains, MG+SOL at a_MG = 0.47, Q = I, R = I")
-    for name, row in zip(pair.muscles, lqr_at(pair, eq47), strict=True):
+    target = pair.equilibrium(FIG_7_10_TARGET)
+    w(f"LQR gains, MG+SOL at a_MG = {FIG_7_10_TARGET}, Q = I, R = I")
+    for name, row in zip(pair.muscles, lqr_at(pair, target), strict=True):
         w(f"  K[{name:>3}] = {np.array2string(row, precision=3)}")
+    return out
 
-    w("\nCondition 7.17 over the SOL equilibria (N m/rad; > 0 needed to stand without theta_dot)")
+
+def _report_condition_7_17() -> list[str]:
+    """Condition 7.17 over the SOL equilibria (Fig. 7.3), summarised."""
     rows = condition_7_17_over_table()
-    w(
+    return [
+        "\nCondition 7.17 over the SOL equilibria (N m/rad; > 0 needed to stand without theta_dot)",
         f"  max over a in [0.05, 1]: {max(r[2] for r in rows):.1f} "
-        f"(holds at {sum(r[2] > 0 for r in rows)} of {len(rows)} equilibria)"
-    )
+        f"(holds at {sum(r[2] > 0 for r in rows)} of {len(rows)} equilibria)",
+    ]
 
-    w("\nFeedback ablations, SOL from a = 0.2 to a = 0.8, LQR designed at a = 0.8 (10 s)")
-    w(f"  {'feedback':<14} {'sol_vmax':>8} {'max Re(eig)':>12} {'nonlinear loop':>16}")
+
+def _report_ablations() -> list[str]:
+    """The feedback ablations of §7.2.3 for both SOL v_max values."""
+    out = ["\nFeedback ablations, SOL from a = 0.2 to a = 0.8, LQR designed at a = 0.8 (10 s)"]
+    out.append(f"  {'feedback':<14} {'sol_vmax':>8} {'max Re(eig)':>12} {'nonlinear loop':>16}")
     for vmax in (2.0, 10.0):
         for ab in sol_ablations(vmax):
-            verdict = (
-                "falls"
-                if ab.fell
-                else (
-                    "holds" if ab.final_error_deg < 0.05 else f"off by {ab.final_error_deg:.2f} deg"
-                )
-            )
-            w(f"  {ab.name:<14} {ab.vmax:8g} {ab.max_real_eigenvalue:12.3f} {verdict:>16}")
+            if ab.fell:
+                verdict = "falls"
+            elif ab.final_error_deg < 0.05:
+                verdict = "holds"
+            else:
+                verdict = f"off by {ab.final_error_deg:.2f} deg"
+            out.append(f"  {ab.name:<14} {ab.vmax:8g} {ab.max_real_eigenvalue:12.3f} {verdict:>16}")
+    return out
 
-    w(
-        f"\nFig. 7.10 - MG+SOL forward sway 0.12 -> 0.47, 58 ms delay, disturbance std "
-        f"{DEFAULT_DISTURBANCE_STD} N m, {seeds} seeds"
-    )
+
+def _report_forward_sway(seeds: int, progress: bool) -> list[str]:
+    """Fig. 7.10's forward sway over ``seeds`` seeds for both switching-law parameter sets."""
+    out = [
+        f"\nFig. 7.10 - MG+SOL forward sway {FIG_7_10_START} -> {FIG_7_10_TARGET}, 58 ms delay, "
+        f"disturbance std {DEFAULT_DISTURBANCE_STD} N m, {seeds} seeds"
+    ]
     for law in ("ga_fit", "table_b3"):
         fs = forward_sway(law, seeds, progress=progress)
         if fs.p2p_sway_deg:
             p2p = np.array(fs.p2p_sway_deg)
             duty = np.array(fs.duty_cycle)
-            w(
+            out.append(
                 f"  {law:>8}: {fs.falls}/{fs.seeds} fell; p2p sway (last 5 s) "
                 f"{p2p.mean():.3f} deg (min {p2p.min():.3f}, max {p2p.max():.3f}); "
                 f"MG duty cycle {duty.mean():.2f}; "
@@ -446,12 +474,25 @@ def report(seeds: int = 20, progress: bool = True) -> str:
                 f"(target {fs.target_theta_deg:.2f})"
             )
         else:
-            w(f"  {law:>8}: {fs.falls}/{fs.seeds} fell")
-    w(
+            out.append(f"  {law:>8}: {fs.falls}/{fs.seeds} fell")
+    out.append(
         f"  thesis: p2p {THESIS_P2P_SWAY_DEG} deg; Loram et al. 2005: {LORAM_P2P_SWAY_DEG[0]} "
         f"(eyes open), {LORAM_P2P_SWAY_DEG[1]} (eyes closed)"
     )
-    return "\n".join(out)
+    return out
+
+
+def report(seeds: int = 20, progress: bool = True) -> str:
+    """The whole analysis as text, section by section."""
+    sections = [
+        _report_equilibria(),
+        _report_eigenvalues(),
+        _report_lqr(),
+        _report_condition_7_17(),
+        _report_ablations(),
+        _report_forward_sway(seeds, progress),
+    ]
+    return "\n".join(line for section in sections for line in section)
 
 
 def main(argv: list[str] | None = None) -> None:
