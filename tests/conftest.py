@@ -1,8 +1,9 @@
 """Shared helpers for the swaygym model-core tests.
 
-The thesis tables live in ``tests/data`` (copies of ``shared/data``): plain CSV files whose lines
-starting with ``#`` are comments. Every reference value the tests compare against comes from these
-tables, from the thesis text, or from an independent computation (scipy, numpy).
+The thesis tables are read from the package's ``swaygym/data`` (copies of ``shared/data``, the
+only copy in the repository): plain CSV files whose lines starting with ``#`` are comments. Every
+reference value the tests compare against comes from these tables, from the thesis text, or from
+an independent computation (scipy, numpy).
 """
 
 import csv
@@ -12,11 +13,11 @@ import numpy as np
 import pytest
 import swaygym
 
-DATA_DIR = Path(__file__).parent / "data"
+DATA_DIR = Path(swaygym.__file__).parent / "data"
 
 
 def read_table(name):
-    """Rows of ``tests/data/<name>`` as dicts; numeric cells become floats, empty cells None."""
+    """Rows of ``swaygym/data/<name>`` as dicts; numeric cells become floats, empty cells None."""
     with open(DATA_DIR / name, newline="") as fh:
         lines = [line for line in fh if line.strip() and not line.lstrip().startswith("#")]
     rows = []

@@ -425,8 +425,8 @@ def test_reward_terms_follow_the_documented_formulas(task, symmetric):
 
 
 def survey_ranges():
-    """Min and max of each parameter over tests/data/anatomical_survey.csv ("min;max" cells)."""
-    text = (Path(__file__).parent / "data" / "anatomical_survey.csv").read_text()
+    """Min and max of each parameter over swaygym/data/anatomical_survey.csv ("min;max" cells)."""
+    text = (Path(swaygym.__file__).parent / "data" / "anatomical_survey.csv").read_text()
     lines = [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
     header = lines[0].split(",")
     values = {}
