@@ -93,19 +93,15 @@ TABLE_B3 = _law(SwitchingLaw.table_b3())
 
 def controllers(task: str) -> dict[str, Any]:
     """The model-based controllers of ``task`` by name (symmetric actions, as the agents)."""
-    from swaygym.controllers import (
-        TASK_REFERENCE,
-        ConstantController,
-        LQRController,
-        SwitchingController,
-    )
+    from swaygym._core import task_facts
+    from swaygym.controllers import ConstantController, LQRController, SwitchingController
 
     out: dict[str, Any] = {
         "lqr": LQRController.for_task(task, symmetric=True),
         "lqr_no_omega": LQRController.for_task(task, symmetric=True, drop=("omega",)),
         "lqr_no_l_a": LQRController.for_task(task, symmetric=True, drop=("l_", "a_")),
     }
-    if TASK_REFERENCE[task][0] == "MG+SOL":
+    if task_facts()[task]["variant"] == "MG+SOL":
         for law in ("ga_fit", "table_b3"):
             out[f"switch_{law}"] = SwitchingController.for_task(task, law=law, symmetric=True)
     out["constant"] = ConstantController.for_task(task, symmetric=True)

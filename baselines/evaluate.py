@@ -38,6 +38,7 @@ import numpy as np
 import numpy.typing as npt
 import swaygym  # noqa: F401 (registers the envs)
 from scipy import stats
+from swaygym._core import task_facts
 
 __all__ = [
     "SETTLING_BAND_DEG",
@@ -52,8 +53,9 @@ __all__ = [
 
 #: Half-width of the band about the target in which ForwardSway counts as settled (degrees).
 SETTLING_BAND_DEG = 0.5
-#: Tasks with a target angle to reach (settling time and overshoot are scored).
-_TARGET_TASKS = ("ForwardSway",)
+#: Tasks with a target angle to reach (settling time and overshoot are scored): those that
+#: observe their target (``src/task.rs``).
+_TARGET_TASKS = tuple(task for task, facts in task_facts().items() if facts["observes_target"])
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -20,15 +20,30 @@ use crate::equilibrium::Equilibrium;
 use crate::error::ModelError;
 use crate::integrator::{Integrand, IntegratorOptions, StepStats};
 use crate::model::{act, fiber, Model, OMEGA, THETA};
-use crate::task::{Reward, Task, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD};
+use crate::task::{EndReason, Reward, Task, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD};
 
 /// Largest observation length (6 states + target).
 pub const MAX_OBS: usize = 7;
 
-/// Fall band (rad): −2° (there is no dorsiflexor, §5.1) to 15° (Robinovitch et al. 2002's static
-/// recovery limit, 14.9°).
-pub const FALL_MIN: f64 = -0.035;
-pub const FALL_MAX: f64 = 0.26;
+// Defaults of the batch's settings (the `Batch` keywords; `swaygym._core.batch_defaults()`). The
+// Python envs repeat them in their documented signatures, and a test holds those to these.
+
+/// Default control step (s): 0.01, 100 Hz, one integrator step of the default
+/// `IntegratorOptions::max_step` per control step.
+pub const DEFAULT_DT: f64 = 0.01;
+/// Default episode length (control steps): 1000, 10 s at the default `dt`.
+pub const DEFAULT_MAX_STEPS: u32 = 1000;
+/// Default observation delay (s): 0, the full state at once (the thesis's feedback delay, 0.058 s,
+/// §7.2.4, is an option).
+pub const DEFAULT_OBS_DELAY: f64 = 0.0;
+/// Default sensor-noise std of every observation component (SI units): 0, noiseless.
+pub const DEFAULT_OBS_NOISE: f64 = 0.0;
+/// Default stationary std of the disturbance torque (N m): 0.64 (§7.2.4, `disturbance::DEFAULT_STD`).
+pub const DEFAULT_DISTURBANCE_STD: f64 = DEFAULT_STD;
+/// Default action mapping: `false`, actions are the excitations in [0, 1].
+pub const DEFAULT_SYMMETRIC: bool = false;
+/// Default autoreset mode: Gymnasium's default, next step.
+pub const DEFAULT_AUTORESET: Autoreset = Autoreset::NextStep;
 
 /// Observation bounds per kind of component (SI units). Observations are clipped into them; the
 /// state itself is not.
@@ -107,25 +122,64 @@ pub fn default_ranges() -> Vec<Range> {
 pub struct BatchConfig {
     pub task: Task,
     pub num_envs: usize,
+    /// Size of the rayon pool (batches below [`SERIAL_BELOW`] envs step serially).
     pub num_threads: usize,
-    /// Control step (s).
+    /// Control step (s). Default [`DEFAULT_DT`].
     pub dt: f64,
-    /// Episode length in control steps before truncation.
+    /// Episode length in control steps before truncation. Default [`DEFAULT_MAX_STEPS`].
     pub max_steps: u32,
-    /// Observation delay (s); the thesis's feedback delay is 0.058.
+    /// Observation delay (s); the thesis's feedback delay is 0.058. Default [`DEFAULT_OBS_DELAY`].
     pub obs_delay: f64,
-    /// Sensor-noise standard deviation per observation component (SI units).
+    /// Sensor-noise standard deviation per observation component (SI units). Default
+    /// [`DEFAULT_OBS_NOISE`] for each.
     pub obs_noise: Vec<f64>,
-    /// Stationary std of the disturbance torque (N m).
+    /// Stationary std of the disturbance torque (N m). Default [`DEFAULT_DISTURBANCE_STD`].
     pub disturbance_std: f64,
-    /// Actions in [−1, 1] mapped onto [0, 1].
+    /// Actions in [−1, 1] mapped onto [0, 1]. Default [`DEFAULT_SYMMETRIC`].
     pub symmetric: bool,
+    /// Default [`DEFAULT_AUTORESET`].
     pub autoreset: Autoreset,
-    /// Parameters sampled per env at each reset (empty: every env is the base subject).
+    /// Parameters sampled per env at each reset (empty, the default: every env is the base
+    /// subject).
     pub randomize: Vec<Range>,
-    /// The base subject.
+    /// The base subject (default: the task variant's default parameters).
     pub model: ModelConfig,
+    /// Default `IntegratorOptions::default()`.
     pub integrator: IntegratorOptions,
+}
+
+impl BatchConfig {
+    /// `num_envs` envs of `task` on one thread with every other setting at its default.
+    pub fn new(task: Task, num_envs: usize) -> Self {
+        BatchConfig {
+            task,
+            num_envs,
+            num_threads: 1,
+            dt: DEFAULT_DT,
+            max_steps: DEFAULT_MAX_STEPS,
+            obs_delay: DEFAULT_OBS_DELAY,
+            obs_noise: vec![DEFAULT_OBS_NOISE; task.obs_names().len()],
+            disturbance_std: DEFAULT_DISTURBANCE_STD,
+            symmetric: DEFAULT_SYMMETRIC,
+            autoreset: DEFAULT_AUTORESET,
+            randomize: Vec::new(),
+            model: ModelConfig::new(task.variant()),
+            integrator: IntegratorOptions::default(),
+        }
+    }
+}
+
+/// One env's current episode, as `info` reports it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Episode {
+    /// Control steps taken.
+    pub steps: u32,
+    /// Integrator steps that failed to converge even at the smallest split; the state was held
+    /// through each (`StepStats::failures`, counted for this episode only).
+    pub integrator_failures: u64,
+    /// Whether the subject is the base one because [`SUBJECT_TRIES`] draws of the randomised
+    /// parameters all failed to give a subject whose task equilibria exist.
+    pub subject_fallback: bool,
 }
 
 /// Quantities reported in `info` for one env.
@@ -140,7 +194,8 @@ pub struct EnvInfo<const M: usize> {
     pub excitation: [f64; M],
     pub theta_ref: f64,
     pub reward: Reward,
-    pub episode_step: u32,
+    pub episode: Episode,
+    pub end_reason: EndReason,
 }
 
 impl<const M: usize> Default for EnvInfo<M> {
@@ -155,13 +210,14 @@ impl<const M: usize> Default for EnvInfo<M> {
             excitation: [0.0; M],
             theta_ref: 0.0,
             reward: Reward::default(),
-            episode_step: 0,
+            episode: Episode::default(),
+            end_reason: EndReason::Running,
         }
     }
 }
 
 /// One env's outputs of the last call.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnvOut<const M: usize> {
     pub obs: [f32; MAX_OBS],
     pub reward: f64,
@@ -212,8 +268,9 @@ impl BuildModel<2, 6> for Model<2, 6> {
 /// Batches smaller than this step on the calling thread whatever `num_threads` says.
 pub const SERIAL_BELOW: usize = 64;
 
-/// Tries per reset to draw a subject whose task equilibria exist, before using the base subject.
-const SUBJECT_TRIES: usize = 32;
+/// Tries per reset to draw a subject whose task equilibria exist, before using the base subject
+/// (and flagging it in [`Episode::subject_fallback`]).
+pub const SUBJECT_TRIES: usize = 32;
 
 /// The batch: N envs of one task with M muscles and N states.
 pub struct Batch<const M: usize, const N: usize> {
@@ -228,7 +285,7 @@ pub struct Batch<const M: usize, const N: usize> {
     /// Whether `seed` has been called (an unseeded first reset draws a seed from the OS).
     pub seeded: bool,
     pub obs_line: Vec<DelayLine<N>>,
-    pub step_count: Vec<u32>,
+    pub episode: Vec<Episode>,
     pub needs_reset: Vec<bool>,
     pub out: Vec<EnvOut<M>>,
     pub stats: Vec<StepStats>,
@@ -242,6 +299,11 @@ where
 {
     pub fn obs_dim(&self) -> usize {
         N + usize::from(self.cfg.task.observes_target())
+    }
+
+    /// Names of the observation components, in order (the task's).
+    pub fn obs_names(&self) -> Vec<String> {
+        self.cfg.task.obs_names()
     }
 
     /// Observation bounds, in order.
@@ -343,7 +405,7 @@ where
             noise_rng: (0..n).map(|i| env_stream(i as u64, 1)).collect(),
             seeded: false,
             obs_line: vec![DelayLine::new(cfg.obs_delay, cfg.dt, base.reference.state); n],
-            step_count: vec![0; n],
+            episode: vec![Episode::default(); n],
             needs_reset: vec![true; n],
             out: vec![EnvOut::default(); n],
             stats: vec![StepStats::default(); n],
@@ -371,17 +433,6 @@ where
         Ok(batch)
     }
 
-    /// Whether a subject with these parameters exists (tuning and task equilibria solve).
-    pub fn check_subject(&self, config: &ModelConfig) -> Result<(), ModelError> {
-        Self::make_subject(
-            &self.cfg,
-            config.clone(),
-            self.cfg.obs_delay,
-            self.cfg.disturbance_std,
-        )
-        .map(|_| ())
-    }
-
     /// Seed env i's stream from `seed + i` (Gymnasium's and envpool's convention).
     pub fn seed(&mut self, seed: u64) {
         self.seed_where(seed, None);
@@ -407,14 +458,34 @@ where
     }
 
     /// Reset the envs where `mask` is set (all when `None`); other envs keep their outputs.
-    pub fn reset(&mut self, mask: Option<&[bool]>, fixed: Option<&ModelConfig>) {
+    ///
+    /// With `seed`, env i's streams are first reseeded from `seed + i` (masked envs only);
+    /// without, they go on (an unseeded batch draws a seed from the OS first). `fixed` gives
+    /// this episode's parameters (drawn on top of when randomising) instead of the base subject's.
+    /// Everything is checked before anything changes: on an error (a mask of the wrong length, a
+    /// `fixed` subject whose tuning or task equilibria do not solve) the batch is as it was.
+    pub fn reset(
+        &mut self,
+        mask: Option<&[bool]>,
+        seed: Option<u64>,
+        fixed: Option<&ModelConfig>,
+    ) -> Result<(), ModelError> {
+        let n = self.cfg.num_envs;
+        if let Some(m) = mask.filter(|m| m.len() != n) {
+            return Err(ModelError::Input(format!(
+                "mask has length {}, expected {n}",
+                m.len()
+            )));
+        }
         let cfg = self.cfg.clone();
         let base = match fixed {
-            Some(c) => Self::make_subject(&cfg, c.clone(), cfg.obs_delay, cfg.disturbance_std).ok(),
-            None => None,
+            Some(c) => Self::make_subject(&cfg, c.clone(), cfg.obs_delay, cfg.disturbance_std)?,
+            None => self.base.clone(),
         };
-        let base = base.unwrap_or_else(|| self.base.clone());
-        let n = self.cfg.num_envs;
+        match seed {
+            Some(s) => self.seed_where(s, mask),
+            None => self.ensure_seeded(),
+        }
         for i in 0..n {
             if mask.is_some_and(|m| !m[i]) {
                 continue;
@@ -427,6 +498,15 @@ where
             o.truncated = false;
             o.ended = false;
         }
+        Ok(())
+    }
+
+    /// Test hook: overwrite env `index`'s true state with `y`, unchecked (NaN allowed), leaving its
+    /// observation history, outputs and episode as they are. It exists to put an env where no
+    /// episode would go (a non-finite state, say) and watch the next step; nothing else calls it.
+    #[doc(hidden)]
+    pub fn set_state_for_test(&mut self, index: usize, y: SVector<f64, N>) {
+        self.z[index] = Integrand::new(y);
     }
 
     /// Step every env with its row of `actions` (n × M, already checked finite).
@@ -444,7 +524,7 @@ where
         // Disjoint borrows of the fields: nothing is cloned or allocated per step.
         let (cfg, base) = (&self.cfg, &self.base);
         let work = |(
-            ((((((subject, z), dist), (rng, noise)), line), count), needs),
+            ((((((subject, z), dist), (rng, noise)), line), episode), needs),
             (out, (stats, u)),
         ): EnvTuple<'_, M, N>| {
             let mut env = EnvView {
@@ -454,7 +534,7 @@ where
                 rng,
                 noise,
                 line,
-                count,
+                episode,
                 needs_reset: needs,
                 out,
                 stats,
@@ -468,12 +548,12 @@ where
             &mut self.rng,
             &mut self.noise_rng,
             &mut self.obs_line,
-            &mut self.step_count,
+            &mut self.episode,
             &mut self.needs_reset,
             &mut self.out,
             &mut self.stats,
         );
-        let (z, dist, rng, noise, line, count, needs, out, stats) = iter_parts;
+        let (z, dist, rng, noise, line, episode, needs, out, stats) = iter_parts;
         let pool = if parallel {
             self.pool.as_ref().map(|(_, p)| p)
         } else {
@@ -489,7 +569,7 @@ where
                     .zip(dist.par_iter_mut())
                     .zip(rng.par_iter_mut().zip(noise.par_iter_mut()))
                     .zip(line.par_iter_mut())
-                    .zip(count.par_iter_mut())
+                    .zip(episode.par_iter_mut())
                     .zip(needs.par_iter_mut())
                     .zip(
                         out.par_iter_mut()
@@ -504,7 +584,7 @@ where
                 .zip(dist.iter_mut())
                 .zip(rng.iter_mut().zip(noise.iter_mut()))
                 .zip(line.iter_mut())
-                .zip(count.iter_mut())
+                .zip(episode.iter_mut())
                 .zip(needs.iter_mut())
                 .zip(out.iter_mut().zip(stats.iter_mut().zip(actions.chunks(M))))
                 .for_each(work),
@@ -525,7 +605,7 @@ type EnvTuple<'a, const M: usize, const N: usize> = (
                 ),
                 &'a mut DelayLine<N>,
             ),
-            &'a mut u32,
+            &'a mut Episode,
         ),
         &'a mut bool,
     ),
@@ -540,7 +620,7 @@ struct EnvView<'a, const M: usize, const N: usize> {
     rng: &'a mut ChaCha8Rng,
     noise: &'a mut ChaCha8Rng,
     line: &'a mut DelayLine<N>,
-    count: &'a mut u32,
+    episode: &'a mut Episode,
     needs_reset: &'a mut bool,
     out: &'a mut EnvOut<M>,
     stats: &'a mut StepStats,
@@ -559,7 +639,7 @@ where
             rng: &mut b.rng[i],
             noise: &mut b.noise_rng[i],
             line: &mut b.obs_line[i],
-            count: &mut b.step_count[i],
+            episode: &mut b.episode[i],
             needs_reset: &mut b.needs_reset[i],
             out: &mut b.out[i],
             stats: &mut b.stats[i],
@@ -568,8 +648,9 @@ where
 
     /// Draw a subject (when randomising), the initial state and the disturbance.
     fn reset(&mut self, cfg: &BatchConfig, base: &Subject<M, N>) {
-        *self.subject = if cfg.randomize.is_empty() {
-            base.clone()
+        let fallback;
+        (*self.subject, fallback) = if cfg.randomize.is_empty() {
+            (base.clone(), false)
         } else {
             self.draw_subject(cfg, base)
         };
@@ -586,13 +667,20 @@ where
         *self.z = Integrand::new(y);
         *self.dist = Disturbance::stationary(s.disturbance_std, DEFAULT_TAU, self.rng);
         *self.line = DelayLine::new(s.obs_delay, cfg.dt, y);
-        *self.count = 0;
+        *self.episode = Episode {
+            subject_fallback: fallback,
+            ..Episode::default()
+        };
         *self.needs_reset = false;
         self.out.obs = self.observe(cfg);
-        self.out.info = self.info(&[0.0; M], Reward::default());
+        self.out.info = self.info(&[0.0; M], Reward::default(), EndReason::Running);
     }
 
-    fn draw_subject(&mut self, cfg: &BatchConfig, base: &Subject<M, N>) -> Subject<M, N> {
+    /// A subject with `cfg.randomize` drawn on top of `base`'s parameters, and whether all
+    /// [`SUBJECT_TRIES`] draws failed so that it is `base` itself. Each subject is tuned afresh
+    /// (§4.3.1.5) from its own MG parameters, except for what was set: a drawn or fixed
+    /// `foot_angle` or `sol_lt0` clears its tuning flag (`ModelConfig::set`) and is kept.
+    fn draw_subject(&mut self, cfg: &BatchConfig, base: &Subject<M, N>) -> (Subject<M, N>, bool) {
         for _ in 0..SUBJECT_TRIES {
             let mut c = base.config.clone();
             let (mut delay, mut dstd) = (base.obs_delay, base.disturbance_std);
@@ -608,14 +696,11 @@ where
             if !ok {
                 continue;
             }
-            // Every subject is tuned afresh (§4.3.1.5) from its own MG parameters.
-            c.tune_foot_angle = base.config.tune_foot_angle || cfg.model.tune_foot_angle;
-            c.tune_sol_tendon = cfg.model.tune_sol_tendon;
             if let Ok(s) = Batch::<M, N>::make_subject(cfg, c, delay, dstd) {
-                return s;
+                return (s, false);
             }
         }
-        base.clone()
+        (base.clone(), true)
     }
 
     /// The (delayed, noisy, clipped) observation.
@@ -638,7 +723,7 @@ where
         o
     }
 
-    fn info(&self, u: &[f64; M], reward: Reward) -> EnvInfo<M> {
+    fn info(&self, u: &[f64; M], reward: Reward, end_reason: EndReason) -> EnvInfo<M> {
         let y = &self.z.y;
         let m = &self.subject.model;
         let mut info = EnvInfo::<M> {
@@ -647,7 +732,8 @@ where
             excitation: *u,
             theta_ref: self.subject.reference.state[THETA],
             reward,
-            episode_step: *self.count,
+            episode: *self.episode,
+            end_reason,
             ..Default::default()
         };
         for i in 0..M {
@@ -680,22 +766,23 @@ where
         }
         let uv = SVector::<f64, M>::from_column_slice(&u);
         let td = self.dist.value;
+        let failures = self.stats.failures;
         self.subject
             .model
             .advance(self.z, &uv, td, cfg.dt, &cfg.integrator, self.stats);
+        self.episode.integrator_failures += self.stats.failures - failures;
         self.dist.advance(cfg.dt, self.rng);
         self.line.push(self.z.y);
-        *self.count += 1;
-        let theta = self.z.y[THETA];
-        let finite = self.z.y.iter().all(|v| v.is_finite());
-        let fallen = !finite || !(FALL_MIN..=FALL_MAX).contains(&theta);
-        let reward = Reward::new(fallen, theta, self.subject.reference.state[THETA], &u);
-        let truncated = !fallen && *self.count >= cfg.max_steps;
+        self.episode.steps += 1;
+        let end = EndReason::after_step(self.z.y.as_slice(), self.episode.steps, cfg.max_steps);
+        let (fallen, truncated) = (end.terminated(), end.truncated());
+        let theta_ref = self.subject.reference.state[THETA];
+        let reward = Reward::new(fallen, self.z.y[THETA], theta_ref, &u);
         self.out.reward = reward.total();
         self.out.terminated = fallen;
         self.out.truncated = truncated;
         self.out.obs = self.observe(cfg);
-        self.out.info = self.info(&u, reward);
+        self.out.info = self.info(&u, reward, end);
         self.out.ended = false;
         if fallen || truncated {
             match cfg.autoreset {
@@ -737,6 +824,3 @@ pub fn env_stream(seed: u64, stream: u64) -> ChaCha8Rng {
 pub fn entropy_seed() -> u64 {
     rand::random::<u64>()
 }
-
-/// Stationary std of the default disturbance (re-exported for the bindings).
-pub const DEFAULT_DISTURBANCE_STD: f64 = DEFAULT_STD;

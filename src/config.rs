@@ -47,6 +47,15 @@ impl Variant {
             Variant::MgSol => &["mg", "sol"],
         }
     }
+
+    /// Names of the state components in order: `theta`, `omega`, then `l_<muscle>` and
+    /// `a_<muscle>` for each muscle (the layout of [`crate::model`]).
+    pub fn state_names(&self) -> Vec<String> {
+        let mut names = vec!["theta".to_string(), "omega".to_string()];
+        names.extend(self.muscles().iter().map(|m| format!("l_{m}")));
+        names.extend(self.muscles().iter().map(|m| format!("a_{m}")));
+        names
+    }
 }
 
 /// All parameters of a model, before tuning.
@@ -168,6 +177,21 @@ impl ModelConfig {
             b.fiber_damping,
             b.max_pennation,
         )
+    }
+
+    /// Every parameter of the model by its keyword name (the names [`ModelConfig::set`] takes):
+    /// the body's, then each muscle's of the variant with its prefix (`mg_fm0`, `sol_lt0`, ...),
+    /// in declaration order. Values are as configured: call it on [`ModelConfig::tuned`] for the
+    /// tuned φ and SOL l_t0.
+    pub fn params(&self) -> Vec<(String, f64)> {
+        let mut out: Vec<(String, f64)> = (self.body.named_values().into_iter())
+            .map(|(name, v)| (name.to_string(), v))
+            .collect();
+        for prefix in self.variant.muscles() {
+            let named = self.muscle(prefix).named_values().into_iter();
+            out.extend(named.map(|(name, v)| (format!("{prefix}_{name}"), v)));
+        }
+        out
     }
 
     pub fn muscle(&self, prefix: &str) -> &MuscleParams {

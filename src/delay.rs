@@ -26,11 +26,6 @@ impl<const N: usize> DelayLine<N> {
         }
     }
 
-    /// Refill the history with one state (used at reset).
-    pub fn fill(&mut self, state: SVector<f64, N>) {
-        self.buf.iter_mut().for_each(|s| *s = state);
-    }
-
     /// Record the state at the current control instant.
     pub fn push(&mut self, state: SVector<f64, N>) {
         self.head = (self.head + 1) % self.buf.len();

@@ -50,6 +50,15 @@ impl Method {
         }
     }
 
+    /// The name `by_name` takes (the `method` keyword of `Model` and `Batch`).
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Method::BackwardEuler => "backward_euler",
+            Method::Sdirk2 => "sdirk2",
+            Method::Sdirk3 => "sdirk3",
+        }
+    }
+
     pub fn tableau(&self) -> Tableau {
         match self {
             Method::BackwardEuler => Tableau {
@@ -57,7 +66,7 @@ impl Method {
                 a: [[1.0, 0.0, 0.0], [0.0; 3], [0.0; 3]],
                 gamma: 1.0,
                 order: 1,
-                name: "backward_euler",
+                name: self.name(),
             },
             Method::Sdirk2 => {
                 let g = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
@@ -66,7 +75,7 @@ impl Method {
                     a: [[g, 0.0, 0.0], [1.0 - g, g, 0.0], [0.0; 3]],
                     gamma: g,
                     order: 2,
-                    name: "sdirk2",
+                    name: self.name(),
                 }
             }
             Method::Sdirk3 => {
@@ -80,7 +89,7 @@ impl Method {
                     a: [[g, 0.0, 0.0], [(1.0 - g) / 2.0, g, 0.0], [b1, b2, g]],
                     gamma: g,
                     order: 3,
-                    name: "sdirk3",
+                    name: self.name(),
                 }
             }
         }
@@ -104,15 +113,20 @@ pub struct IntegratorOptions {
     pub max_split: u32,
 }
 
+impl IntegratorOptions {
+    /// The defaults, as a constant (the bindings' keyword defaults read it).
+    pub const DEFAULT: IntegratorOptions = IntegratorOptions {
+        method: Method::Sdirk3,
+        max_step: 0.01,
+        newton_tol: 1e-8,
+        max_newton: 12,
+        max_split: 10,
+    };
+}
+
 impl Default for IntegratorOptions {
     fn default() -> Self {
-        IntegratorOptions {
-            method: Method::Sdirk3,
-            max_step: 0.01,
-            newton_tol: 1e-8,
-            max_newton: 12,
-            max_split: 10,
-        }
+        Self::DEFAULT
     }
 }
 

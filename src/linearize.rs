@@ -10,7 +10,7 @@ use nalgebra::{Const, DMatrix, DimMin, SMatrix, SVector};
 
 use crate::activation::Branch;
 use crate::error::ModelError;
-use crate::model::Model;
+use crate::model::{Model, OMEGA, THETA};
 
 /// A and B of the linearisation.
 pub struct Linearization<const M: usize, const N: usize> {
@@ -35,6 +35,18 @@ where
         let a = lu.solve(&(-r.f_y)).ok_or_else(singular)?;
         let b = lu.solve(&(-r.f_u)).ok_or_else(singular)?;
         Ok(Linearization { a, b })
+    }
+
+    /// Left-hand side of condition 7.17 at state `y` (N m/rad): ∂(Σ f_m0 f_t r)/∂θ − ḡ cos θ at
+    /// fixed fibre lengths and activations, the element F_y[θ̇, θ] of the residual's Jacobian
+    /// (row 1 of eq. 5.3 / 5.9 differentiated by θ; the ankle torque opposes gravity, hence the
+    /// sign). A static feedback without θ̇ can stabilise an equilibrium only where it is positive
+    /// (§7.1.3, Fig. 7.3: it never is for the SOL model).
+    pub fn condition_7_17(&self, y: &SVector<f64, N>) -> f64 {
+        let zero_k = SVector::<f64, N>::zeros();
+        let zero_u = SVector::<f64, M>::zeros();
+        let r = self.residual_jacobian(&zero_k, y, &zero_u, 0.0, Branch::Auto);
+        r.f_y[(OMEGA, THETA)]
     }
 }
 

@@ -56,6 +56,11 @@ macro_rules! parameter_struct {
                 },)*
             ];
 
+            /// Every field's name and value, in declaration order.
+            pub fn named_values(&self) -> Vec<(&'static str, f64)> {
+                vec![$((stringify!($field), self.$field),)*]
+            }
+
             /// Value of a field by name.
             pub fn get(&self, name: &str) -> Option<f64> {
                 match name {
@@ -190,15 +195,6 @@ impl MuscleParams {
             tau_d: 0.05,
             origin_distance: 0.27,
             ..Self::default()
-        }
-    }
-
-    /// Defaults of every field for the named muscle ("mg" or "sol").
-    pub fn defaults_for(muscle: &str) -> Self {
-        if muscle == "sol" {
-            Self::soleus()
-        } else {
-            Self::medial_gastrocnemius()
         }
     }
 }

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from swaygym._core import Model, SwitchingLaw
+from swaygym._core import Model, SwitchingLaw, task_facts
 from swaygym.analysis import lqr_at, mask_gain, state_matches
 
 __all__ = [
@@ -54,16 +54,12 @@ __all__ = [
     "switching_law",
 ]
 
+_TASK_FACTS = task_facts()
 #: Model variant and reference activation (a_MG; a_SOL for the SOL model) of each task's
-#: reference equilibrium (``src/task.rs``).
+#: reference equilibrium (``src/task.rs``, through :func:`swaygym._core.task_facts`).
 TASK_REFERENCE: dict[str, tuple[str, float]] = {
-    "QuietStanding": ("MG+SOL", 0.13),
-    "QuietStandingSoleus": ("SOL", 0.23),
-    "ForwardSway": ("MG+SOL", 0.52),
-    "PushRecovery": ("MG+SOL", 0.13),
+    task: (facts["variant"], facts["reference_activation"]) for task, facts in _TASK_FACTS.items()
 }
-#: Observation components after the state (ForwardSway's target angle).
-_EXTRA_OBS = {"ForwardSway": 1}
 #: The switching laws by name.
 _LAWS = {"ga_fit": SwitchingLaw.ga_fit, "table_b3": SwitchingLaw.table_b3}
 
@@ -312,7 +308,7 @@ class LQRController(_Controller):
             k,
             symmetric=symmetric,
             action_space=action_space,
-            obs_dim=len(names) + _EXTRA_OBS.get(name, 0),
+            obs_dim=len(_TASK_FACTS[name]["obs_names"]),
         )
         ctrl.task, ctrl.q, ctrl.r, ctrl.drop = name, float(q), float(r), drop
         return ctrl
@@ -461,7 +457,7 @@ class ConstantController(_Controller):
             n,
             symmetric=symmetric,
             action_space=action_space,
-            obs_dim=n + _EXTRA_OBS.get(name, 0),
+            obs_dim=len(_TASK_FACTS[name]["obs_names"]),
         )
         ctrl.task = name
         return ctrl

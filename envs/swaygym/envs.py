@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch
+from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch, task_facts
 from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
 __all__ = [
@@ -43,8 +43,8 @@ __all__ = [
 ObsArray = npt.NDArray[np.float32]
 ActArray = npt.NDArray[np.floating[Any]]
 
-#: The tasks of the Rust batch (``src/task.rs``).
-TASKS: tuple[str, ...] = ("QuietStanding", "QuietStandingSoleus", "ForwardSway", "PushRecovery")
+#: The tasks of the Rust batch (``src/task.rs``, read through :func:`swaygym._core.task_facts`).
+TASKS: tuple[str, ...] = tuple(task_facts())
 #: Registered Gymnasium id of each task.
 ENV_IDS: dict[str, str] = {task: f"swaygym/{task}-v0" for task in TASKS}
 DEFAULT_TASK = "QuietStanding"
@@ -160,6 +160,9 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
     2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
        truncates by itself, so the ids are registered with `max_episode_steps=None` and
        `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    `info["end_reason"]` gives the reason as a code (`swaygym._core.END_REASONS` names them),
+    `info["integrator_failures"]` counts the episode's integrator steps that did not converge.
 
     ## Arguments
 
@@ -334,8 +337,11 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
 
 
 def _first(info: Mapping[str, Any]) -> dict[str, Any]:
-    """Env 0's entries of a batch info dict: NumPy scalars and 1-D arrays."""
-    return {key: value[0] for key, value in info.items()}
+    """Env 0's entries of a batch info dict: NumPy scalars and 1-D arrays, and flags as Python
+    bools (which Gymnasium's vector envs batch into bool arrays, as the batch has them)."""
+    return {
+        key: bool(value[0]) if value.dtype == np.bool_ else value[0] for key, value in info.items()
+    }
 
 
 # Sections shared by the task classes' docstrings, written once (:func:`_document` fills them
@@ -346,7 +352,11 @@ _SHARED_DOC = {
        static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
     2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
        truncates by itself, so the id is registered with `max_episode_steps=None` and
-       `gymnasium.make` adds no `TimeLimit` wrapper.""",
+       `gymnasium.make` adds no `TimeLimit` wrapper.
+
+    `info["end_reason"]` gives the reason as a code, decoded by `swaygym._core.END_REASONS`:
+    0 running, 1 fell backward (θ < −0.035 rad), 2 fell forward (θ > 0.26 rad), 3 non-finite
+    state, 4 time limit.""",
     "    {PARAMETERS}": """\
     | Parameter | Type | Default | Description |
     |---|---|---|---|
@@ -368,7 +378,10 @@ _SHARED_DOC = {
     parameters for that episode. The info of
     `reset` and `step` holds `ankle_torque`, `toppling_torque`, `disturbance` (N m),
     `tendon_force` (N), `moment_arm`, `tendon_length` (m), `excitation` (per muscle),
-    `theta_ref` (rad), the three reward terms and `episode_step`.""",
+    `theta_ref` (rad), the three reward terms, `episode_step`, `end_reason` (see Episode End),
+    `integrator_failures` (integrator steps of this episode that did not converge and held the
+    state; 0 in a healthy run) and `subject_fallback` (True when no randomised subject could be
+    drawn and the episode uses the base subject).""",
     # QuietStanding and PushRecovery share the a_MG = 0.13 reference, hence these sections.
     "    {MG_SOL_SPACES}": """\
     A `ndarray` of shape `(2,)`, float32: the neural excitations [u_MG, u_SOL] ∈ [0, 1]² for the

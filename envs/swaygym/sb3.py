@@ -86,8 +86,8 @@ class SwayVecEnv(VecEnv):
             SB3 recommends.
         info_keys: The batch's info entries copied into each env's info dict (``None``: all,
             as ``DummyVecEnv`` over :class:`swaygym.envs.SwayEnv` gives). Splitting the batch's
-            arrays into per-env dicts is most of this class's Python time (about 3 µs per env
-            with all twelve), so ``info_keys=()`` suits large batches that do not read them.
+            arrays into per-env dicts is most of this class's Python time (about 3.5 µs per env
+            with all fifteen), so ``info_keys=()`` suits large batches that do not read them.
         **batch_kwargs_: Further :class:`swaygym._core.Batch` keywords (``method``,
             ``max_step``).
     """

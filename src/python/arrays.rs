@@ -45,6 +45,13 @@ pub fn vec1(name: &str, a: &In<'_>) -> PyResult<Vec<f64>> {
 
 /// A length-N vector from a 1-D array, checked for shape and finiteness.
 pub fn svector<const N: usize>(name: &str, a: &In<'_>) -> PyResult<SVector<f64, N>> {
+    let v: SVector<f64, N> = svector_unchecked(name, a)?;
+    check_finite(name, v.iter())?;
+    Ok(v)
+}
+
+/// A length-N vector from a 1-D array, checked for shape only (NaN and infinities pass).
+pub fn svector_unchecked<const N: usize>(name: &str, a: &In<'_>) -> PyResult<SVector<f64, N>> {
     check_ndim(name, a, 1, &format!("({N},)"))?;
     let v = a.as_array();
     if v.len() != N {
@@ -53,7 +60,6 @@ pub fn svector<const N: usize>(name: &str, a: &In<'_>) -> PyResult<SVector<f64, 
             v.len()
         )));
     }
-    check_finite(name, v.iter())?;
     Ok(SVector::<f64, N>::from_iterator(v.iter().copied()))
 }
 

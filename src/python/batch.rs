@@ -9,11 +9,14 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
 use super::{integrator_options, set_params, to_py};
-use crate::batch::{default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range};
+use crate::batch::{
+    default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range, DEFAULT_AUTORESET,
+    DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY, DEFAULT_OBS_NOISE,
+    DEFAULT_SYMMETRIC,
+};
 use crate::config::ModelConfig;
-use crate::disturbance::DEFAULT_STD;
+use crate::integrator::IntegratorOptions;
 use crate::model::Model;
-use crate::params::{BodyParams, MuscleParams};
 use crate::task::Task;
 use nalgebra::{Const, DimMin};
 
@@ -118,9 +121,19 @@ fn info_dict<'py, const M: usize>(
     d.set_item("reward_upright", col(&|i| i.reward.upright))?;
     d.set_item("reward_sway", col(&|i| i.reward.sway))?;
     d.set_item("reward_effort", col(&|i| i.reward.effort))?;
+    let int = |f: &dyn Fn(&EnvInfo<M>) -> i64| Array1::from_iter(infos.iter().map(|i| f(i)));
     d.set_item(
         "episode_step",
-        Array1::from_iter(infos.iter().map(|i| i.episode_step as i64)).into_pyarray(py),
+        int(&|i| i.episode.steps.into()).into_pyarray(py),
+    )?;
+    d.set_item("end_reason", int(&|i| i.end_reason as i64).into_pyarray(py))?;
+    d.set_item(
+        "integrator_failures",
+        int(&|i| i.episode.integrator_failures as i64).into_pyarray(py),
+    )?;
+    d.set_item(
+        "subject_fallback",
+        Array1::from_iter(infos.iter().map(|i| i.episode.subject_fallback)).into_pyarray(py),
     )?;
     Ok(d)
 }
@@ -202,11 +215,20 @@ fn check_actions(actions: &In<'_>, n: usize, m: usize) -> PyResult<Vec<f64>> {
 
 #[pymethods]
 impl PyBatch {
+    // The defaults are the core's constants (`batch_defaults()`); the text signature spells them
+    // out for `help()` and the stubs, and tests/test_core_facts.py holds it to them.
     #[new]
-    #[pyo3(signature = (task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, obs_delay=0.0,
-                        obs_noise=None, disturbance_std=DEFAULT_STD, symmetric=false,
-                        autoreset="next_step", randomize=None, params=None, method="sdirk3",
-                        max_step=0.01))]
+    #[pyo3(signature = (task, num_envs, *, num_threads=None, dt=DEFAULT_DT,
+                        max_steps=DEFAULT_MAX_STEPS as i64, obs_delay=DEFAULT_OBS_DELAY,
+                        obs_noise=None, disturbance_std=DEFAULT_DISTURBANCE_STD,
+                        symmetric=DEFAULT_SYMMETRIC, autoreset=DEFAULT_AUTORESET.name(),
+                        randomize=None, params=None,
+                        method=IntegratorOptions::DEFAULT.method.name(),
+                        max_step=IntegratorOptions::DEFAULT.max_step),
+           text_signature = "(task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, \
+                             obs_delay=0.0, obs_noise=0.0, disturbance_std=0.64, symmetric=False, \
+                             autoreset='next_step', randomize=None, params=None, \
+                             method='sdirk3', max_step=0.01)")]
     fn new(
         py: Python<'_>,
         task: &str,
@@ -231,7 +253,10 @@ impl PyBatch {
         kw.set_item("dt", dt)?;
         kw.set_item("max_steps", max_steps)?;
         kw.set_item("obs_delay", obs_delay)?;
-        kw.set_item("obs_noise", obs_noise)?;
+        match obs_noise {
+            Some(v) => kw.set_item("obs_noise", v)?,
+            None => kw.set_item("obs_noise", DEFAULT_OBS_NOISE)?,
+        }
         kw.set_item("disturbance_std", disturbance_std)?;
         kw.set_item("symmetric", symmetric)?;
         kw.set_item("autoreset", autoreset)?;
@@ -265,9 +290,9 @@ impl PyBatch {
         let mut model = ModelConfig::new(task.variant());
         apply_params(&mut model, params)?;
         let integrator = integrator_options(method, max_step)?;
-        let obs_dim = 2 + 2 * task.variant().muscles().len() + usize::from(task.observes_target());
+        let obs_dim = task.obs_names().len();
         let noise = match obs_noise {
-            None => vec![0.0; obs_dim],
+            None => vec![DEFAULT_OBS_NOISE; obs_dim],
             Some(v) if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() => {
                 vec![v.extract::<f64>()?; obs_dim]
             }
@@ -349,13 +374,7 @@ impl PyBatch {
     /// Names of the observation components.
     #[getter]
     fn obs_names(&mut self) -> Vec<String> {
-        let mut names = vec!["theta".to_string(), "omega".to_string()];
-        names.extend(self.muscles.iter().map(|m| format!("l_{m}")));
-        names.extend(self.muscles.iter().map(|m| format!("a_{m}")));
-        if dispatch!(self, b => b.cfg.task.observes_target()) {
-            names.push("theta_target".into());
-        }
-        names
+        dispatch!(self, b => b.obs_names())
     }
     #[getter]
     fn obs_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
@@ -403,15 +422,8 @@ impl PyBatch {
             _ => None,
         };
         dispatch!(self, b => {
-            if let Some(c) = &fixed {
-                // Validate the subject first, so a bad option raises and changes nothing.
-                b.check_subject(c).map_err(to_py)?;
-            }
-            match seed {
-                Some(s) => b.seed(s),
-                None => b.ensure_seeded(),
-            }
-            py.detach(|| b.reset(None, fixed.as_ref()));
+            // The core checks everything first: a bad option raises and changes nothing.
+            py.detach(|| b.reset(None, seed, fixed.as_ref())).map_err(to_py)?;
             let (obs, _, _, _, info) = outputs(py, b)?;
             Ok((obs, info))
         })
@@ -431,14 +443,7 @@ impl PyBatch {
             .map(|v| *v != 0.0)
             .collect();
         dispatch!(self, b => {
-            if m.len() != b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("mask has length {}, expected {}", m.len(), b.cfg.num_envs)));
-            }
-            match seed {
-                Some(s) => b.seed_where(s, Some(&m)),
-                None => b.ensure_seeded(),
-            }
-            b.reset(Some(&m), None);
+            b.reset(Some(&m), seed, None).map_err(to_py)?;
             let (obs, _, _, _, info) = outputs(py, b)?;
             Ok((obs, info))
         })
@@ -484,16 +489,9 @@ impl PyBatch {
                 return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
             }
             let s = &b.subjects[index as usize];
-            let c = s.config.tuned().map_err(to_py)?;
             let d = PyDict::new(py);
-            for f in BodyParams::FIELDS {
-                d.set_item(f.name, c.body.get(f.name))?;
-            }
-            for mname in c.variant.muscles() {
-                let p: &MuscleParams = c.muscle(mname);
-                for f in MuscleParams::FIELDS {
-                    d.set_item(format!("{mname}_{}", f.name), p.get(f.name))?;
-                }
+            for (name, value) in s.config.tuned().map_err(to_py)?.params() {
+                d.set_item(name, value)?;
             }
             d.set_item("obs_delay", s.obs_delay)?;
             d.set_item("disturbance_std", s.disturbance_std)?;
@@ -517,6 +515,21 @@ impl PyBatch {
     /// Each env's reference excitation (its current subject's), `(num_envs, n_muscles)`.
     fn reference_excitation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.excitation.as_slice().to_vec()))
+    }
+
+    /// Test hook, not part of the env API: overwrite env `index`'s true state with `state`
+    /// (length n_states), unchecked, so NaN is allowed; the observation history, outputs and
+    /// episode are left as they are. It puts an env where no episode would go, so that a test can
+    /// watch the next step handle it.
+    fn _set_state(&mut self, index: i64, state: In<'_>) -> PyResult<()> {
+        dispatch!(self, b => {
+            if index < 0 || index as usize >= b.cfg.num_envs {
+                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
+            }
+            let y = arrays::svector_unchecked("state", &state)?;
+            b.set_state_for_test(index as usize, y);
+            Ok(())
+        })
     }
 
     /// Integrator work counters summed over envs since construction.
@@ -555,4 +568,43 @@ impl PyBatch {
         kw.del_item("num_envs")?;
         Ok((pyo3::types::PyTuple::new(py, [task, n])?.into_any(), kw))
     }
+}
+
+/// The default of every `Batch` keyword (`None` where the keyword's default is `None`: one thread
+/// per core, no randomisation, the default subject), from the core's constants.
+#[pyfunction]
+pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    let integrator = IntegratorOptions::DEFAULT;
+    d.set_item("num_threads", py.None())?;
+    d.set_item("dt", DEFAULT_DT)?;
+    d.set_item("max_steps", DEFAULT_MAX_STEPS)?;
+    d.set_item("obs_delay", DEFAULT_OBS_DELAY)?;
+    d.set_item("obs_noise", DEFAULT_OBS_NOISE)?;
+    d.set_item("disturbance_std", DEFAULT_DISTURBANCE_STD)?;
+    d.set_item("symmetric", DEFAULT_SYMMETRIC)?;
+    d.set_item("autoreset", DEFAULT_AUTORESET.name())?;
+    d.set_item("randomize", py.None())?;
+    d.set_item("params", py.None())?;
+    d.set_item("method", integrator.method.name())?;
+    d.set_item("max_step", integrator.max_step)?;
+    Ok(d)
+}
+
+/// Each task's facts from `src/task.rs`: model variant, muscles, reference and start
+/// activations (the MG's for two muscles), whether the target is observed, observation names.
+#[pyfunction]
+pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    for task in Task::ALL {
+        let d = PyDict::new(py);
+        d.set_item("variant", task.variant().name())?;
+        d.set_item("muscles", task.variant().muscles().to_vec())?;
+        d.set_item("reference_activation", task.reference_activation())?;
+        d.set_item("start_activation", task.start_activation())?;
+        d.set_item("observes_target", task.observes_target())?;
+        d.set_item("obs_names", task.obs_names())?;
+        out.set_item(task.name(), d)?;
+    }
+    Ok(out)
 }

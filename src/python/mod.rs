@@ -181,6 +181,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eigenvalues, m)?)?;
     m.add_function(wrap_pyfunction!(controllability_rank, m)?)?;
     m.add_function(wrap_pyfunction!(parameter_table, m)?)?;
-    m.add("DEFAULT_DISTURBANCE_STD", crate::disturbance::DEFAULT_STD)?;
+    m.add_function(wrap_pyfunction!(batch::batch_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::task_facts, m)?)?;
+    m.add(
+        "DEFAULT_DISTURBANCE_STD",
+        crate::batch::DEFAULT_DISTURBANCE_STD,
+    )?;
+    m.add(
+        "END_REASONS",
+        pyo3::types::PyTuple::new(m.py(), crate::task::END_REASONS)?,
+    )?;
     Ok(())
 }

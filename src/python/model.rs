@@ -15,7 +15,6 @@ use crate::equilibrium::Equilibrium;
 use crate::force_length::ForceLength;
 use crate::integrator::{Integrand, IntegratorOptions, StepStats};
 use crate::model::Model;
-use crate::params::{BodyParams, MuscleParams};
 use crate::simulate::SimConfig;
 
 enum Any {
@@ -157,8 +156,13 @@ where
 
 #[pymethods]
 impl PyModel {
+    // As for `Batch`: the integrator defaults are the core's, spelled out in the text signature.
     #[new]
-    #[pyo3(signature = (variant="MG+SOL", *, force_length="asymmetric_gaussian", method="sdirk3", max_step=0.01, **params))]
+    #[pyo3(signature = (variant="MG+SOL", *, force_length="asymmetric_gaussian",
+                        method=IntegratorOptions::DEFAULT.method.name(),
+                        max_step=IntegratorOptions::DEFAULT.max_step, **params),
+           text_signature = "(variant='MG+SOL', *, force_length='asymmetric_gaussian', \
+                             method='sdirk3', max_step=0.01, **params)")]
     fn new(
         variant: &str,
         force_length: &str,
@@ -195,11 +199,7 @@ impl PyModel {
     /// Names of the state components, in order.
     #[getter]
     fn state_names(&self) -> Vec<String> {
-        let ms = self.config.variant.muscles();
-        let mut names = vec!["theta".to_string(), "omega".to_string()];
-        names.extend(ms.iter().map(|m| format!("l_{m}")));
-        names.extend(ms.iter().map(|m| format!("a_{m}")));
-        names
+        self.config.variant.state_names()
     }
 
     /// Muscle names in excitation order.
@@ -212,14 +212,8 @@ impl PyModel {
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for f in BodyParams::FIELDS {
-            d.set_item(f.name, self.config.body.get(f.name))?;
-        }
-        for m in self.config.variant.muscles() {
-            let p: &MuscleParams = self.config.muscle(m);
-            for f in MuscleParams::FIELDS {
-                d.set_item(format!("{m}_{}", f.name), p.get(f.name))?;
-            }
+        for (name, value) in self.config.params() {
+            d.set_item(name, value)?;
         }
         d.set_item("force_length", self.config.force_length.name())?;
         d.set_item("method", self.options.method.tableau().name)?;
@@ -343,9 +337,7 @@ impl PyModel {
     fn condition_7_17(&self, y: In<'_>) -> PyResult<f64> {
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
-            let r = m.residual_jacobian(&SVector::zeros(), &y, &SVector::<f64, M>::zeros(), 0.0, Branch::Auto);
-            // F_y[1, 0] = −ḡ cos θ + ∂(Σ f_t r)/∂θ.
-            Ok(r.f_y[(1, 0)])
+            Ok(m.condition_7_17(&y))
         })
     }
 
