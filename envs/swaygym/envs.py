@@ -464,7 +464,7 @@ class QuietStandingEnv(SwayEnv):
     <OrderEnforcing<PassiveEnvChecker<QuietStandingEnv<swaygym/QuietStanding-v0>>>>
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape, sorted(info)[:3]
-    ((6,), ['ankle_torque', 'disturbance', 'episode_step'])
+    ((6,), ['ankle_torque', 'disturbance', 'end_reason'])
 
     ```
 
