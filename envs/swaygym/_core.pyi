@@ -19,10 +19,14 @@ __all__ = [
     "eigenvalues",
     "controllability_rank",
     "parameter_table",
+    "batch_defaults",
+    "task_facts",
     "DEFAULT_DISTURBANCE_STD",
+    "END_REASONS",
 ]
 
 DEFAULT_DISTURBANCE_STD: float
+END_REASONS: tuple[str, ...]
 
 @final
 class Equilibrium:
@@ -124,6 +128,8 @@ def care(a: FloatArray, b: FloatArray, q: FloatArray, r: FloatArray) -> FloatArr
 def eigenvalues(a: FloatArray) -> npt.NDArray[np.complex128]: ...
 def controllability_rank(a: FloatArray, b: FloatArray) -> int: ...
 def parameter_table() -> list[dict[str, Any]]: ...
+def batch_defaults() -> dict[str, Any]: ...
+def task_facts() -> dict[str, dict[str, Any]]: ...
 
 @final
 class Batch:
@@ -136,8 +142,8 @@ class Batch:
         dt: float = 0.01,
         max_steps: int = 1000,
         obs_delay: float = 0.0,
-        obs_noise: float | ArrayLike | None = None,
-        disturbance_std: float = ...,
+        obs_noise: float | ArrayLike | None = 0.0,
+        disturbance_std: float = 0.64,
         symmetric: bool = False,
         autoreset: str = "next_step",
         randomize: bool | dict[str, tuple[float, float]] | None = None,
@@ -195,6 +201,7 @@ class Batch:
     def state(self) -> FloatArray: ...
     def reference_state(self) -> FloatArray: ...
     def reference_excitation(self) -> FloatArray: ...
+    def _set_state(self, index: int, state: ArrayLike) -> None: ...
     def stats(self) -> dict[str, int]: ...
     @staticmethod
     def default_ranges() -> dict[str, tuple[float, float]]: ...
