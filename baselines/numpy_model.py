@@ -1,6 +1,6 @@
 """The QuietStanding task in plain NumPy: "what a user would otherwise write".
 
-The same MG+SOL model as the Rust core (README, "The model"), with the same parameters (read from
+The same MG+SOL model as the Rust core (docs/model.md), with the same parameters (read from
 ``swaygym.Model("MG+SOL").params``, so the tuned foot angle φ and SOL slack length come with
 them), written the way a Python user would write it without swaygym: vectorised over a batch of
 envs in NumPy and integrated with explicit RK4 at 1 ms substeps (10 per 10 ms control step).
@@ -41,7 +41,8 @@ where the Rust root lies beyond l̇_max, above all for the SOL with l̇_max = 2 
 
 The task
 --------
-As the Rust ``QuietStanding`` task (README, ``src/task.rs``, ``src/batch.rs``): start at
+As the Rust ``QuietStanding`` task (docs/environments.md, ``src/task.rs``, ``src/batch.rs``): start
+at
 the a_MG = 0.13 equilibrium with θ + N(0, (0.2°)²); an Ornstein-Uhlenbeck disturbance torque
 (σ = 0.64 N m, τ = 0.2 s) started stationary, advanced with its exact transition once per
 control step and held over it; excitations clipped to [0, 1]; reward = upright + sway + effort;

@@ -101,7 +101,7 @@ impl Method {
 pub struct IntegratorOptions {
     pub method: Method,
     /// Largest step h (s). Default 0.01 s: over 5 s of the LQR closed loops θ stays within
-    /// 2.1e-4° of Radau at rtol 1e-10 (README, accuracy table).
+    /// 2.1e-4° of Radau at rtol 1e-10 (docs/model.md, accuracy table).
     pub max_step: f64,
     /// Newton tolerance on the scaled stage increment (default 1e-8: θ to 1e-8 rad,
     /// θ̇ to 1e-7 rad/s, l_m to 1e-8 l_m0, a to 1e-8; 1e-9 gives the same accuracy against Radau

@@ -2,7 +2,7 @@
 //!
 //! Every parameter is declared once, in the tables below, with the unit, the default and where the
 //! default comes from. The same tables drive the by-name setters used by the Python bindings and the
-//! parameter table in the README, so there is one place to read and change them.
+//! parameter table in docs/model.md, so there is one place to read and change them.
 //!
 //! Angles are in radians inside the model; the sources quote degrees, and the defaults are converted
 //! where they are declared.

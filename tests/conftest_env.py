@@ -12,7 +12,7 @@ TASKS = ("QuietStanding", "QuietStandingSoleus", "ForwardSway", "PushRecovery")
 ENV_IDS = tuple(f"swaygym/{task}-v0" for task in TASKS)
 #: Number of muscles (action components) per task: only QuietStandingSoleus is SOL-only.
 ACT_DIM = {task: 1 if task == "QuietStandingSoleus" else 2 for task in TASKS}
-#: Observation length per task (README): the state, plus theta_target for ForwardSway.
+#: Observation length per task (docs/environments.md): the state, plus theta_target for ForwardSway.
 OBS_DIM = {
     "QuietStanding": 6,
     "QuietStandingSoleus": 4,
@@ -20,7 +20,8 @@ OBS_DIM = {
     "PushRecovery": 6,
 }
 
-#: Documented (README, src/task.rs) constants, written out here independently of the code.
+#: Documented (docs/environments.md, src/task.rs) constants, written out here independently of the
+#: code.
 FALL_MIN = -0.035
 FALL_MAX = 0.26
 SWAY_SCALE = math.radians(2.0)
@@ -29,7 +30,7 @@ W_EFFORT = 0.2
 
 
 def sway_reward(theta, theta_ref):
-    """r_sway = -0.5 (1 - exp(-((theta - theta_ref) / 2 deg)^2)) (README)."""
+    """r_sway = -0.5 (1 - exp(-((theta - theta_ref) / 2 deg)^2)) (docs/environments.md)."""
     d = (np.asarray(theta, dtype=np.float64) - np.asarray(theta_ref, dtype=np.float64)) / (
         SWAY_SCALE
     )

@@ -1,6 +1,6 @@
 """The benchmark command end to end: ``python -m baselines.compare --quick`` and ``--load``.
 
-Expectations are the thesis's and issue #4's, not this code's output: LQR never falls on
+Expectations are the thesis's and docs/results.md's, not this code's output: LQR never falls on
 QuietStanding-v0 over 20 seeds; LQR without θ̇ feedback (§7.2.3) and the constant equilibrium
 excitation (§7.2.1) fall on every seed; the switching law with Ch. 6's GA parameters stands.
 """

@@ -1,4 +1,4 @@
-"""Model-based controllers (swaygym.controllers) behind SB3's predict interface (issue #4).
+"""Model-based controllers (swaygym.controllers) behind SB3's predict interface.
 
 The closed-loop checks run 20 envs of QuietStanding-v0 (env i seeded i) for 1000 steps (10 s, the
 episode length) and count the envs whose episode terminated (fell). Reference values come from
@@ -18,7 +18,8 @@ N_SEEDS = 20
 STEPS = 1000
 DELAY = 0.058  # s, the thesis's feedback delay (§7.2.4)
 
-#: Task -> (variant, reference activation, observation length), from the README's task table.
+#: Task -> (variant, reference activation, observation length), from docs/environments.md's task
+#: table.
 TASKS = {
     "QuietStanding": ("MG+SOL", 0.13, 6),
     "QuietStandingSoleus": ("SOL", 0.23, 4),
@@ -68,7 +69,8 @@ def test_falls_over_20_seeds(outcomes, name, falls):
     fell, ret = outcomes[name]
     assert fell.sum() == falls
     if falls == 0:
-        # A standing step pays between 0.3 and 1 (README), near 1 close to the reference.
+        # A standing step pays between 0.3 and 1 (docs/environments.md), near 1 close to the
+        # reference.
         assert ret.min() > 0.98 * STEPS
 
 

@@ -89,8 +89,8 @@ def test_stub_reader_sees_a_doctored_stub(tmp_path, monkeypatch):
 
 
 def test_core_defaults_are_the_documented_ones():
-    # README and the envs' Arguments tables: 10 ms control step, 10 s episodes, no delay or noise,
-    # the §7.2.4 disturbance of 0.64 N m, [0, 1] actions, SDIRK3 at 10 ms.
+    # docs/environments.md and the envs' Arguments tables: 10 ms control step, 10 s episodes, no
+    # delay or noise, the §7.2.4 disturbance of 0.64 N m, [0, 1] actions, SDIRK3 at 10 ms.
     assert CORE == {
         "num_threads": None,
         "dt": 0.01,
@@ -176,7 +176,8 @@ def test_python_task_constants_are_the_cores():
 
 
 def test_task_facts_are_the_documented_ones():
-    # src/task.rs's table, the envs' docstrings and README, written out independently.
+    # src/task.rs's table, the envs' docstrings and docs/environments.md, written out
+    # independently.
     activations = {
         t: (f["variant"], f["reference_activation"], f["start_activation"])
         for t, f in FACTS.items()

@@ -1,4 +1,5 @@
-"""The Rust batch ``swaygym._core.Batch`` against its documentation (README, src/task.rs).
+"""The Rust batch ``swaygym._core.Batch`` against its documentation (docs/environments.md,
+src/task.rs).
 
 Every expected value comes from the documentation's formulas and constants, from a second,
 independently configured batch (seed, thread count, batch size, batches of one), or from
@@ -26,7 +27,7 @@ from conftest_env import (
 from scipy import stats
 from swaygym._core import Batch
 
-#: Model variant and reference (and start) MG/SOL activation of each task (README).
+#: Model variant and reference (and start) MG/SOL activation of each task (docs/environments.md).
 VARIANT = {
     "QuietStanding": "MG+SOL",
     "QuietStandingSoleus": "SOL",
@@ -40,14 +41,14 @@ REFERENCE_ACTIVATION = {
     "PushRecovery": 0.13,
 }
 START_ACTIVATION = {**REFERENCE_ACTIVATION, "ForwardSway": 0.13}
-#: README's approximate reference angles (deg).
+#: docs/environments.md's approximate reference angles (deg).
 REFERENCE_THETA_DEG = {
     "QuietStanding": 1.98,
     "QuietStandingSoleus": 2.0,
     "ForwardSway": 6.97,
     "PushRecovery": 1.98,
 }
-#: Bounds per observation component kind (README).
+#: Bounds per observation component kind (docs/environments.md).
 BOUNDS = {"theta": (-0.5, 0.5), "omega": (-10, 10), "l": (0, 0.25), "a": (0, 1)}
 
 

@@ -3,7 +3,8 @@
 drawn in vain (``info["subject_fallback"]``), and randomised or fixed parameters that the
 §4.3.1.5 tuning would otherwise overwrite.
 
-Expected values come from the documentation (README, src/task.rs: the fall band, the reward
+Expected values come from the documentation (docs/environments.md, src/task.rs: the fall band, the
+reward
 formulas, the end-reason codes) and from the definitions (one integrator failure per held
 integrator step, ⌈dt / max_step⌉ steps per control step).
 """

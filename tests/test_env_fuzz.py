@@ -1,6 +1,6 @@
 """Fuzzing the Rust batch with random, extreme and adversarial excitations mixed with resets.
 
-Checked at every step against README: every output finite, observations inside
+Checked at every step against docs/environments.md: every output finite, observations inside
 [obs_low, obs_high], excitations clipped into [0, 1], rewards inside the documented bounds
 ([0.3, 1] while upright, [-0.7, 0] on the falling step, 0 on a next-step reset step).
 The full run (10^6 env-steps over the four tasks) is slow; a tenth of it runs in the quick suite.

@@ -3,7 +3,7 @@
 The references are Gymnasium's and Stable-Baselines3's env checkers, Gymnasium's own
 ``SyncVectorEnv`` over the single envs (an independent implementation of both autoreset modes and
 of the info layout), single envs reset by hand, the declared spaces, and the reward formulas of
-README.
+docs/environments.md.
 """
 
 import pickle

@@ -1,5 +1,4 @@
-"""The evaluation protocol (baselines.evaluate) and the switching-law fit (baselines.fit_switching)
-of issue #4.
+"""The evaluation protocol (baselines.evaluate) and the switching-law fit (baselines.fit_switching).
 
 Metrics are checked against hand computations on synthetic rollouts; the intervals against the
 Wilson formula's hand values, scipy's own BCa bootstrap and the exact bootstrap distribution of a
@@ -363,7 +362,7 @@ def test_rollout_rejects_a_contradicting_symmetric():
 
 def test_recorded_envs_keep_stepping_while_others_run():
     # Env 0 gets no excitation and falls within ~1 s, again and again in its unused episodes,
-    # while LQR holds envs 1 and 2 for the whole 10 s (§7.2.1; issue #3's LQR result). A
+    # while LQR holds envs 1 and 2 for the whole 10 s (§7.2.1; the LQR result of docs/thesis.md). A
     # regression: an unused episode that ended used to make the next step raise.
     lqr = swaygym.LQRController.for_task("QuietStanding")
 

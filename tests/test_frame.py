@@ -1,6 +1,6 @@
 """The agents' reference frame (``swaygym.frame``): the env option and the three wrappers.
 
-The expected values are computed here by hand from the frame's definition (issue 8, the
+The expected values are computed here by hand from the frame's definition (swaygym.frame's docs, the
 ``swaygym.frame`` docs): z = clip((o − o_ref) / s, ±30), with o_ref each env's own
 ``Batch.reference_state()`` (θ_ref for ``theta_target``) and s = 0.5°, 2°/s, 0.5 mm, 0.05
 written out below; and u = clip(u_ref + clip(b, ±1), 0, 1) from ``Batch.reference_excitation()``,
@@ -34,7 +34,7 @@ from swaygym.sb3 import ReferenceFrameVecEnv, SwayVecEnv
 
 ID_OF = dict(zip(TASKS, ENV_IDS, strict=True))
 DEG = math.pi / 180.0
-#: The documented scales (issue 8): 0.5°, 2°/s, 0.5 mm, 0.05 activation; the target as θ.
+#: The documented scales (swaygym.frame): 0.5°, 2°/s, 0.5 mm, 0.05 activation; the target as θ.
 SCALE = {
     "theta": 0.5 * DEG,
     "omega": 2.0 * DEG,

@@ -1,6 +1,7 @@
 """The training env and the saved-model round trip of ``baselines.train``.
 
-Expected values come from the frame's stated definition (issue 8: z = (o − o_ref) / s about each
+Expected values come from the frame's stated definition (swaygym.frame's docs: z = (o − o_ref) / s
+about each
 env's ``Batch.reference_state()`` with s = 0.5°, 2°/s, 0.5 mm, 0.05; actions u = clip(u_ref + b,
 0, 1), handed to the symmetric env as 2u − 1), computed here by hand, from the thesis's start
 state of QuietStanding (src/task.rs: the reference with θ + N(0, 0.2°)), and from the SB3

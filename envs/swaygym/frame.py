@@ -31,7 +31,7 @@ Why: the raw state mixes radians, metres and activations whose informative varia
 and 0.1 mm, and its running statistics (``VecNormalize``) are dominated by falls; and the
 absolute excitation puts an untrained policy's mean at u = 0.5, which topples the body in a
 second. With the raw interface PPO and SAC fell on every seed; in this frame PPO stands on
-QuietStanding after ~4·10⁵ steps (issue 4).
+QuietStanding after ~4·10⁵ steps (docs/results.md).
 
 >>> import gymnasium as gym
 >>> import numpy as np
