@@ -95,11 +95,12 @@ class Plan:
         return sorted({d for _, d in self.arms})
 
     def train_jobs(self) -> list[Job]:
-        """One job per (task, algorithm, delay, training seed), longest (SAC) first."""
+        """One job per (task, algorithm, delay, training seed): seed by seed, so that an
+        interrupted study has whole seeds, and SAC (the longest) first within a seed."""
         jobs = []
-        for algo, delay in sorted(self.arms, key=lambda a: (a[0] != "sac", a[1])):
-            for task in self.tasks:
-                for k in self.train_seeds:
+        for k in self.train_seeds:
+            for algo, delay in sorted(self.arms, key=lambda a: (a[0] != "sac", a[1])):
+                for task in self.tasks:
                     key = ("models", task, delay_tag(delay), algo, f"seed{k}")
                     jobs.append(
                         Job(
