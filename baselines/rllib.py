@@ -34,8 +34,9 @@ Writes to ``--out`` (default ``runs/rllib``): ``<task>/rllib_ppo/`` (the module,
 ``--bench`` (:func:`bench`): the EnvRunner's ``sample()`` throughput with
 ``gym_env_vectorize_mode="vector_entry_point"`` (SwayGym's batch) and ``"sync"`` (Gymnasium's
 ``SyncVectorEnv`` over single envs) at 1, 16 and 64 envs per EnvRunner, in one run: for each
-size, one remote EnvRunner of each mode (one CPU each), alternating timed ``sample()`` calls of
-``--bench-steps`` env steps after a warm-up; it prints the medians and their ratio.
+size, one remote EnvRunner of each mode (one CPU each), alternating ``sample()`` calls of
+``--bench-steps`` env steps after a warm-up, each timed inside its EnvRunner; it prints the
+medians and their ratio, and writes ``bench.csv`` (every call) and ``bench.md`` to ``--out``.
 """
 
 from __future__ import annotations
@@ -52,13 +53,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 TASK = "QuietStanding"
 #: The agent's name in the results tables.
 NAME = "rllib_ppo"
-#: Env steps of the default run (about 15 minutes on the 2-core machine while it is busy).
-DEFAULT_TIMESTEPS = 600_000
+#: Env steps of the default run: 61 iterations, about 9 minutes on the 2-core machine while a
+#: study keeps both cores busy (~8.5 s an iteration, 6 of them learning).
+DEFAULT_TIMESTEPS = 1_000_000
 QUICK_TIMESTEPS = 2 * 2048
 #: The SB3 PPO's settings (:data:`baselines.train.HYPERPARAMS`) in ``PPOConfig.training`` names.
 HYPERPARAMS: dict[str, Any] = {
@@ -131,7 +131,7 @@ def train(
     num_envs: int = NUM_ENVS,
     obs_delay: float = 0.0,
     hyperparams: dict[str, Any] | None = None,
-    log: Callable[[str], None] = print,
+    log: Callable[[str], None] | None = None,
 ) -> tuple[Path, dict[str, Any]]:
     """Train RLlib PPO on ``task`` for at least ``timesteps`` env steps (whole iterations) on
     the running Ray instance, and save the agent to ``out/<task>/rllib_ppo``.
@@ -142,6 +142,11 @@ def train(
     """
     import torch
     from swaygym.rllib import save_agent
+
+    if log is None:
+
+        def log(line: str) -> None:
+            print(line, flush=True)
 
     torch.set_num_threads(1)
     config = make_config(
@@ -245,8 +250,9 @@ def bench(
     timed calls of ``steps`` env steps each after a warm-up call, the modes alternating.
 
     Each size gets one remote :class:`swaygym.rllib.TimedEnvRunner` per mode (one CPU each, the
-    batch on one thread), alive together; the call is timed here (``ray.get`` of the episodes,
-    as the algorithm receives them). Needs a running Ray instance with ``len(modes)`` CPUs.
+    batch on one thread), alive together; each call is timed inside the EnvRunner
+    (``TimedEnvRunner.timed_sample``: the ``sample()`` that training times too; the episodes
+    are not sent back). Needs a running Ray instance with ``len(modes)`` CPUs.
     """
     import ray
     from swaygym.rllib import TimedEnvRunner
@@ -262,10 +268,8 @@ def bench(
                 ray.get(runner.sample.remote(num_timesteps=steps, random_actions=False))
             for _ in range(repeats):
                 for mode, runner in runners.items():
-                    start = time.perf_counter()
-                    eps = ray.get(runner.sample.remote(num_timesteps=steps, random_actions=False))
-                    seconds = time.perf_counter() - start
-                    sampled = sum(len(e) for e in eps)
+                    call = runner.timed_sample.remote(num_timesteps=steps, random_actions=False)
+                    sampled, seconds = ray.get(call)
                     rates.setdefault((mode, n), []).append(sampled / seconds)
         finally:
             for runner in runners.values():
@@ -291,7 +295,9 @@ def bench_table(rates: dict[tuple[str, int], list[float]]) -> str:
 
 
 def _args(argv: list[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m baselines.rllib", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python -m baselines.rllib", description=__doc__.split("\n")[0]
+    )
     p.add_argument("--quick", action="store_true", help="smoke run: 2 short iterations, 4 seeds")
     p.add_argument("--task", default=TASK, help=f"task (default {TASK})")
     p.add_argument("--timesteps", type=int, default=None, help="training env steps")
@@ -336,8 +342,10 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     if args.address is not None and args.num_cpus is not None:
         p.error("--num-cpus is for a local Ray instance; a cluster (--address) has its own")
     if args.bench_steps < 1 or args.bench_repeats < 1:
-        p.error(f"--bench-steps {args.bench_steps} and --bench-repeats {args.bench_repeats} "
-                "must be at least 1")
+        p.error(
+            f"--bench-steps {args.bench_steps} and --bench-repeats {args.bench_repeats} "
+            "must be at least 1"
+        )
     for opt in ("load", "sb3"):
         value = getattr(args, opt)
         if value is not None and not Path(value).exists():
@@ -376,9 +384,13 @@ def main(argv: list[str] | None = None) -> int:
             w.writerow(["mode", "num_envs_per_env_runner", "repeat", "env_steps_per_s"])
             for (mode, n), values in rates.items():
                 w.writerows([mode, n, i, repr(v)] for i, v in enumerate(values))
-        print(f"EnvRunner sampling throughput, {args.task}, median of {repeats} calls of "
-              f"{steps} env steps (load average {os.getloadavg()[0]:.1f})")
-        print(table)
+        text = (
+            f"EnvRunner sampling throughput on {args.task}-v0 (env steps/s, median of {repeats} "
+            f"calls of {steps} env steps; load average {os.getloadavg()[0]:.1f} at the end)\n\n"
+            f"{table}\n"
+        )
+        (out / "bench.md").write_text(text)
+        print(text, end="")
         return 0
 
     from swaygym.rllib import load_agent

@@ -137,8 +137,16 @@ class TimedEnvRunner(SingleAgentEnvRunner):
     def sample(self, **kwargs: Any) -> Any:
         start = time.perf_counter()
         episodes = super().sample(**kwargs)
-        self.metrics.log_value(SAMPLE_TIME, time.perf_counter() - start, reduce="sum")
+        seconds = time.perf_counter() - start
+        self.metrics.log_value(SAMPLE_TIME, seconds, reduce="sum")
+        self.last_sample = (sum(len(e) for e in episodes), seconds)
         return episodes
+
+    def timed_sample(self, **kwargs: Any) -> tuple[int, float]:
+        """``sample(**kwargs)``, returning its env steps and wall time (s) instead of the
+        episodes (for a benchmark: nothing to send back)."""
+        self.sample(**kwargs)
+        return self.last_sample
 
 
 def ppo_module_spec(
