@@ -1,6 +1,6 @@
 """Ray RLlib PPO on SwayGym, on the native batch of every EnvRunner, beside the SB3 agents.
 
-    python -m baselines.rllib                              # train PPO on QuietStanding, evaluate
+    python -m baselines.rllib                              # train PPO on QuietStanding (~9 min)
     python -m baselines.rllib --quick                      # smoke run (< 2 min)
     python -m baselines.rllib --address auto               # the same on a running Ray cluster
     python -m baselines.rllib --load runs/rllib/QuietStanding/rllib_ppo   # evaluate a saved agent
@@ -341,6 +341,13 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         p.error(f"--num-cpus {args.num_cpus} must be at least 1")
     if args.address is not None and args.num_cpus is not None:
         p.error("--num-cpus is for a local Ray instance; a cluster (--address) has its own")
+    cpus = args.num_cpus or os.cpu_count() or 1
+    if args.address is None and not args.bench and args.load is None:
+        if args.num_env_runners > cpus:
+            p.error(
+                f"--num-env-runners {args.num_env_runners}: a local Ray instance has {cpus} CPUs "
+                "and each EnvRunner takes one (pass --num-cpus to oversubscribe)"
+            )
     if args.bench_steps < 1 or args.bench_repeats < 1:
         p.error(
             f"--bench-steps {args.bench_steps} and --bench-repeats {args.bench_repeats} "
@@ -431,10 +438,11 @@ def main(argv: list[str] | None = None) -> int:
     print(md)
     fell = table[NAME]["fall"]
     print(
-        f"{NAME}: {summary['timesteps']} env steps in {summary['iterations']} iterations, "
-        f"{summary['wall_s']:.0f} s of training; EnvRunner sampling "
-        f"{summary['sample_steps_per_s_median']:,.0f} env steps/s (median over iterations); "
-        f"falls on {round(fell[0] * fell[3])} of {fell[3]} seeds ({EPISODE_STEPS}-step episodes)"
+        f"{NAME}: {summary.get('timesteps', '?')} env steps in "
+        f"{summary.get('iterations', '?')} iterations, {summary.get('wall_s', math.nan):.0f} s "
+        f"of training; EnvRunner sampling {summary.get('sample_steps_per_s_median', math.nan):,.0f}"
+        f" env steps/s (median over iterations); falls on {round(fell[0] * fell[3])} of "
+        f"{fell[3]} seeds ({EPISODE_STEPS}-step episodes)"
     )
     print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)
     return 0

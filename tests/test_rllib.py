@@ -305,6 +305,7 @@ def test_bench_table_gives_medians_and_their_ratio():
         (["--seeds", "1"], "--seeds 1"),
         (["--address", "auto", "--num-cpus", "2"], "--num-cpus is for a local Ray"),
         (["--load", "/nonexistent/agent"], "--load '/nonexistent/agent'"),
+        (["--num-env-runners", "9", "--num-cpus", "2"], "--num-env-runners 9: a local Ray"),
     ],
 )
 def test_command_rejects_bad_options(argv, match, capsys):
