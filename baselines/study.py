@@ -126,6 +126,7 @@ class Plan:
 
         common = {"seeds": list(self.eval_seeds), "episode_steps": self.episode_steps}
         common["keep_rollout"] = self.keep_rollouts
+        models = models.resolve() if models is not None else None  # not under the study's root
         jobs = []
         for train in self.train_jobs():
             _, task, tag, algo, seed = train.key
