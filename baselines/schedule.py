@@ -99,6 +99,9 @@ def connect(address: str | None = None, num_cpus: int | None = None) -> None:
         "logging_level": logging.WARNING,
     }
     if address is None:
+        # "local" starts a new Ray here; Ray's own default would join whichever cluster was
+        # started last on this machine (ray start, or another program's cluster_utils.Cluster).
+        address = "local"
         kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
     # Every node's workers import the harness (baselines/) from this copy, shipped by Ray; the
     # package itself (swaygym) must be installed on every node. A PYTHONPATH set here (a checkout
