@@ -614,14 +614,14 @@ def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
 
     if not rows:
         return
-    fig, ax = plt.subplots(figsize=(5.5, 0.5 + 0.45 * len(rows)))
+    fig, ax = plt.subplots(figsize=(6.5, 0.8 + 0.45 * len(rows)))
     for i, row in enumerate(rows):
         ax.plot([row["ci_low"], row["ci_high"]], [i, i], lw=6, color="tab:blue", alpha=0.5)
         ax.plot(row["point"], i, "k|", ms=12)
     ax.axvline(0.5, color="k", ls="--", lw=0.8)
     ax.set_yticks(range(len(rows)), [f"P({r['x']} > {r['y']})" for r in rows])
     ax.set_xlim(-0.02, 1.02)
-    ax.set_xlabel("probability of improvement (95% stratified bootstrap)")
+    ax.set_xlabel("P(X > Y), 95% stratified bootstrap")
     fig.tight_layout()
     fig.savefig(out / "probability_of_improvement.png", dpi=110)
     plt.close(fig)
