@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.schedule import Job, job_seed, run_jobs
+from baselines.schedule import DONE, Job, job_seed, run_jobs
 
 __all__ = [
     "DEFAULT_PLAN",
@@ -545,15 +545,39 @@ def _cell(mean: float, lo: float, hi: float, fmt: str = "{:.3f}") -> str:
     return f"{fmt.format(mean)} [{fmt.format(lo)}, {fmt.format(hi)}]"
 
 
-def markdown(plan: Plan, tables: dict[str, list[dict[str, Any]]], wall_s: float) -> str:
+def job_seconds(plan: Plan, root: Path) -> dict[str, tuple[int, float]]:
+    """The finished jobs of ``plan`` under ``root`` and their summed run times (s, one CPU
+    each, from each job's ``done.json``), for ``"train"`` and ``"evaluate"``: what the study
+    cost, whichever invocation ran each job."""
+    out = {}
+    for kind, jobs in (("train", plan.train_jobs()), ("evaluate", plan.eval_jobs())):
+        walls = [json.loads((root / j.path / DONE).read_text())["wall_s"] for j in jobs]
+        out[kind] = (len(walls), float(sum(walls)))
+    return out
+
+
+def markdown(
+    plan: Plan,
+    tables: dict[str, list[dict[str, Any]]],
+    wall_s: float,
+    jobs: dict[str, tuple[int, float]] | None = None,
+) -> str:
     """The study's tables as Markdown."""
     k = len(plan.train_seeds)
+    cost = ""
+    if jobs:
+        cost = (
+            " Job time (summed over jobs, one CPU each): "
+            + ", ".join(f"{kind} {n} jobs {s:,.0f} s" for kind, (n, s) in jobs.items())
+            + "."
+        )
     lines = [
         f"{k} training seeds per agent, evaluated on seeds 0..{len(plan.eval_seeds) - 1} "
         f"({plan.episode_steps}-step episodes); score = return / {plan.episode_steps} "
         f"∈ [{SCORE_MIN}, 1]. Intervals: 95% percentile bootstrap over training seeds "
         "(stratified over tasks for the aggregates, rliable); pooled falls: Wilson. "
-        f"Model-based controllers are deterministic: one run each. Wall time {wall_s:.0f} s.",
+        f"Model-based controllers are deterministic: one run each. "
+        f"This invocation's wall time {wall_s:.0f} s.{cost}",
         "",
         "### Aggregate score over tasks",
         "",
@@ -682,7 +706,7 @@ def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
     )
     for name, rows in tables.items():
         write_csv(out / f"{name}.csv", rows)
-    md = markdown(plan, tables, wall_s)
+    md = markdown(plan, tables, wall_s, job_seconds(plan, out))
     (out / "results.md").write_text(md)
     plot_improvement(out, tables["improvement"])
     plot_profiles(out, score_matrix(runs, plan.tasks))
