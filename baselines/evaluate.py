@@ -169,6 +169,7 @@ def rollout(
     episode_steps: int = 1000,
     obs_delay: float = 0.0,
     disturbance_std: float | None = None,
+    subjects: Sequence[Mapping[str, Any]] | None = None,
     **env_kwargs: Any,
 ) -> Rollout:
     """Run ``policy`` for one episode on each seed of ``task``.
@@ -184,6 +185,9 @@ def rollout(
         episode_steps: Episode length (the env's ``max_steps``).
         obs_delay: Observation delay (s), seen by the policy.
         disturbance_std: Disturbance torque std (N m; ``None``: the env's default 0.64).
+        subjects: One subject per env (a dict of :class:`swaygym.Model` keywords each, as
+            ``reset(options={"params": ...})`` takes), or ``None`` for the env's own subjects.
+            Envs given the same dict object share one reset.
         **env_kwargs: Further env options (``obs_noise``, ``params``, ``randomize``, ``dt``...).
 
     Returns:
@@ -215,17 +219,35 @@ def rollout(
         autoreset_mode=gym.vector.AutoresetMode.DISABLED,
         **kwargs,
     )
+    if subjects is not None and len(subjects) != n:
+        raise ValueError(f"{len(subjects)} subjects for {n} seeds: give one per env")
     try:
-        return _run(policy, envs, name, seeds, int(episode_steps))
+        return _run(policy, envs, name, seeds, int(episode_steps), subjects)
     finally:
         envs.close()
 
 
-def _run(policy: Any, envs: Any, name: str, seeds: list[int], steps: int) -> Rollout:
+def _run(
+    policy: Any,
+    envs: Any,
+    name: str,
+    seeds: list[int],
+    steps: int,
+    subjects: Sequence[Mapping[str, Any]] | None = None,
+) -> Rollout:
     n = len(seeds)
     muscles = list(envs.muscles)
     m = len(muscles)
     obs, _ = envs.reset(seed=seeds[0])
+    if subjects is not None:
+        groups: dict[int, list[int]] = {}
+        for i, p in enumerate(subjects):
+            groups.setdefault(id(p), []).append(i)
+        for idx in groups.values():
+            mask = np.zeros(n, dtype=np.bool_)
+            mask[idx] = True
+            options = {"reset_mask": mask, "params": dict(subjects[idx[0]])}
+            obs, _ = envs.reset(seed=seeds[0], options=options)
     params = [envs.params(i) for i in range(n)]
     d = obs.shape[1]
 

@@ -179,13 +179,32 @@ MODEL_FILES = ("model.zip", "frame.json", "run.json")
 
 
 def train_job(
-    work: Path, report: Any, *, algo: str, task: str, timesteps: int, seed: int, obs_delay: float
+    work: Path,
+    report: Any,
+    *,
+    algo: str,
+    task: str,
+    timesteps: int,
+    seed: int,
+    obs_delay: float,
+    randomize: bool = False,
 ) -> dict[str, Any]:
-    """Train one model into ``work`` (:func:`baselines.train.train`); returns its run facts."""
+    """Train one model into ``work`` (:func:`baselines.train.train`; ``randomize`` draws a
+    subject per episode); returns its run facts."""
     from baselines.train import train
 
     start = time.perf_counter()
-    train(algo, task, timesteps, seed, work, progress=False, report=report, obs_delay=obs_delay)
+    train(
+        algo,
+        task,
+        timesteps,
+        seed,
+        work,
+        progress=False,
+        report=report,
+        obs_delay=obs_delay,
+        randomize=randomize,
+    )
     run = json.loads((work / "run.json").read_text())
     return {**run, "train_wall_s": time.perf_counter() - start}
 

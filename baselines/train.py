@@ -122,11 +122,16 @@ def env_id(task: str) -> str:
 ENV_KWARGS: dict[str, Any] = {"symmetric": True, "reference_frame": True}
 
 
-def make_env(task: str, n_envs: int = 8, seed: int = 0, obs_delay: float = 0.0) -> VecMonitor:
+def make_env(
+    task: str, n_envs: int = 8, seed: int = 0, obs_delay: float = 0.0, randomize: bool = False
+) -> VecMonitor:
     """The training env: ``task``'s SB3 VecEnv in the agents' frame (:mod:`swaygym.frame`,
-    observations delayed by ``obs_delay`` s), under ``VecMonitor``."""
+    observations delayed by ``obs_delay`` s), under ``VecMonitor``; with ``randomize``, each
+    episode's subject is drawn from the default ranges (domain randomisation; the frame follows
+    each env's own reference)."""
+    extra = {"randomize": True} if randomize else {}
     venv = swaygym.sb3.make_vec_env(
-        env_id(task), n_envs, seed=seed, num_threads=1, obs_delay=obs_delay, **ENV_KWARGS
+        env_id(task), n_envs, seed=seed, num_threads=1, obs_delay=obs_delay, **ENV_KWARGS, **extra
     )
     return VecMonitor(venv)
 
@@ -197,9 +202,11 @@ def train(
     progress: bool = True,
     report: Callable[[int], None] | None = None,
     obs_delay: float = 0.0,
+    randomize: bool = False,
 ) -> Path:
     """Train ``algo`` (``"ppo"`` or ``"sac"``) on ``task`` for ``timesteps`` env steps, with
-    observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058).
+    observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058), on the
+    default subject or, with ``randomize``, on subjects drawn at every episode.
 
     ``progress`` shows a tqdm bar; ``report(timesteps)``, if given, is called about every 1% of
     the run instead (for a worker process whose parent shows the bars).
@@ -214,7 +221,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n_envs = N_ENVS[algo] if n_envs is None else int(n_envs)
-    env = make_env(task, n_envs, seed, obs_delay)
+    env = make_env(task, n_envs, seed, obs_delay, randomize)
     model = ALGOS[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo])
     model.set_logger(configure(str(out), ["csv"]))
     total = int(timesteps)
@@ -230,7 +237,7 @@ def train(
     (out / "frame.json").write_text(json.dumps(frame.to_json(), indent=1) + "\n")
     run = {"algo": algo, "task": task, "env_id": env_id(task)}
     run |= {"timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n_envs}
-    run |= {"obs_delay": float(obs_delay), **ENV_KWARGS}
+    run |= {"obs_delay": float(obs_delay), **ENV_KWARGS, "randomize": bool(randomize)}
     (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()

@@ -185,7 +185,7 @@ class Batch:
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def reset_envs(
-        self, mask: ArrayLike, seed: int | None = None
+        self, mask: ArrayLike, seed: int | None = None, params: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(
         self, actions: ArrayLike

@@ -180,7 +180,8 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
                 be ``[s, s + 1, ...]`` (or all ``None``) since env i's stream is ``s + i``.
             options: ``{"reset_mask": bool array}`` resets only the masked envs (their seeds
                 taken from ``seed`` as above); ``{"params": {...}}`` fixes model parameters for
-                every env's next episode (not combinable with ``reset_mask``).
+                the next episode of every env, or with ``reset_mask`` of the masked envs (so that
+                a few masked resets give the envs different subjects, as a cohort needs).
 
         Returns:
             The observations of all envs and the infos of the reset envs (masks ``"_key"``).
@@ -189,10 +190,10 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
         mask = options.pop("reset_mask", None)
         if mask is not None:
             mask = self._check_reset_mask(mask)
-            if options:
+            if set(options) - {"params"}:
                 raise ValueError(
-                    f"options {sorted(options)} cannot be combined with 'reset_mask': the batch "
-                    "resets a subset of envs only with their default or randomised parameters"
+                    f"options {sorted(set(options) - {'params'})} cannot be combined with "
+                    "'reset_mask' (only 'params' can)"
                 )
         seed0 = self._batch_seed(seed, mask)
         super().reset(seed=seed0)
@@ -202,7 +203,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             mask = np.ones(self.num_envs, dtype=np.bool_)
             self._ended[:] = False
         else:
-            obs, info = self.batch.reset_envs(mask, seed=seed0)
+            obs, info = self.batch.reset_envs(mask, seed=seed0, params=options.get("params"))
             _drop_final(info)
             self._ended[mask] = False
             for value in info.values():

@@ -213,6 +213,28 @@ fn check_actions(actions: &In<'_>, n: usize, m: usize) -> PyResult<Vec<f64>> {
     Ok(flat)
 }
 
+impl PyBatch {
+    /// The batch's model config with `params` (a dict of `Model` keywords, or None) applied, for
+    /// a reset that fixes the subject; errors name `what`.
+    fn fixed_config(
+        &mut self,
+        params: Option<&Bound<'_, PyAny>>,
+        what: &str,
+    ) -> PyResult<Option<ModelConfig>> {
+        match params {
+            Some(p) if !p.is_none() => {
+                let d = p
+                    .cast::<PyDict>()
+                    .map_err(|_| PyValueError::new_err(format!("{what} must be a dict")))?;
+                let mut c = dispatch!(self, b => b.cfg.model.clone());
+                apply_params(&mut c, Some(d))?;
+                Ok(Some(c))
+            }
+            _ => Ok(None),
+        }
+    }
+}
+
 #[pymethods]
 impl PyBatch {
     // The defaults are the core's constants (`batch_defaults()`); the text signature spells them
@@ -410,17 +432,8 @@ impl PyBatch {
         options: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let seed = parse_seed(seed)?;
-        let fixed = match options.and_then(|o| o.get_item("params").ok().flatten()) {
-            Some(p) if !p.is_none() => {
-                let d = p
-                    .cast::<PyDict>()
-                    .map_err(|_| PyValueError::new_err("options[\"params\"] must be a dict"))?;
-                let mut c = dispatch!(self, b => b.cfg.model.clone());
-                apply_params(&mut c, Some(d))?;
-                Some(c)
-            }
-            _ => None,
-        };
+        let params = options.and_then(|o| o.get_item("params").ok().flatten());
+        let fixed = self.fixed_config(params.as_ref(), "options[\"params\"]")?;
         dispatch!(self, b => {
             // The core checks everything first: a bad option raises and changes nothing.
             py.detach(|| b.reset(None, seed, fixed.as_ref())).map_err(to_py)?;
@@ -430,20 +443,24 @@ impl PyBatch {
     }
 
     /// Reset only the envs where `mask` is true (optionally reseeding just those, from seed + i).
-    #[pyo3(signature = (mask, seed=None))]
+    /// `params` (a dict of `Model` keywords) fixes the subject of those envs' next episode, as
+    /// options={"params": ...} does for `reset`: several calls give envs different subjects.
+    #[pyo3(signature = (mask, seed=None, params=None))]
     fn reset_envs<'py>(
         &mut self,
         py: Python<'py>,
         mask: In<'py>,
         seed: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let seed = parse_seed(seed)?;
         let m: Vec<bool> = arrays::vec1("mask", &mask)?
             .iter()
             .map(|v| *v != 0.0)
             .collect();
+        let fixed = self.fixed_config(params, "params")?;
         dispatch!(self, b => {
-            b.reset(Some(&m), seed, None).map_err(to_py)?;
+            b.reset(Some(&m), seed, fixed.as_ref()).map_err(to_py)?;
             let (obs, _, _, _, info) = outputs(py, b)?;
             Ok((obs, info))
         })
