@@ -1,7 +1,7 @@
 """Virtual cohorts: does a balance controller generalise to people it was not designed or trained
 for, and what makes a subject fall?
 
-    python -m baselines.cohort                  # 200 + 200 subjects, 5 controllers, 3 seeds each
+    python -m baselines.cohort                  # 200 + 200 subjects, 5 controllers, K = 5
     python -m baselines.cohort --quick          # the CI smoke run (< 3 minutes)
     python -m baselines.cohort --address auto   # the same on a running Ray cluster
 
@@ -73,7 +73,7 @@ REUSE = ("docs/study", "docs/cohort")
 class Plan:
     """What the protocol trains and evaluates."""
 
-    train_seeds: tuple[int, ...] = (0, 1, 2)
+    train_seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
     timesteps: int = DEFAULT_TIMESTEPS["ppo"]
     cohorts: tuple[str, ...] = COHORTS
     #: Subjects of each cohort (the first n; ``None``: all).
@@ -931,7 +931,7 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
         action="store_true",
         help="CI smoke run: 8 subjects, 2 episodes, 2 tiny training seeds",
     )
-    p.add_argument("--train-seeds", type=int, default=None, help="K per agent (default 3)")
+    p.add_argument("--train-seeds", type=int, default=None, help="K per agent (default 5)")
     p.add_argument("--timesteps", type=int, default=None, help="PPO training steps (default 1e6)")
     p.add_argument("--subjects", type=int, default=None, help="first N subjects of each cohort")
     p.add_argument("--episodes", type=int, default=None, help="episodes per subject (default 5)")
@@ -952,7 +952,7 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     bad = [c for c in cohorts if c not in SHIPPED]
     if bad or not cohorts:
         p.error(f"--cohorts {a.cohorts!r}: {bad} not among {list(SHIPPED)}")
-    k = a.train_seeds if a.train_seeds is not None else (2 if a.quick else 3)
+    k = a.train_seeds if a.train_seeds is not None else (2 if a.quick else 5)
     if k < 2:
         p.error(f"--train-seeds {k} must be at least 2 (claims across seeds need several)")
     steps = (
