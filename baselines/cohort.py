@@ -631,6 +631,15 @@ _UNITS = {
 }
 
 
+def quantile_bins(v: np.ndarray, bins: int) -> list[np.ndarray]:
+    """Masks of ``v``'s finite values in ``bins`` quantile bins (the empty ones left out)."""
+    ok = np.isfinite(v)
+    edges = np.quantile(v[ok], np.linspace(0, 1, bins + 1))
+    which = np.clip(np.searchsorted(edges, v, side="right") - 1, 0, bins - 1)
+    masks = [ok & (which == b) for b in range(bins)]
+    return [m for m in masks if m.any()]
+
+
 def plot_sensitivity(
     path: Path,
     results: dict[tuple[str, str], Result],
@@ -652,17 +661,16 @@ def plot_sensitivity(
     for ax, name in zip(axes, names, strict=False):
         label, scale = _UNITS.get(name, (name, 1.0))
         v = np.array([s.drawn[name] for s in subjects]) * scale
-        edges = np.quantile(v, np.linspace(0, 1, bins + 1))
-        which = np.clip(np.searchsorted(edges, v, side="right") - 1, 0, bins - 1)
-        centre = [float(np.median(v[which == b])) for b in range(bins)]
+        masks = quantile_bins(v, bins)
+        centre = [float(np.median(v[m])) for m in masks]
         for i, ctrl in enumerate(CONTROLLERS):
             res = results.get((cohort, ctrl))
             if res is None:
                 continue
             f = res.values["fall"]  # (runs, subjects, episodes)
             p, lo, hi = [], [], []
-            for b in range(bins):
-                sel = f[:, which == b, :]
+            for m in masks:
+                sel = f[:, m, :]
                 k, n = float(sel.sum()), int(sel.size)
                 p.append(k / n)
                 w = wilson_interval(k, n)
@@ -734,7 +742,7 @@ def plot_tendon(
     a.grid(alpha=0.3)
     subs = [s for c in cohorts.values() for s in c]
     theta = np.array([s.theta_max_deg for s in subs])
-    edges = np.quantile(theta[np.isfinite(theta)], np.linspace(0, 1, 7))
+    masks = quantile_bins(theta, 6)
     for i, ctrl in enumerate(CONTROLLERS):
         falls = [
             results[(c, ctrl)].values["fall"].mean(axis=(0, 2))
@@ -744,11 +752,9 @@ def plot_tendon(
         if not falls:
             continue
         f = np.concatenate(falls)
-        which = np.clip(np.searchsorted(edges, theta, side="right") - 1, 0, len(edges) - 2)
-        centre = [np.median(theta[which == k]) for k in range(len(edges) - 1)]
         b.plot(
-            centre,
-            [f[which == k].mean() for k in range(len(edges) - 1)],
+            [np.median(theta[m]) for m in masks],
+            [f[m].mean() for m in masks],
             "o-",
             ms=3,
             color=f"C{i}",
