@@ -65,7 +65,9 @@ pub struct ModelConfig {
     pub body: BodyParams,
     pub mg: MuscleParams,
     pub sol: MuscleParams,
-    pub force_length: ForceLength,
+    /// Active force-length curve of each muscle (default: the asymmetric Gaussian, eq. 3.7).
+    pub mg_force_length: ForceLength,
+    pub sol_force_length: ForceLength,
     /// Tune φ from the MG rest condition (§4.3.1.5). Cleared when `foot_angle` is set.
     pub tune_foot_angle: bool,
     /// Tune the SOL's l_t0 with that φ (§4.3.1.5). Cleared when `sol_lt0` is set.
@@ -79,7 +81,8 @@ impl ModelConfig {
             body: BodyParams::default(),
             mg: MuscleParams::medial_gastrocnemius(),
             sol: MuscleParams::soleus(),
-            force_length: ForceLength::default(),
+            mg_force_length: ForceLength::default(),
+            sol_force_length: ForceLength::default(),
             tune_foot_angle: true,
             tune_sol_tendon: true,
         }
@@ -168,12 +171,44 @@ impl ModelConfig {
         )
     }
 
-    fn unit(&self, m: &MuscleParams) -> MuscleTendonUnit {
+    /// Set the force-length curve of both muscles from one name, or of each from
+    /// `[mg, sol]`; an unknown name is an error that lists the valid ones.
+    pub fn set_force_length(&mut self, names: &[&str]) -> Result<(), ModelError> {
+        let parse = |n: &str| ForceLength::parse(n).map_err(ModelError::Parameter);
+        match names {
+            [one] => {
+                self.mg_force_length = parse(one)?;
+                self.sol_force_length = self.mg_force_length;
+            }
+            [mg, sol] => {
+                self.mg_force_length = parse(mg)?;
+                self.sol_force_length = parse(sol)?;
+            }
+            _ => {
+                return Err(ModelError::Parameter(format!(
+                    "force_length = {names:?}: give one name or an (mg, sol) pair"
+                )))
+            }
+        }
+        Ok(())
+    }
+
+    /// The force-length curve of muscle `prefix` ("mg" or "sol").
+    pub fn force_length(&self, prefix: &str) -> ForceLength {
+        if prefix == "sol" {
+            self.sol_force_length
+        } else {
+            self.mg_force_length
+        }
+    }
+
+    fn unit(&self, prefix: &str) -> MuscleTendonUnit {
         let b = &self.body;
+        let m = self.muscle(prefix);
         MuscleTendonUnit::new(
             *m,
             self.geometry(m),
-            self.force_length,
+            self.force_length(prefix),
             b.fiber_damping,
             b.max_pennation,
         )
@@ -205,8 +240,10 @@ impl ModelConfig {
     /// A one-muscle model (SOL or MG variant).
     pub fn build_single(&self) -> Result<Model<1, 4>, ModelError> {
         let c = self.tuned()?;
-        let m = c.muscle(c.variant.muscles()[0]);
-        Ok(Model::new(Body::new(&c.body), [c.unit(m)]))
+        Ok(Model::new(
+            Body::new(&c.body),
+            [c.unit(c.variant.muscles()[0])],
+        ))
     }
 
     /// The MG+SOL model.
@@ -214,7 +251,7 @@ impl ModelConfig {
         let c = self.tuned()?;
         Ok(Model::new(
             Body::new(&c.body),
-            [c.unit(&c.mg), c.unit(&c.sol)],
+            [c.unit("mg"), c.unit("sol")],
         ))
     }
 }

@@ -21,6 +21,10 @@ __all__ = [
     "parameter_table",
     "batch_defaults",
     "task_facts",
+    "force_length",
+    "force_length_optimum",
+    "force_length_params",
+    "force_length_names",
     "DEFAULT_DISTURBANCE_STD",
     "END_REASONS",
 ]
@@ -69,7 +73,7 @@ class Model:
         cls,
         variant: str = "MG+SOL",
         *,
-        force_length: str = "asymmetric_gaussian",
+        force_length: str | tuple[str, str] = "asymmetric_gaussian",
         method: str = "sdirk3",
         max_step: float = 0.01,
         **params: float,
@@ -130,6 +134,12 @@ def controllability_rank(a: FloatArray, b: FloatArray) -> int: ...
 def parameter_table() -> list[dict[str, Any]]: ...
 def batch_defaults() -> dict[str, Any]: ...
 def task_facts() -> dict[str, dict[str, Any]]: ...
+def force_length(
+    name: str, l: ArrayLike, params: ArrayLike | None = None
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+def force_length_optimum(name: str, params: ArrayLike | None = None) -> tuple[float, float]: ...
+def force_length_params(name: str) -> list[float]: ...
+def force_length_names() -> list[str]: ...
 
 @final
 class Batch:
@@ -148,6 +158,7 @@ class Batch:
         autoreset: str = "next_step",
         randomize: bool | dict[str, tuple[float, float]] | None = None,
         params: dict[str, float] | None = None,
+        force_length: str | tuple[str, str] = "asymmetric_gaussian",
         method: str = "sdirk3",
         max_step: float = 0.01,
     ) -> Batch: ...

@@ -15,6 +15,7 @@ use crate::batch::{
     DEFAULT_SYMMETRIC,
 };
 use crate::config::ModelConfig;
+use crate::force_length::ForceLength;
 use crate::integrator::IntegratorOptions;
 use crate::model::Model;
 use crate::task::Task;
@@ -222,13 +223,13 @@ impl PyBatch {
                         max_steps=DEFAULT_MAX_STEPS as i64, obs_delay=DEFAULT_OBS_DELAY,
                         obs_noise=None, disturbance_std=DEFAULT_DISTURBANCE_STD,
                         symmetric=DEFAULT_SYMMETRIC, autoreset=DEFAULT_AUTORESET.name(),
-                        randomize=None, params=None,
+                        randomize=None, params=None, force_length=None,
                         method=IntegratorOptions::DEFAULT.method.name(),
                         max_step=IntegratorOptions::DEFAULT.max_step),
            text_signature = "(task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, \
                              obs_delay=0.0, obs_noise=0.0, disturbance_std=0.64, symmetric=False, \
                              autoreset='next_step', randomize=None, params=None, \
-                             method='sdirk3', max_step=0.01)")]
+                             force_length='asymmetric_gaussian', method='sdirk3', max_step=0.01)")]
     fn new(
         py: Python<'_>,
         task: &str,
@@ -243,6 +244,7 @@ impl PyBatch {
         autoreset: &str,
         randomize: Option<&Bound<'_, PyAny>>,
         params: Option<&Bound<'_, PyDict>>,
+        force_length: Option<&Bound<'_, PyAny>>,
         method: &str,
         max_step: f64,
     ) -> PyResult<Self> {
@@ -262,6 +264,7 @@ impl PyBatch {
         kw.set_item("autoreset", autoreset)?;
         kw.set_item("randomize", randomize)?;
         kw.set_item("params", params)?;
+        kw.set_item("force_length", force_length)?;
         kw.set_item("method", method)?;
         kw.set_item("max_step", max_step)?;
 
@@ -288,6 +291,13 @@ impl PyBatch {
             }
         };
         let mut model = ModelConfig::new(task.variant());
+        // None is the core's default curve; the reference equilibrium of every subject is then
+        // found on the selected curve (`Batch::new` builds each subject from this config).
+        if let Some(value) = force_length {
+            let names = super::force_length::names(value)?;
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            model.set_force_length(&names).map_err(to_py)?;
+        }
         apply_params(&mut model, params)?;
         let integrator = integrator_options(method, max_step)?;
         let obs_dim = task.obs_names().len();
@@ -493,6 +503,7 @@ impl PyBatch {
             for (name, value) in s.config.tuned().map_err(to_py)?.params() {
                 d.set_item(name, value)?;
             }
+            d.set_item("force_length", super::force_length::report(py, &s.config)?)?;
             d.set_item("obs_delay", s.obs_delay)?;
             d.set_item("disturbance_std", s.disturbance_std)?;
             d.set_item("reference_state", s.reference.state.as_slice().to_vec())?;
@@ -586,6 +597,7 @@ pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("autoreset", DEFAULT_AUTORESET.name())?;
     d.set_item("randomize", py.None())?;
     d.set_item("params", py.None())?;
+    d.set_item("force_length", ForceLength::default().name())?;
     d.set_item("method", integrator.method.name())?;
     d.set_item("max_step", integrator.max_step)?;
     Ok(d)

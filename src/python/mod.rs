@@ -5,6 +5,7 @@
 mod arrays;
 mod batch;
 mod controllers;
+mod force_length;
 mod model;
 
 use numpy::{PyArray1, ToPyArray};
@@ -181,6 +182,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(eigenvalues, m)?)?;
     m.add_function(wrap_pyfunction!(controllability_rank, m)?)?;
     m.add_function(wrap_pyfunction!(parameter_table, m)?)?;
+    m.add_function(wrap_pyfunction!(force_length::force_length, m)?)?;
+    m.add_function(wrap_pyfunction!(force_length::force_length_optimum, m)?)?;
+    m.add_function(wrap_pyfunction!(force_length::force_length_params, m)?)?;
+    m.add_function(wrap_pyfunction!(force_length::force_length_names, m)?)?;
     m.add_function(wrap_pyfunction!(batch::batch_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(batch::task_facts, m)?)?;
     m.add(

@@ -12,7 +12,6 @@ use super::{integrator_options, set_params, to_py};
 use crate::activation::Branch;
 use crate::config::{ModelConfig, Variant};
 use crate::equilibrium::Equilibrium;
-use crate::force_length::ForceLength;
 use crate::integrator::{Integrand, IntegratorOptions, StepStats};
 use crate::model::Model;
 use crate::simulate::SimConfig;
@@ -158,25 +157,26 @@ where
 impl PyModel {
     // As for `Batch`: the integrator defaults are the core's, spelled out in the text signature.
     #[new]
-    #[pyo3(signature = (variant="MG+SOL", *, force_length="asymmetric_gaussian",
+    #[pyo3(signature = (variant="MG+SOL", *, force_length=None,
                         method=IntegratorOptions::DEFAULT.method.name(),
                         max_step=IntegratorOptions::DEFAULT.max_step, **params),
            text_signature = "(variant='MG+SOL', *, force_length='asymmetric_gaussian', \
                              method='sdirk3', max_step=0.01, **params)")]
     fn new(
         variant: &str,
-        force_length: &str,
+        force_length: Option<&Bound<'_, PyAny>>,
         method: &str,
         max_step: f64,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let variant = Variant::by_name(variant).map_err(to_py)?;
         let mut config = ModelConfig::new(variant);
-        config.force_length = ForceLength::by_name(force_length).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "force_length = {force_length:?} is not one of \"asymmetric_gaussian\", \"thelen\", \"ghj\""
-            ))
-        })?;
+        // None is the core's default curve (the text signature spells its name).
+        if let Some(value) = force_length {
+            let names = super::force_length::names(value)?;
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            config.set_force_length(&names).map_err(to_py)?;
+        }
         let options = integrator_options(method, max_step)?;
         set_params(&mut config, params, |name| name.to_string())?;
         let model = match variant {
@@ -215,7 +215,10 @@ impl PyModel {
         for (name, value) in self.config.params() {
             d.set_item(name, value)?;
         }
-        d.set_item("force_length", self.config.force_length.name())?;
+        d.set_item(
+            "force_length",
+            super::force_length::report(py, &self.config)?,
+        )?;
         d.set_item("method", self.options.method.tableau().name)?;
         d.set_item("max_step", self.options.max_step)?;
         Ok(d)
