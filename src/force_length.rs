@@ -454,13 +454,18 @@ impl ForceLength {
     }
 
     /// (l_m, f_m): the length of the curve's maximum and its value, by a 4001-point scan of the
-    /// support refined by golden-section search (to ~1e-12 of the support's width).
+    /// support refined by golden-section search (to ~1e-12 of the support's width); exact for
+    /// Otten, Kaufman and Thelen (l_m, f_m are parameters) and the GHJ plateau (its centre).
     pub fn optimum(&self) -> (f64, f64) {
         match *self {
             ForceLength::Otten { fm, lm, .. } | ForceLength::Kaufman { fm, lm, .. } => {
                 return (lm, fm)
             }
             ForceLength::ThelenGaussian { .. } => return (1.0, 1.0),
+            // A plateau (f_3 = f_4): its centre, the l_m of Table 3.1 and of `ghj()`.
+            ForceLength::Ghj { knots } if knots[2].1 == knots[3].1 => {
+                return (0.5 * (knots[2].0 + knots[3].0), knots[2].1)
+            }
             _ => {}
         }
         let (lo, hi) = self.support();
