@@ -95,11 +95,18 @@ def switching_law(
     return out
 
 
-def reference_equilibrium(task: str, params: Mapping[str, float] | None = None) -> tuple[Any, Any]:
-    """``(model, equilibrium)``: the :class:`swaygym.Model` of ``task``'s variant (with ``params``)
-    and its reference equilibrium."""
+def reference_equilibrium(
+    task: str,
+    params: Mapping[str, float] | None = None,
+    force_length: str | Sequence[str] | None = None,
+) -> tuple[Any, Any]:
+    """``(model, equilibrium)``: the :class:`swaygym.Model` of ``task``'s variant (with ``params``
+    and the ``force_length`` curve, default the core's) and its reference equilibrium."""
     variant, activation = TASK_REFERENCE[task_name(task)]
-    model = Model(variant, **dict(params or {}))
+    kw: dict[str, Any] = dict(params or {})
+    if force_length is not None:
+        kw["force_length"] = force_length if isinstance(force_length, str) else tuple(force_length)
+    model = Model(variant, **kw)
     return model, model.equilibrium(activation)
 
 
@@ -280,6 +287,7 @@ class LQRController(_Controller):
         *,
         action_space: Any = None,
         params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] | None = None,
     ) -> LQRController:
         """LQR with Q = q I, R = r I at ``task``'s reference equilibrium.
 
@@ -291,12 +299,14 @@ class LQRController(_Controller):
                 :func:`swaygym.analysis.mask_gain` (``"omega"``; a name ending in ``_`` is a
                 prefix: ``("l_", "a_")`` drops every fibre length and activation).
             params: :class:`swaygym.Model` keywords of the subject (default: the default one).
+            force_length: The subject's force-length curve(s), as for the envs (default: the
+                core's); the equilibrium and the linearisation are taken on it.
         """
         name = task_name(task)
         if not (np.isfinite(q) and q > 0.0 and np.isfinite(r) and r > 0.0):
             raise ValueError(f"q = {q} and r = {r} must be finite and > 0")
         drop = (drop,) if isinstance(drop, str) else tuple(drop)
-        model, eq = reference_equilibrium(name, params)
+        model, eq = reference_equilibrium(name, params, force_length)
         names = model.state_names
         unknown = [d for d in drop if not any(state_matches(n, d) for n in names)]
         if unknown:
@@ -379,13 +389,15 @@ class SwitchingController(LQRController):
         *,
         action_space: Any = None,
         params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] | None = None,
     ) -> SwitchingController:
         """The gated LQR at ``task``'s reference equilibrium, switching about its angle.
 
         Args:
             task: An MG+SOL task (not QuietStandingSoleus: the SOL alone has nothing to gate).
             law: ``"ga_fit"``, ``"table_b3"`` or a :class:`swaygym.SwitchingLaw`.
-            q, r, symmetric, drop, action_space, params: As for :meth:`LQRController.for_task`.
+            q, r, symmetric, drop, action_space, params, force_length: As for
+                :meth:`LQRController.for_task`.
         """
         name = task_name(task)
         if TASK_REFERENCE[name][0] != "MG+SOL":
@@ -393,7 +405,14 @@ class SwitchingController(LQRController):
                 f"task {name!r} has no MG to gate: the switching law needs an MG+SOL task"
             )
         lqr = LQRController.for_task(
-            name, q, r, symmetric, drop, action_space=action_space, params=params
+            name,
+            q,
+            r,
+            symmetric,
+            drop,
+            action_space=action_space,
+            params=params,
+            force_length=force_length,
         )
         ctrl = cls(
             lqr.x_e, lqr.u_e, lqr.k, law, gated=0, symmetric=lqr.symmetric, obs_dim=lqr.obs_dim
@@ -447,10 +466,11 @@ class ConstantController(_Controller):
         *,
         action_space: Any = None,
         params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] | None = None,
     ) -> ConstantController:
         """The reference equilibrium's excitation of ``task`` (unstable open loop: it falls)."""
         name = task_name(task)
-        model, eq = reference_equilibrium(name, params)
+        model, eq = reference_equilibrium(name, params, force_length)
         n = len(model.state_names)
         ctrl = cls(
             eq.excitation,

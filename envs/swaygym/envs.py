@@ -75,6 +75,7 @@ def batch_kwargs(
     symmetric: bool,
     randomize: bool | Mapping[str, tuple[float, float]] | None,
     params: Mapping[str, float] | None,
+    force_length: str | Sequence[str] = "asymmetric_gaussian",
     **extra: Any,
 ) -> dict[str, Any]:
     """The :class:`Batch` keywords shared by the single, vector and SB3 environments."""
@@ -87,6 +88,7 @@ def batch_kwargs(
         "symmetric": symmetric,
         "randomize": dict(randomize) if isinstance(randomize, Mapping) else randomize,
         "params": dict(params) if params is not None else None,
+        "force_length": force_length if isinstance(force_length, str) else tuple(force_length),
         **extra,
     }
 
@@ -179,6 +181,7 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
     | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
     | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
     | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `force_length` | str or pair | `"asymmetric_gaussian"` | Force-length curve(s) (below). |
     | `reference_frame` | bool | `False` | Obs and actions about the reference (`swaygym.frame`). |
     | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
 
@@ -187,6 +190,10 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
     Robinovitch et al. 2002); a dict `{name: (low, high)}` of `Model` keywords, `obs_delay` or
     `disturbance_std` draws those uniformly. `reset(seed=..., options={"params": {...}})` fixes
     parameters for that episode.
+
+    `force_length` picks the active force-length curve of both muscles, or `(mg, sol)` per
+    muscle, from `swaygym.force_length.CURVES` (chapter 3's seven and Thelen's; see
+    docs/force_length.md); the reference equilibrium is found on that curve.
 
     ## Vectorized environment
 
@@ -226,6 +233,7 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
         symmetric: bool = False,
         randomize: bool | Mapping[str, tuple[float, float]] | None = None,
         params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] = "asymmetric_gaussian",
         reference_frame: bool = False,
         **batch_kwargs_: Any,
     ) -> None:
@@ -245,6 +253,7 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
             symmetric=symmetric,
             randomize=randomize,
             params=params,
+            force_length=force_length,
             **batch_kwargs_,
         )
         #: The constructor arguments (what pickling rebuilds the env from).
@@ -382,6 +391,7 @@ _SHARED_DOC = {
     | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
     | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
     | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
+    | `force_length` | str or pair | `"asymmetric_gaussian"` | Force-length curve(s) (below). |
     | `reference_frame` | bool | `False` | Obs and actions about the reference (`swaygym.frame`). |
     | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
 

@@ -62,7 +62,7 @@ N_POINTS = 20
 @dataclass(frozen=True)
 class Spec:
     """A curve's least-squares parametrisation: its parameters' names, the power of length and
-    of force in each parameter's unit (a parameter scales as L^length F^force when the data's
+    of force in each parameter's unit (a parameter scales as L^a F^b when the data's
     lengths scale by L and forces by F), bounds, and which parameters the fit holds."""
 
     label: str
@@ -84,44 +84,84 @@ _INF5 = (np.inf,) * 5
 #: The thesis's minimal parameter sets (§3.2.1-3.2.7), in the order ``_core.force_length`` takes.
 SPECS: dict[str, Spec] = {
     "ghj": Spec(
-        "GHJ diagram", "3.2", _GHJ_NAMES, (1,) * 5 + (0, 0), (0,) * 5 + (1, 1), *_GHJ_BOUNDS,
+        "GHJ diagram",
+        "3.2",
+        _GHJ_NAMES,
+        (1,) * 5 + (0, 0),
+        (0,) * 5 + (1, 1),
+        *_GHJ_BOUNDS,
         count=7,
     ),
     "asymmetric_gaussian": Spec(
-        "Asym. Gaussian", "3.7", ("c0", "c1", "c2", "c3", "c4"), (0, 0, 1, 1, 0),
-        (1, 1, 0, 0, 0), (0.0, 0.0, 0.0, -np.inf, -np.inf), _INF5, count=5,
+        "Asym. Gaussian",
+        "3.7",
+        ("c0", "c1", "c2", "c3", "c4"),
+        (0, 0, 1, 1, 0),
+        (1, 1, 0, 0, 0),
+        (0.0, 0.0, 0.0, -np.inf, -np.inf),
+        _INF5,
+        count=5,
     ),
     "bezier": Spec(
-        "Bezier curve", "3.6", _GHJ_NAMES, (1,) * 5 + (0, 0), (0,) * 5 + (1, 1), *_GHJ_BOUNDS,
+        "Bezier curve",
+        "3.6",
+        _GHJ_NAMES,
+        (1,) * 5 + (0, 0),
+        (0,) * 5 + (1, 1),
+        *_GHJ_BOUNDS,
         count=7,
     ),
     "cubic_spline": Spec(
-        "Cubic splines", "§3.2.5", _GHJ_NAMES, (1,) * 5 + (0, 0), (0,) * 5 + (1, 1),
-        *_GHJ_BOUNDS, count=7,
+        "Cubic splines",
+        "§3.2.5",
+        _GHJ_NAMES,
+        (1,) * 5 + (0, 0),
+        (0,) * 5 + (1, 1),
+        *_GHJ_BOUNDS,
+        count=7,
     ),
     "kaufman": Spec(
-        "Kaufman", "3.4", ("f_m", "l_m", "i_a", "a_k", "b_k", "c_k"), (0, 1, 0, 0, 0, 0),
-        (1, 0, 0, 0, 0, 0), (0.0, 0.0, 0.01, -np.inf, 1e-6, -np.inf),
-        (np.inf, np.inf, 0.999, np.inf, np.inf, np.inf), held=(5,), count=6,
+        "Kaufman",
+        "3.4",
+        ("f_m", "l_m", "i_a", "a_k", "b_k", "c_k"),
+        (0, 1, 0, 0, 0, 0),
+        (1, 0, 0, 0, 0, 0),
+        (0.0, 0.0, 0.01, -np.inf, 1e-6, -np.inf),
+        (np.inf, np.inf, 0.999, np.inf, np.inf, np.inf),
+        held=(5,),
+        count=6,
     ),
     "polynomial": Spec(
-        "Polynomial", "3.5", ("b4", "b3", "b2", "b1", "b0"), (-4, -3, -2, -1, 0), (1,) * 5,
-        (-np.inf,) * 5, _INF5, count=5,
+        "Polynomial",
+        "3.5",
+        ("b4", "b3", "b2", "b1", "b0"),
+        (-4, -3, -2, -1, 0),
+        (1,) * 5,
+        (-np.inf,) * 5,
+        _INF5,
+        count=5,
     ),
     "otten": Spec(
-        "Otten", "3.3", ("f_m", "l_m", "beta", "omega", "rho"), (0, 1, 0, 0, 0),
-        (1, 0, 0, 0, 0), (0.0, 0.0, -np.inf, 1e-6, 0.5), _INF5, held=(4,), count=5,
+        "Otten",
+        "3.3",
+        ("f_m", "l_m", "beta", "omega", "rho"),
+        (0, 1, 0, 0, 0),
+        (1, 0, 0, 0, 0),
+        (0.0, 0.0, -np.inf, 1e-6, 0.5),
+        _INF5,
+        held=(4,),
+        count=5,
     ),
 }
 #: Table 3.1's order (by the thesis's RMSE on the GHJ data).
 TABLE_ORDER = tuple(SPECS)
 
 
-def evaluate(name: str, l, params=None) -> tuple[np.ndarray, np.ndarray]:
-    """Value and slope of curve ``name`` at lengths ``l``: with ``params`` (the thesis's own, in
-    :data:`SPECS` order) the raw curve, without them the normalised one the muscle uses."""
+def evaluate(name: str, length, params=None) -> tuple[np.ndarray, np.ndarray]:
+    """Value and slope of curve ``name`` at ``length`` (1-D): with ``params`` (the thesis's own,
+    in :data:`SPECS` order) the raw curve, without them the normalised one the muscle uses."""
     p = None if params is None else np.asarray(params, float)
-    return _core.force_length(name, np.atleast_1d(np.asarray(l, float)), p)
+    return _core.force_length(name, np.atleast_1d(np.asarray(length, float)), p)
 
 
 def optimum(name: str, params=None) -> tuple[float, float]:
@@ -150,9 +190,9 @@ def rmse(residuals) -> float:
 
 def r_squared(force, residuals) -> float:
     """eq. 3.9: 1 - SS_res/SS_tot."""
-    f = np.asarray(force, float)
+    force = np.asarray(force, float)
     r = np.asarray(residuals, float)
-    return float(1.0 - np.sum(r**2) / np.sum((f - f.mean()) ** 2))
+    return float(1.0 - np.sum(r**2) / np.sum((force - force.mean()) ** 2))
 
 
 @dataclass(frozen=True)
@@ -168,18 +208,18 @@ class Fit:
     l_m: float
     count: int
 
-    def __call__(self, l) -> np.ndarray:
-        return evaluate(self.name, l, self.params)[0]
+    def __call__(self, length) -> np.ndarray:
+        return evaluate(self.name, length, self.params)[0]
 
 
-def _starts(name: str, l: np.ndarray, f: np.ndarray) -> list[np.ndarray]:
+def _starts(name: str, length: np.ndarray, force: np.ndarray) -> list[np.ndarray]:
     """Starting points: the thesis's §A.2 fit (and for GHJ-knot curves the other two GHJ-knot
     fits; for the polynomial the unclipped quartic's linear least squares) moved to the data's
     peak."""
-    top = f >= np.quantile(f, 0.8)
-    l_peak, f_peak = float(np.mean(l[top])), float(np.mean(f[top]))
+    top = force >= np.quantile(force, 0.8)
+    l_peak, f_peak = float(np.mean(length[top])), float(np.mean(force[top]))
     if name == "polynomial":
-        return [np.polyfit(l, f, 4)]
+        return [np.polyfit(length, force, 4)]
     sources = ["ghj", "cubic_spline", "bezier"] if SPECS[name].names == _GHJ_NAMES else [name]
     out = []
     for src in sources:
@@ -189,17 +229,17 @@ def _starts(name: str, l: np.ndarray, f: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def fit(name: str, l, f, start=None) -> Fit:
-    """Least-squares fit (eq. 3.1) of curve ``name`` to lengths ``l`` and forces ``f``; forces
-    are scaled to order 1 inside, so any unit works. ``start`` overrides the starting points."""
+def fit(name: str, length, force, start=None) -> Fit:
+    """Least-squares fit (eq. 3.1) of curve ``name`` to (``length``, ``force``) data; forces are
+    scaled to order 1 inside, so any unit works. ``start`` overrides the starting points."""
     if name not in SPECS:
         valid = ", ".join(repr(c) for c in SPECS)
         raise ValueError(f"name = {name!r} is not a fitted curve; valid: {valid}")
     s = SPECS[name]
-    l = np.asarray(l, float)
-    f = np.asarray(f, float)
-    scale = float(np.max(np.abs(f)))
-    fs = f / scale
+    length = np.asarray(length, float)
+    force = np.asarray(force, float)
+    scale = float(np.max(np.abs(force)))
+    fs = force / scale
     held = np.array(s.held, int)
     free = np.array([i for i in range(len(s.names)) if i not in s.held], int)
     lo, hi = np.array(s.lower)[free], np.array(s.upper)[free]
@@ -208,11 +248,11 @@ def fit(name: str, l, f, start=None) -> Fit:
         p = base.copy()
         p[free] = x
         try:
-            return evaluate(name, l, p)[0] - fs
+            return evaluate(name, length, p)[0] - fs
         except ValueError:  # e.g. a quartic without a hump
             return np.full_like(fs, 1e3)
 
-    starts = [np.asarray(start, float)] if start is not None else _starts(name, l, f)
+    starts = [np.asarray(start, float)] if start is not None else _starts(name, length, force)
     best = None
     for p0 in starts:
         base = rescale(name, p0, 1.0, 1.0 / scale)
@@ -225,9 +265,9 @@ def fit(name: str, l, f, start=None) -> Fit:
     p = base.copy()
     p[free] = sol.x
     params = rescale(name, p, 1.0, scale)
-    res = evaluate(name, l, params)[0] - f
+    res = evaluate(name, length, params)[0] - force
     l_m, f_m = optimum(name, params)
-    return Fit(name, params, rmse(res), r_squared(f, res), f_m, l_m, s.count)
+    return Fit(name, params, rmse(res), r_squared(force, res), f_m, l_m, s.count)
 
 
 def simulated_data(source: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -263,6 +303,6 @@ def simulated_data(source: str, rng: np.random.Generator) -> tuple[np.ndarray, n
     return np.concatenate(lengths), np.concatenate(forces)
 
 
-def compare(l, f, curves=CHAPTER_3) -> dict[str, Fit]:
+def compare(length, force, curves=CHAPTER_3) -> dict[str, Fit]:
     """Every curve of ``curves`` fitted to one data set."""
-    return {name: fit(name, l, f) for name in curves}
+    return {name: fit(name, length, force) for name in curves}

@@ -87,7 +87,8 @@ class SwayVecEnv(VecEnv):
         render_mode: ``"rgb_array"`` (:meth:`render` tiles the envs' frames) or ``"human"``
             (a window showing env 0).
         num_threads: Size of the batch's thread pool (``None``: one per core).
-        dt, max_steps, obs_delay, obs_noise, disturbance_std, symmetric, randomize, params:
+        dt, max_steps, obs_delay, obs_noise, disturbance_std, symmetric, randomize, params,
+        force_length:
             As for :class:`swaygym.envs.SwayEnv`; ``symmetric=True`` gives the [−1, 1] actions
             SB3 recommends.
         reference_frame: Observations and actions in the agents' frame (:mod:`swaygym.frame`),
@@ -115,6 +116,7 @@ class SwayVecEnv(VecEnv):
         symmetric: bool = False,
         randomize: bool | Mapping[str, tuple[float, float]] | None = None,
         params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] = "asymmetric_gaussian",
         info_keys: Sequence[str] | None = None,
         reference_frame: bool = False,
         **batch_kwargs_: Any,
@@ -130,6 +132,7 @@ class SwayVecEnv(VecEnv):
             symmetric=symmetric,
             randomize=randomize,
             params=params,
+            force_length=force_length,
             **batch_kwargs_,
         )
         #: The constructor arguments (what pickling rebuilds the env from).

@@ -85,7 +85,8 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             ``DISABLED`` (reset ended envs with ``reset(options={"reset_mask": mask})``); the
             enum or its string value.
         num_threads: Size of the batch's thread pool (``None``: one per core).
-        dt, max_steps, obs_delay, obs_noise, disturbance_std, symmetric, randomize, params:
+        dt, max_steps, obs_delay, obs_noise, disturbance_std, symmetric, randomize, params,
+        force_length:
             As for :class:`swaygym.envs.SwayEnv`.
         reference_frame: Observations and actions in the agents' frame (:mod:`swaygym.frame`),
             each env in its own reference; ``infos["final_obs"]`` too.
@@ -109,6 +110,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
         symmetric: bool = False,
         randomize: bool | Mapping[str, tuple[float, float]] | None = None,
         params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] = "asymmetric_gaussian",
         reference_frame: bool = False,
         **batch_kwargs_: Any,
     ) -> None:
@@ -124,6 +126,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             symmetric=symmetric,
             randomize=randomize,
             params=params,
+            force_length=force_length,
             **batch_kwargs_,
         )
         #: The constructor arguments (what pickling rebuilds the env from).
