@@ -454,7 +454,7 @@ impl ForceLength {
     }
 
     /// (l_m, f_m): the length of the curve's maximum and its value, by a 4001-point scan of the
-    /// support refined by golden-section search (to ~1e-12 of the support's width); exact for
+    /// support refined by golden-section search (l_m to ~1e-8, √ε on a flat top); exact for
     /// Otten, Kaufman and Thelen (l_m, f_m are parameters) and the GHJ plateau (its centre).
     pub fn optimum(&self) -> (f64, f64) {
         match *self {

@@ -1,9 +1,12 @@
-"""The thesis's analysis reproduced: equilibria, linearisation, stability, LQR and switching.
+"""The thesis's analysis reproduced: force-length fits, equilibria, linearisation, LQR, switching.
 
-Run ``python -m swaygym.analysis`` (or ``swaygym-analysis``) to print Table 5.1, the MG-only
-maximum and Table 5.2 beside the thesis's values, the open-loop eigenvalues and LQR gains, the
-feedback ablations of §7.2.3 and the MG+SOL forward sway of Fig. 7.10. ``--plots DIR`` also
-writes Fig. 7.3, 7.6 and 7.10 style PNGs.
+Run ``python -m swaygym.analysis`` (or ``swaygym-analysis``) to print chapter 3's Tables 3.1 and
+3.2 as medians over seeded draws of the §3.2.8 data and the shift of the a = 0.5 SOL equilibrium
+with the force-length curve, then Table 5.1, the MG-only maximum and Table 5.2 beside the
+thesis's values, the open-loop eigenvalues and LQR gains, the feedback ablations of §7.2.3 and
+the MG+SOL forward sway of Fig. 7.10. ``--section chapter3`` prints only chapter 3's part,
+``--section chapters5-7`` the rest. ``--plots DIR`` also writes Fig. 3.8, 7.3, 7.6 and 7.10
+style PNGs.
 
 Every number printed is computed here from :class:`swaygym.Model`; the thesis's values are read
 from the tables shipped in ``swaygym/data`` (copies of ``shared/data``) or quoted with their
@@ -19,8 +22,10 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import bootstrap
 from tqdm import tqdm
 
+from swaygym import force_length as fl
 from swaygym._core import (
     DEFAULT_DISTURBANCE_STD,
     Controller,
@@ -82,6 +87,125 @@ def mask_gain(model: Model, k: np.ndarray, dropped: list[str]) -> np.ndarray:
         if any(state_matches(name, d) for d in dropped):
             k[:, j] = 0.0
     return k
+
+
+# --- Chapter 3: force-length fits ----------------------------------------------------------
+
+#: Table 3.1 (GHJ data): RMSE (10⁻⁷ N), R², parameter count, f_m (10⁻⁷ N), l_m (µm).
+THESIS_TABLE_3_1 = {
+    "ghj": (0.270, 0.854, 7, 2.25, 2.13),
+    "asymmetric_gaussian": (0.271, 0.852, 5, 2.30, 2.05),
+    "bezier": (0.278, 0.846, 7, 2.27, 2.15),
+    "cubic_spline": (0.279, 0.844, 7, 2.22, 2.07),
+    "kaufman": (0.281, 0.841, 6, 2.36, 1.98),
+    "polynomial": (0.287, 0.834, 5, 2.20, 2.18),
+    "otten": (0.289, 0.831, 5, 2.24, 2.01),
+}
+#: Table 3.2 (asymmetric-Gaussian data): RMSE (10⁻⁷ N), R².
+THESIS_TABLE_3_2 = {
+    "asymmetric_gaussian": (0.504, 0.739),
+    "otten": (0.512, 0.730),
+    "ghj": (0.518, 0.727),
+    "kaufman": (0.523, 0.720),
+    "cubic_spline": (0.532, 0.712),
+    "polynomial": (0.544, 0.695),
+    "bezier": (0.577, 0.661),
+}
+#: Activation of the SOL equilibrium compared across curves (between Table 5.1's 0.4 and 0.6).
+SHIFT_ACTIVATION = 0.5
+#: Default number of seeded §3.2.8 data sets.
+CHAPTER_3_SEEDS = 50
+
+
+@dataclass
+class FitTable:
+    """Every curve fitted to ``seeds`` seeded draws of one §3.2.8 data set (data seed i = i):
+    per curve, the RMSE (N), R², f_m (N) and l_m (µm) of each draw."""
+
+    source: str
+    seeds: int
+    rmse: dict[str, np.ndarray]
+    r2: dict[str, np.ndarray]
+    f_m: dict[str, np.ndarray]
+    l_m: dict[str, np.ndarray]
+
+    def median(self, what: str = "rmse") -> dict[str, float]:
+        return {name: float(np.median(v)) for name, v in getattr(self, what).items()}
+
+    def interval(self, what: str = "rmse") -> dict[str, tuple[float, float]]:
+        """95% percentile-bootstrap interval of each median (scipy.stats.bootstrap)."""
+        out = {}
+        for name, v in getattr(self, what).items():
+            ci = bootstrap(
+                (v,), np.median, confidence_level=0.95, method="percentile", random_state=0
+            ).confidence_interval
+            out[name] = (float(ci.low), float(ci.high))
+        return out
+
+    def wins(self) -> dict[str, int]:
+        """On how many draws each curve has the lowest RMSE."""
+        names = list(self.rmse)
+        best = np.argmin(np.array([self.rmse[n] for n in names]), axis=0)
+        return {n: int(np.sum(best == i)) for i, n in enumerate(names)}
+
+
+def fit_table(source: str, seeds: int = CHAPTER_3_SEEDS, progress: bool = True) -> FitTable:
+    """Table 3.1 (``source="ghj"``) or 3.2 (``"asymmetric_gaussian"``) over ``seeds`` draws."""
+    keys = ("rmse", "r2", "f_m", "l_m")
+    acc: dict[str, dict[str, list[float]]] = {k: {n: [] for n in fl.CHAPTER_3} for k in keys}
+    label = "Table 3.1" if source == "ghj" else "Table 3.2"
+    for seed in tqdm(range(seeds), desc=f"{label} ({source} data)", disable=not progress):
+        length, force = fl.simulated_data(source, np.random.default_rng(seed))
+        for name, res in fl.compare(length, force).items():
+            for k in keys:
+                acc[k][name].append(getattr(res, k))
+    arrays = {k: {n: np.array(v) for n, v in acc[k].items()} for k in keys}
+    return FitTable(source, seeds, **arrays)
+
+
+def equilibrium_shift(activation: float = SHIFT_ACTIVATION) -> list[dict[str, float]]:
+    """The SOL-only equilibrium at ``activation`` (Table 5.1's set-up) on every curve, each
+    normalised to its own optimum (f_m = f_m0 at l_m = l_m0)."""
+    rows = []
+    base = None
+    for name in fl.CURVES:
+        model = Model("SOL", force_length=name)
+        eq = model.equilibrium(activation)
+        p = model.params
+        row = {
+            "name": name,
+            "theta_deg": float(np.degrees(eq.state[0])),
+            "l_sol_norm": float(eq.state[2] / p["sol_lm0"]),
+            "torque_nm": float(eq.torque),
+        }
+        if name == "asymmetric_gaussian":
+            base = row
+        rows.append(row)
+    assert base is not None
+    for row in rows:
+        row["dtheta_deg"] = row["theta_deg"] - base["theta_deg"]
+    return rows
+
+
+def plot_fig_3_8(path: Path, seed: int = 0) -> None:
+    """The seven curves fitted to one draw of the GHJ data (cf. Fig. 3.8)."""
+    import matplotlib.pyplot as plt
+
+    length, force = fl.simulated_data("ghj", np.random.default_rng(seed))
+    fits = fl.compare(length, force)
+    grid = np.linspace(0.8, 4.2, 600)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    ax.plot(length, force / fl.FORCE_UNIT, "k.", ms=4, label="simulated data (§3.2.8)")
+    for name, res in fits.items():
+        label = f"{fl.SPECS[name].label} (RMSE {res.rmse / fl.FORCE_UNIT:.3f})"
+        ax.plot(grid, res(grid) / fl.FORCE_UNIT, label=label)
+    ax.set_xlabel("sarcomere length (µm)")
+    ax.set_ylabel("force (10⁻⁷ N)")
+    ax.set_title(f"Seven force-length curves fitted to GHJ data, seed {seed} (cf. Fig. 3.8)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 # --- Tables 5.1 and 5.2 ---------------------------------------------------------------------
@@ -482,9 +606,60 @@ def _report_forward_sway(seeds: int, progress: bool) -> list[str]:
     return out
 
 
-def report(seeds: int = 20, progress: bool = True) -> str:
-    """The whole analysis as text, section by section."""
+def _report_chapter_3(seeds: int, progress: bool) -> list[str]:
+    """Tables 3.1 and 3.2 as medians over ``seeds`` draws, and the a = 0.5 equilibrium shift."""
+    u = fl.FORCE_UNIT
+    out = []
+    for source, thesis in (("ghj", THESIS_TABLE_3_1), ("asymmetric_gaussian", THESIS_TABLE_3_2)):
+        t = fit_table(source, seeds, progress)
+        med, ci, r2 = t.median("rmse"), t.interval("rmse"), t.median("r2")
+        fm, lm, wins = t.median("f_m"), t.median("l_m"), t.wins()
+        label = "Table 3.1 - GHJ data" if source == "ghj" else "Table 3.2 - asym. Gaussian data"
+        out.append(f"\n{label} (§3.2.8), median over {seeds} seeds [95% CI of the median] | thesis")
+        out.append(
+            f"  {'curve':<15} {'RMSE x1e-7':>24} {'R^2':>14} {'best':>5}"
+            + (f" {'f_m x1e-7':>13} {'l_m (um)':>13}" if source == "ghj" else "")
+        )
+        for name in sorted(med, key=med.get):
+            th = thesis[name]
+            line = (
+                f"  {fl.SPECS[name].label:<15} {med[name] / u:6.3f} "
+                f"[{ci[name][0] / u:.3f}, {ci[name][1] / u:.3f}] | {th[0]:.3f} "
+                f"{r2[name]:6.3f} | {th[1]:.3f} {wins[name]:5d}"
+            )
+            if source == "ghj":
+                line += f" {fm[name] / u:6.2f} | {th[3]:.2f} {lm[name]:6.2f} | {th[4]:.2f}"
+            out.append(line)
+        spread = max(med.values()) / min(med.values()) - 1
+        out.append(f"  spread of the medians: {100 * spread:.1f}% (thesis: 7.0% and 14.5%)")
+    out.append(
+        f"\nSOL-only equilibrium at a = {SHIFT_ACTIVATION} on each curve, each normalised to "
+        "its own optimum (Table 5.1's set-up; the thesis's a = 0.4 and 0.6 rows: 3.28 and 4.60 deg)"
+    )
+    out.append(f"  {'curve':<20} {'theta (deg)':>12} {'d theta':>8} {'l_SOL/l_m0':>11} {'T_e':>7}")
+    for r in equilibrium_shift():
+        out.append(
+            f"  {r['name']:<20} {r['theta_deg']:12.3f} {r['dtheta_deg']:+8.3f} "
+            f"{r['l_sol_norm']:11.4f} {r['torque_nm']:7.2f}"
+        )
+    return out
+
+
+def report(
+    seeds: int = 20,
+    progress: bool = True,
+    section: str = "all",
+    chapter3_seeds: int = CHAPTER_3_SEEDS,
+) -> str:
+    """The analysis as text, section by section: ``section`` is "all", "chapter3" or
+    "chapters5-7"; ``seeds`` is Fig. 7.10's seed count, ``chapter3_seeds`` chapter 3's."""
+    if section not in ("all", "chapter3", "chapters5-7"):
+        raise ValueError(f"section = {section!r} is not 'all', 'chapter3' or 'chapters5-7'")
+    head = _report_chapter_3(chapter3_seeds, progress) if section != "chapters5-7" else []
+    if section == "chapter3":
+        return "\n".join(head).lstrip("\n")
     sections = [
+        head,
         _report_equilibria(),
         _report_eigenvalues(),
         _report_lqr(),
@@ -503,14 +678,33 @@ def main(argv: list[str] | None = None) -> None:
         type=Path,
         help="write the Fig. 7.3, 7.6 and 7.10 style plots as PNG into DIR",
     )
-    parser.add_argument("--seeds", type=int, default=20, help="seeds for Fig. 7.10 (default 20)")
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        help=f"seeds for Fig. 7.10 (default 20) and for chapter 3's simulated data sets "
+        f"(default {CHAPTER_3_SEEDS})",
+    )
+    parser.add_argument(
+        "--section",
+        choices=("all", "chapter3", "chapters5-7"),
+        default="all",
+        help="print only chapter 3's fits or only chapters 5-7 (default: all)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide progress bars")
     args = parser.parse_args(argv)
-    if args.seeds < 1:
+    if args.seeds is not None and args.seeds < 1:
         parser.error(f"--seeds must be >= 1, got {args.seeds}")
-    print(report(args.seeds, progress=not args.no_progress))
+    seeds = 20 if args.seeds is None else args.seeds
+    ch3 = CHAPTER_3_SEEDS if args.seeds is None else args.seeds
+    print(report(seeds, progress=not args.no_progress, section=args.section, chapter3_seeds=ch3))
     if args.plots:
         args.plots.mkdir(parents=True, exist_ok=True)
+        if args.section != "chapters5-7":
+            plot_fig_3_8(args.plots / "fig_3_8_force_length_fits.png")
+        if args.section == "chapter3":
+            print(f"\nplots written to {args.plots}/")
+            return
         plot_fig_7_3(args.plots / "fig_7_3_condition_7_17.png")
         plot_fig_7_6(args.plots / "fig_7_6_sol_lqr.png")
         plot_fig_7_10(args.plots / "fig_7_10_forward_sway.png")

@@ -264,9 +264,6 @@ impl PyBatch {
         kw.set_item("autoreset", autoreset)?;
         kw.set_item("randomize", randomize)?;
         kw.set_item("params", params)?;
-        kw.set_item("force_length", force_length)?;
-        kw.set_item("method", method)?;
-        kw.set_item("max_step", max_step)?;
 
         let task = Task::by_name(task).map_err(to_py)?;
         if num_envs < 1 {
@@ -298,6 +295,9 @@ impl PyBatch {
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
             model.set_force_length(&names).map_err(to_py)?;
         }
+        kw.set_item("force_length", super::force_length::report(py, &model)?)?;
+        kw.set_item("method", method)?;
+        kw.set_item("max_step", max_step)?;
         apply_params(&mut model, params)?;
         let integrator = integrator_options(method, max_step)?;
         let obs_dim = task.obs_names().len();
