@@ -105,7 +105,7 @@ def reference_equilibrium(
     variant, activation = TASK_REFERENCE[task_name(task)]
     kw: dict[str, Any] = dict(params or {})
     if force_length is not None:
-        kw["force_length"] = force_length if isinstance(force_length, str) else tuple(force_length)
+        kw["force_length"] = tuple(force_length) if isinstance(force_length, list) else force_length
     model = Model(variant, **kw)
     return model, model.equilibrium(activation)
 

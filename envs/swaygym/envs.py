@@ -88,7 +88,7 @@ def batch_kwargs(
         "symmetric": symmetric,
         "randomize": dict(randomize) if isinstance(randomize, Mapping) else randomize,
         "params": dict(params) if params is not None else None,
-        "force_length": force_length if isinstance(force_length, str) else tuple(force_length),
+        "force_length": tuple(force_length) if isinstance(force_length, list) else force_length,
         **extra,
     }
 
