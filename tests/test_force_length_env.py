@@ -64,8 +64,8 @@ def test_a_bad_force_length_names_the_value_and_the_valid_ones(value):
         assert repr(value).replace("'", '"') in msg
 
 
-def rollout(name, n=N_SEEDS, steps=STEPS):
-    ctrl = swaygym.LQRController.for_task(ENV_ID, force_length=name)
+def rollout(name, n=N_SEEDS, steps=STEPS, controller=swaygym.LQRController):
+    ctrl = controller.for_task(ENV_ID, force_length=name)
     envs = gym.make_vec(
         ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", force_length=name
     )
@@ -86,6 +86,12 @@ def test_lqr_stands_on_every_curve_over_20_seeds(name):
     """The §7.2.2 LQR (Q = I, R = I) at the curve's own reference equilibrium never falls."""
     fell = rollout(name)
     assert fell.sum() == 0, f"{name}: fell on seeds {np.flatnonzero(fell)}"
+
+
+@pytest.mark.parametrize("name", ["otten", "bezier"])
+def test_the_open_loop_falls_on_the_curve_so_the_rollout_can_tell(name):
+    """The reference excitation alone (unstable open loop) falls on every seed."""
+    assert rollout(name, controller=swaygym.ConstantController).sum() == N_SEEDS
 
 
 # --- at a knot of the GHJ diagram -----------------------------------------------------------
