@@ -20,6 +20,7 @@ import csv
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.stats import bootstrap
@@ -92,7 +93,7 @@ def mask_gain(model: Model, k: np.ndarray, dropped: list[str]) -> np.ndarray:
 # --- Chapter 3: force-length fits ----------------------------------------------------------
 
 #: Table 3.1 (GHJ data): RMSE (10⁻⁷ N), R², parameter count, f_m (10⁻⁷ N), l_m (µm).
-THESIS_TABLE_3_1 = {
+THESIS_TABLE_3_1: dict[str, tuple[float, ...]] = {
     "ghj": (0.270, 0.854, 7, 2.25, 2.13),
     "asymmetric_gaussian": (0.271, 0.852, 5, 2.30, 2.05),
     "bezier": (0.278, 0.846, 7, 2.27, 2.15),
@@ -102,7 +103,7 @@ THESIS_TABLE_3_1 = {
     "otten": (0.289, 0.831, 5, 2.24, 2.01),
 }
 #: Table 3.2 (asymmetric-Gaussian data): RMSE (10⁻⁷ N), R².
-THESIS_TABLE_3_2 = {
+THESIS_TABLE_3_2: dict[str, tuple[float, ...]] = {
     "asymmetric_gaussian": (0.504, 0.739),
     "otten": (0.512, 0.730),
     "ghj": (0.518, 0.727),
@@ -163,16 +164,16 @@ def fit_table(source: str, seeds: int = CHAPTER_3_SEEDS, progress: bool = True) 
     return FitTable(source, seeds, **arrays)
 
 
-def equilibrium_shift(activation: float = SHIFT_ACTIVATION) -> list[dict[str, float]]:
+def equilibrium_shift(activation: float = SHIFT_ACTIVATION) -> list[dict[str, Any]]:
     """The SOL-only equilibrium at ``activation`` (Table 5.1's set-up) on every curve, each
     normalised to its own optimum (f_m = f_m0 at l_m = l_m0)."""
-    rows = []
-    base = None
+    rows: list[dict[str, Any]] = []
+    base: dict[str, Any] | None = None
     for name in fl.CURVES:
         model = Model("SOL", force_length=name)
         eq = model.equilibrium(activation)
         p = model.params
-        row = {
+        row: dict[str, Any] = {
             "name": name,
             "theta_deg": float(np.degrees(eq.state[0])),
             "l_sol_norm": float(eq.state[2] / p["sol_lm0"]),
@@ -620,8 +621,8 @@ def _report_chapter_3(seeds: int, progress: bool) -> list[str]:
             f"  {'curve':<15} {'RMSE x1e-7':>24} {'R^2':>14} {'best':>5}"
             + (f" {'f_m x1e-7':>13} {'l_m (um)':>13}" if source == "ghj" else "")
         )
-        for name in sorted(med, key=med.get):
-            th = thesis[name]
+        for name in sorted(med, key=lambda n: med[n]):
+            th: tuple[float, ...] = thesis[name]
             line = (
                 f"  {fl.SPECS[name].label:<15} {med[name] / u:6.3f} "
                 f"[{ci[name][0] / u:.3f}, {ci[name][1] / u:.3f}] | {th[0]:.3f} "

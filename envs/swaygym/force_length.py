@@ -261,6 +261,7 @@ def fit(name: str, length, force, start=None) -> Fit:
         sol = least_squares(residuals, x0, bounds=(lo, hi), args=(base,), x_scale="jac")
         if best is None or sol.cost < best[0].cost:
             best = (sol, base)
+    assert best is not None
     sol, base = best
     p = base.copy()
     p[free] = sol.x
