@@ -11,7 +11,7 @@ normalised curve the muscle uses is checked to be the thesis curve divided by it
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
-from swaygym import _core
+from swaygym import _core, analysis
 from swaygym import force_length as fl
 
 LENGTHS = np.linspace(0.8, 4.0, 801)  # µm, beyond every §A.2 curve's support
@@ -292,3 +292,16 @@ def test_table_3_2_asymmetric_gaussian_beats_every_curve_but_the_spline(tables):
     med = tables["asymmetric_gaussian"]
     for other in ("otten", "ghj", "kaufman", "polynomial", "bezier"):
         assert med["asymmetric_gaussian"] < med[other], other
+
+
+def test_the_analysis_cli_prints_chapter_3_and_writes_fig_3_8(tmp_path, capsys):
+    analysis.main(
+        ["--section", "chapter3", "--seeds", "2", "--no-progress", "--plots", str(tmp_path)]
+    )
+    text = capsys.readouterr().out
+    assert "Table 3.1 - GHJ data" in text and "Table 3.2" in text
+    assert "median over 2 seeds" in text
+    assert "(thesis: 7.0%)" in text and "(thesis: 14.5%)" in text
+    for name in fl.CURVES:
+        assert name in text  # a row of the a = 0.5 equilibrium shift
+    assert (tmp_path / "fig_3_8_force_length_fits.png").stat().st_size > 10_000

@@ -632,7 +632,11 @@ def _report_chapter_3(seeds: int, progress: bool) -> list[str]:
                 line += f" {fm[name] / u:6.2f} | {th[3]:.2f} {lm[name]:6.2f} | {th[4]:.2f}"
             out.append(line)
         spread = max(med.values()) / min(med.values()) - 1
-        out.append(f"  spread of the medians: {100 * spread:.1f}% (thesis: 7.0% and 14.5%)")
+        rmses = [row[0] for row in thesis.values()]
+        out.append(
+            f"  spread of the medians: {100 * spread:.1f}% "
+            f"(thesis: {100 * (max(rmses) / min(rmses) - 1):.1f}%)"
+        )
     out.append(
         f"\nSOL-only equilibrium at a = {SHIFT_ACTIVATION} on each curve, each normalised to "
         "its own optimum (Table 5.1's set-up; the thesis's a = 0.4 and 0.6 rows: 3.28 and 4.60 deg)"
