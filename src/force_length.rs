@@ -20,7 +20,9 @@
 //! curve's first knot the slope of the rising piece, at its last knot 0. Where a clipped smooth
 //! curve (asymmetric Gaussian, polynomial) meets zero, the slope is 0. The implicit integrator's
 //! Newton iteration and the linearisation therefore see a one-sided Jacobian there, exact on
-//! either side of the knot (tests/force_length.rs).
+//! either side of the knot: tests/force_length.rs checks the slopes and the convention,
+//! tests/test_force_length_env.py the integrator stepping across a GHJ knot and the
+//! linearisation on one.
 
 /// A normalised active force-length curve: value and slope d f_l / d l̃.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -82,6 +82,9 @@ _GHJ_BOUNDS = ((1e-3,) * 5 + (0.0, 0.0), (np.inf,) * 7)
 _INF5 = (np.inf,) * 5
 
 #: The thesis's minimal parameter sets (§3.2.1-3.2.7), in the order ``_core.force_length`` takes.
+#: Units follow from the powers: on the sarcomere data, lengths (d_i, l_m, c_2, c_3) in µm,
+#: forces (f_a, f_b, f_m, c_0, c_1) in N, b_k in N µm⁻ᵏ, the rest dimensionless. Defaults
+#: (starting points) are the thesis's §A.2 fits, ``_core.force_length_params(name)``.
 SPECS: dict[str, Spec] = {
     "ghj": Spec(
         "GHJ diagram",
