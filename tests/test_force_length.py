@@ -255,7 +255,7 @@ def test_table_3_1_all_seven_medians_lie_within_10_percent(tables):
 @pytest.mark.slow
 def test_table_3_1_ghj_and_asymmetric_gaussian_are_within_half_a_percent_of_the_best(tables):
     """§3.3: GHJ and the asymmetric Gaussian fit best, 0.37% apart. Here both lie within 0.5%
-    of the lowest median (the natural cubic spline's, by 0.1-0.3%: see docs/force_length.md)."""
+    of the lowest median (the natural cubic spline's, by 0.005% and 0.07%: docs/force_length.md)."""
     med = tables["ghj"]
     best = min(med.values())
     assert med["ghj"] < 1.005 * best
@@ -268,8 +268,8 @@ def test_table_3_1_ghj_and_asymmetric_gaussian_are_within_half_a_percent_of_the_
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="the natural cubic spline's median RMSE is 0.1% below the GHJ's and the asymmetric "
-    "Gaussian's here (docs/force_length.md)",
+    reason="the natural cubic spline's median RMSE is 0.005% below the asymmetric Gaussian's and "
+    "0.07% below the GHJ's here (docs/force_length.md)",
 )
 def test_table_3_1_ghj_and_asymmetric_gaussian_have_the_two_lowest_medians(tables):
     med = tables["ghj"]
@@ -279,7 +279,7 @@ def test_table_3_1_ghj_and_asymmetric_gaussian_have_the_two_lowest_medians(table
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="the natural cubic spline's median RMSE is 0.6% below the asymmetric Gaussian's on "
+    reason="the natural cubic spline's median RMSE is 0.55% below the asymmetric Gaussian's on "
     "its own data here (docs/force_length.md)",
 )
 def test_table_3_2_asymmetric_gaussian_has_the_lowest_median(tables):
