@@ -233,7 +233,8 @@ SEEDS = 50
 
 @pytest.fixture(scope="module")
 def tables():
-    """Median RMSE of every curve over seeds 0..49 of each §3.2.8 data set."""
+    """Median RMSE of every curve over seeds 0..49 of each §3.2.8 data set, and on how many
+    seeds each curve fits best."""
     out = {}
     for source in ("ghj", "asymmetric_gaussian"):
         rmse = {name: [] for name in fl.CHAPTER_3}
@@ -242,6 +243,8 @@ def tables():
             for name, res in fl.compare(length, force).items():
                 rmse[name].append(res.rmse)
         out[source] = {name: float(np.median(v)) for name, v in rmse.items()}
+        best = np.argmin(np.array(list(rmse.values())), axis=0)
+        out[source + "_wins"] = {n: int(np.sum(best == i)) for i, n in enumerate(rmse)}
     return out
 
 
@@ -305,3 +308,12 @@ def test_the_analysis_cli_prints_chapter_3_and_writes_fig_3_8(tmp_path, capsys):
     for name in fl.CURVES:
         assert name in text  # a row of the a = 0.5 equilibrium shift
     assert (tmp_path / "fig_3_8_force_length_fits.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_table_3_1_ghj_fits_its_own_data_best_most_often(tables):
+    """§3.3: 'the GHJ function best fits the simulated data generated from the original GHJ
+    model' (one draw there); here the GHJ has the lowest RMSE on more seeds than any other."""
+    wins = tables["ghj_wins"]
+    assert max(wins, key=lambda n: wins[n]) == "ghj"
+    assert sum(wins.values()) == SEEDS
