@@ -33,8 +33,8 @@ from swaygym._core import (
     Model,
     SwitchingLaw,
     eigenvalues,
-    lqr,
 )
+from swaygym.gains import lqr_at, mask_gain
 
 #: Open-loop eigenvalues the thesis reports at the SOL a = 0.8 equilibrium (§7.2.1).
 THESIS_OPEN_LOOP_EIGENVALUES = (-120.64, 3.16, -3.19, -29.33)
@@ -67,27 +67,6 @@ def read_table(name: str) -> list[dict[str, float]]:
     text = resources.files("swaygym").joinpath("data", name).read_text()
     lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
     return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(lines)]
-
-
-def lqr_at(model: Model, eq, q: float = 1.0, r: float = 1.0) -> np.ndarray:
-    """LQR gain at an equilibrium with Q = qI and R = rI (activation branch, as the thesis)."""
-    a, b = model.linearize(eq.state, eq.excitation, branch="activation")
-    return lqr(a, b, q * np.eye(a.shape[0]), r * np.eye(b.shape[1]))
-
-
-def state_matches(name: str, pattern: str) -> bool:
-    """Whether state (or observation) `name` matches `pattern`: equal to it, or starting with it
-    when it ends in "_" ("l_" matches l_mg and l_sol, "a_" the activations)."""
-    return name == pattern or (pattern.endswith("_") and name.startswith(pattern))
-
-
-def mask_gain(model: Model, k: np.ndarray, dropped: list[str]) -> np.ndarray:
-    """K with the columns of the state components that match `dropped` set to 0."""
-    k = k.copy()
-    for j, name in enumerate(model.state_names):
-        if any(state_matches(name, d) for d in dropped):
-            k[:, j] = 0.0
-    return k
 
 
 # --- Chapter 3: force-length fits ----------------------------------------------------------

@@ -43,7 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from swaygym._core import Model, SwitchingLaw, task_facts
-from swaygym.analysis import lqr_at, mask_gain, state_matches
+from swaygym.gains import lqr_at, mask_gain, state_matches
 
 __all__ = [
     "TASK_REFERENCE",
@@ -296,7 +296,7 @@ class LQRController(_Controller):
             q, r: Q = q I (state weight) and R = r I (excitation weight), both > 0.
             symmetric, action_space: As for :class:`LQRController`.
             drop: State names whose gain columns are set to zero, as
-                :func:`swaygym.analysis.mask_gain` (``"omega"``; a name ending in ``_`` is a
+                :func:`swaygym.gains.mask_gain` (``"omega"``; a name ending in ``_`` is a
                 prefix: ``("l_", "a_")`` drops every fibre length and activation).
             params: :class:`swaygym.Model` keywords of the subject (default: the default one).
             force_length: The subject's force-length curve(s), as for the envs (default: the
