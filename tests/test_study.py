@@ -126,8 +126,14 @@ def test_an_interrupted_study_resumes_without_retraining(tmp_path):
     cmd += ["--no-progress"]
     env = {**os.environ, "RAY_ADDRESS": ""}
     # One CPU, so the three training jobs run one after the other.
+    # A shell that started the suite in the background ignores SIGINT, and a Python started
+    # with SIGINT ignored installs no KeyboardInterrupt handler: restore it for the child.
     first = subprocess.Popen(
-        [*cmd[:3], "--cpus", "1", *cmd[3:]], cwd=ROOT, env=env, stderr=subprocess.DEVNULL
+        [*cmd[:3], "--cpus", "1", *cmd[3:]],
+        cwd=ROOT,
+        env=env,
+        stderr=subprocess.DEVNULL,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     models = out / "models" / "QuietStanding" / "0ms" / "ppo"
     deadline = time.monotonic() + 240
