@@ -17,7 +17,18 @@ the median of ``--repeats`` (5) timed repeats of at least ``--seconds`` each, af
 (d) the NumPy model of :mod:`baselines.numpy_model` (explicit RK4, 1 ms substeps) as one batch
     at N = 16 and 4096, and as single envs under ``gymnasium.vector.SyncVectorEnv`` at N = 16;
 (e) Gymnasium's ``Pendulum-v1`` under ``SyncVectorEnv`` (N = 16) and as one ``gymnasium.make``
-    env in a Python loop.
+    env in a Python loop;
+(f) EnvPool's ``Pendulum-v1`` and ``Hopper-v4`` (``envpool.make_gymnasium``, random actions) at
+    the Rust rows' N >= 64 and threads, when EnvPool is installed (``pip install swaygym[bench]``;
+    skipped with a note otherwise);
+(g) two independent single-threaded processes stepping the Rust batch at once (random
+    excitations, N = 64, 256, 4096): their summed throughput over one process's is what the two
+    cores give without any threading, the yardstick of the 2-thread speed-up.
+
+After the table it prints the issue's goal table (throughput, cost of random against constant
+excitations, growth of the per-env cost with N, the 1 -> 2 thread speed-up) from this run's
+medians, and, unless ``--no-accuracy``, the integrator's error against scipy's Radau from
+:mod:`baselines.accuracy` (smooth LQR closed loops, random excitations).
 
 Episodes end and reset inside the timed loops as they would in training (autoreset for the
 vector envs). ``--floor-ns X`` takes the criterion cost of one control step's residual and
@@ -38,6 +49,7 @@ import itertools
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -52,8 +64,11 @@ from baselines.numpy_model import NumpyQuietStanding, NumpyQuietStandingEnv
 
 ENV_ID = "swaygym/QuietStanding-v0"
 U_EQ = np.array([0.13, 0.167])
-RUST_NS = (1, 16, 256, 4096)
+RUST_NS = (1, 16, 64, 256, 4096)
 THREADS = (1, 2)
+ENVPOOL_NS = (64, 256, 4096)
+ENVPOOL_TASKS = ("Pendulum-v1", "Hopper-v4")
+INDEPENDENT_NS = (64, 256, 4096)
 NUMPY_NS = (16, 4096)
 POOL = 16  # pre-drawn random action arrays, cycled
 
@@ -110,17 +125,52 @@ def action_source(n: int, kind: str, dtype: type, seed: int = 0) -> Callable[[],
     return lambda: next(pool)
 
 
-def rust_vector_case(n: int, threads: int, kind: str, use_vector: bool) -> Case:
+def have_envpool() -> bool:
+    try:
+        import envpool  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def envpool_case(task: str, n: int, threads: int) -> Case:
+    def setup() -> tuple[Step, Callable[[], None], Stats]:
+        import envpool
+
+        env = envpool.make_gymnasium(task, num_envs=n, num_threads=threads, seed=0)
+        env.reset()
+        space = env.action_space
+        rng = np.random.default_rng(0)
+        pool = itertools.cycle(
+            [
+                rng.uniform(space.low, space.high, (n, *space.shape)).astype(space.dtype)
+                for _ in range(POOL)
+            ]
+        )
+        return (lambda: env.step(next(pool))), env.close, None
+
+    return Case("f", f"EnvPool {task}", n, setup, threads=threads, actions="random")
+
+
+def rust_vector_case(
+    n: int, threads: int, kind: str, use_vector: bool, method: str | None = None
+) -> Case:
+    kw = {} if method is None else {"method": method}
+
     def setup() -> tuple[Step, Callable[[], None], Stats]:
         if use_vector:
             env = gym.make_vec(
-                ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", num_threads=threads
+                ENV_ID,
+                num_envs=n,
+                vectorization_mode="vector_entry_point",
+                num_threads=threads,
+                **kw,
             )
             env.reset(seed=0)
             act = action_source(n, kind, np.float32)
             batch = env.unwrapped.batch
             return (lambda: env.step(act())), env.close, batch.stats
-        batch = swaygym.Batch("QuietStanding", n, num_threads=threads)
+        batch = swaygym.Batch("QuietStanding", n, num_threads=threads, **kw)
         batch.reset(seed=0)
         act = action_source(n, kind, np.float64)
         return (lambda: batch.step(act())), (lambda: None), batch.stats
@@ -179,17 +229,23 @@ def sync_case(
     return Case(group, impl, n, setup)
 
 
-def build_cases() -> tuple[list[Case], list[str]]:
+def build_cases(method: str | None = None) -> tuple[list[Case], list[str]]:
     notes: list[str] = []
     use_vector = have_vector()
     if not use_vector:
         notes.append("gymnasium.make_vec does not reach swaygym.vector: (a) used _core.Batch")
     cases = [
-        rust_vector_case(n, t, kind, use_vector)
+        rust_vector_case(n, t, kind, use_vector, method)
         for kind in ("constant", "random")
         for n in RUST_NS
         for t in THREADS
     ]
+    if have_envpool():
+        cases += [
+            envpool_case(task, n, t) for task in ENVPOOL_TASKS for n in ENVPOOL_NS for t in THREADS
+        ]
+    else:
+        notes.append("EnvPool is not installed (pip install swaygym[bench]): (f) skipped")
     if have_sb3():
         cases.append(sb3_case(16))
     else:
@@ -251,6 +307,33 @@ def run(cases: list[Case], seconds: float, repeats: int) -> None:
             )
         close()
     bar.close()
+
+
+def worker(n: int, seconds: float, repeats: int, method: str | None) -> float:
+    """Median env-steps/s of one single-threaded Rust batch under random excitations."""
+    kw = {} if method is None else {"method": method}
+    batch = swaygym.Batch("QuietStanding", n, num_threads=1, **kw)
+    batch.reset(seed=0)
+    act = action_source(n, "random", np.float64)
+    step = lambda: batch.step(act())  # noqa: E731
+    timed(step, n, 0.2 * seconds, 2)
+    return statistics.median(timed(step, n, seconds, 2) for _ in range(repeats))
+
+
+def independent(
+    ns: tuple[int, ...], seconds: float, repeats: int, method: str | None
+) -> dict[int, float]:
+    """Summed env-steps/s of two single-threaded processes stepping at once, per N."""
+    out: dict[int, float] = {}
+    for n in ns:
+        cmd = [sys.executable, "-m", "baselines.bench", "--worker", str(n)]
+        cmd += ["--seconds", str(seconds), "--repeats", str(repeats)]
+        if method is not None:
+            cmd += ["--method", method]
+        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+        rates = [float(p.communicate()[0].split()[-1]) for p in procs]
+        out[n] = sum(rates)
+    return out
 
 
 def fmt_rate(r: float) -> str:
@@ -339,6 +422,82 @@ def ratios(
     return out
 
 
+def yes(ok: bool) -> str:
+    return "yes" if ok else "no"
+
+
+def goal_table(cases: list[Case], two_procs: dict[int, float]) -> list[str]:
+    """The issue's goal table from this run's medians (a missing row says why)."""
+    by = {c.key: c.median for c in cases}
+    rust = next((c.impl for c in cases if c.group == "a"), "")
+    lines = ["| measure | goal | measured | met |", "|---|---|---|---|"]
+    r4096 = by.get((rust, 4096, 2, "random"))
+    pend = by.get(("EnvPool Pendulum-v1", 4096, 2, "random"))
+    if r4096:
+        vs = f"; {r4096 / pend:.2f}x EnvPool Pendulum-v1 ({fmt_rate(pend)})" if pend else ""
+        met = r4096 >= 1e6 and (pend is None or r4096 >= 3 * pend)
+        lines.append(
+            "| env-steps/s, N = 4096, 2 threads, random excitations | >= 1,000,000 and >= 3x "
+            f"EnvPool Pendulum-v1 | {fmt_rate(r4096)}{vs} | {yes(met)} |"
+        )
+    for t in THREADS:
+        rnd, cst = by.get((rust, 4096, t, "random")), by.get((rust, 4096, t, "constant"))
+        if rnd and cst:
+            lines.append(
+                f"| random / constant excitation step cost, N = 4096, {t} thread(s) | <= 1.2 "
+                f"| {cst / rnd:.2f} | {yes(cst / rnd <= 1.2)} |"
+            )
+    for kind in ("constant", "random"):
+        big, small = by.get((rust, 4096, 1, kind)), by.get((rust, 256, 1, kind))
+        if big and small:
+            lines.append(
+                f"| per-env step cost N = 4096 / N = 256, 1 thread, {kind} | <= 1.1 "
+                f"| {small / big:.2f} | {yes(small / big <= 1.1)} |"
+            )
+    for kind in ("random", "constant"):
+        for n in INDEPENDENT_NS:
+            one, two = by.get((rust, n, 1, kind)), by.get((rust, n, 2, kind))
+            if not (one and two):
+                continue
+            procs = two_procs.get(n) if kind == "random" else None
+            ref = f" (two 1-thread processes: {procs / one:.2f}x)" if procs else ""
+            met = two / one >= 1.6 or (procs is not None and two >= 0.9 * procs)
+            lines.append(
+                f"| speed-up 1 -> 2 threads, N = {n}, {kind} | >= 1.6x or within 10% of two "
+                f"processes | {two / one:.2f}x{ref} | {yes(met)} |"
+            )
+    return lines
+
+
+def accuracy_rows(method: str | None, starts: int) -> list[str]:
+    """The accuracy goals, against Radau (baselines.accuracy)."""
+    from baselines.accuracy import lqr_closed_loop, random_excitations
+
+    kw = {} if method is None else {"method": method}
+    lines = []
+    for variant, a_from, a_to in (("SOL", 0.2, 0.8), ("MG+SOL", 0.12, 0.47)):
+        glob, local = lqr_closed_loop(variant, a_from, a_to, **kw)
+        lines.append(
+            f"| vs Radau, LQR loop {variant} {a_from} -> {a_to}, 5 s | < 1e-3 deg, per interval "
+            f"<= 1e-5 deg | {glob:.1e} deg, per interval {local:.1e} deg "
+            f"| {yes(glob < 1e-3 and local <= 1e-5)} |"
+        )
+    settings = [(None, "default 10 ms")]
+    settings += [(0.0025, "2.5 ms"), (0.00125, "1.25 ms")]
+    for variant in ("SOL", "MG+SOL"):
+        for max_step, label in settings:
+            mkw = dict(kw) if max_step is None else {**kw, "max_step": max_step}
+            e = random_excitations(variant, starts, seed=1, **mkw)
+            met = e["theta_deg"] <= 1e-3 and max(e["omega"], e["fiber"], e["activation"]) <= 1e-3
+            lines.append(
+                f"| vs Radau, random excitations {variant}, {starts} starts x 1 s, step {label} "
+                f"| <= 1e-3 deg and 1e-3 of each scale | θ {e['theta_deg']:.1e} deg, θ̇ "
+                f"{e['omega']:.1e} rad/s, l_m {e['fiber']:.1e} l_m0, a {e['activation']:.1e}; "
+                f"{e['jacobians_per_control_step']:.1f} Jacobians per step | {yes(met)} |"
+            )
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="smoke run: 0.05 s x 3 repeats")
@@ -361,13 +520,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--jacobian-ns", type=float, default=None, help="criterion cost of one Jacobian (ns)"
     )
+    ap.add_argument(
+        "--method", default=None, help="integrator of the Rust rows (default: the core's)"
+    )
+    ap.add_argument("--no-accuracy", action="store_true", help="skip the accuracy rows")
+    ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else (0.05 if args.quick else 1.0)
     repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
     if seconds <= 0 or repeats < 1:
         ap.error("--seconds must be > 0 and --repeats >= 1")
+    if args.worker is not None:
+        print(worker(args.worker, seconds, repeats, args.method))
+        return 0
 
-    cases, notes = build_cases()
+    cases, notes = build_cases(args.method)
     load0 = os.getloadavg()
     print(
         f"swaygym throughput: {len(cases)} cases x {repeats} repeats x >= {seconds:g} s; "
@@ -377,6 +544,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average at start: {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
     t0 = time.perf_counter()
     run(cases, seconds, repeats)
+    two_procs = independent(INDEPENDENT_NS, seconds, repeats, args.method)
     load1 = os.getloadavg()
     print(
         f"load average at end: {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} "
@@ -390,6 +558,18 @@ def main(argv: list[str] | None = None) -> int:
     print()
     for line in ratios(cases, args.floor_ns, args.residual_ns, args.jacobian_ns):
         print(f"- {line}")
+    for n, rate in two_procs.items():
+        print(
+            f"- (g) two independent 1-thread processes, N = {n}, random: "
+            f"{fmt_rate(rate)} env-steps/s"
+        )
+    print()
+    goals = goal_table(cases, two_procs)
+    if not args.no_accuracy:
+        goals += accuracy_rows(args.method, 2 if args.quick else 6)
+    print("\n".join(goals))
+    load2 = os.getloadavg()
+    print(f"\nload average after the accuracy rows: {load2[0]:.2f} {load2[1]:.2f} {load2[2]:.2f}")
     return 0
 
 

@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
 use swaygym::activation::Branch;
 use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{Integrand, IntegratorOptions, StepStats};
+use swaygym::integrator::{IntegratorOptions, StepStats};
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
 
 /// The equilibrium at a_MG = 0.12 with a small perturbation of every state, and excitations
@@ -35,7 +35,7 @@ fn bench_step(c: &mut Criterion) {
         .expect("MG+SOL model");
     let (y, u) = start(&m);
     let opts = IntegratorOptions::default();
-    let z0 = Integrand::new(y);
+    let z0 = m.integrand(y, &opts);
 
     // One control step, always from the same state (the Newton start included).
     c.bench_function("advance 10 ms (MG+SOL, default integrator)", |b| {

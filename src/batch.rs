@@ -392,7 +392,7 @@ where
         let n = cfg.num_envs;
         let batch = Batch {
             subjects: vec![base.clone(); n],
-            z: vec![Integrand::new(base.reference.state); n],
+            z: vec![base.model.integrand(base.reference.state, &cfg.integrator); n],
             dist: vec![
                 Disturbance {
                     std: cfg.disturbance_std,
@@ -506,7 +506,9 @@ where
     /// episode would go (a non-finite state, say) and watch the next step; nothing else calls it.
     #[doc(hidden)]
     pub fn set_state_for_test(&mut self, index: usize, y: SVector<f64, N>) {
-        self.z[index] = Integrand::new(y);
+        self.z[index] = self.subjects[index]
+            .model
+            .integrand(y, &self.cfg.integrator);
     }
 
     /// Step every env with its row of `actions` (n × M, already checked finite).
@@ -664,7 +666,7 @@ where
             }
             _ => y[THETA] += START_THETA_STD * standard_normal(self.rng),
         }
-        *self.z = Integrand::new(y);
+        *self.z = s.model.integrand(y, &cfg.integrator);
         *self.dist = Disturbance::stationary(s.disturbance_std, DEFAULT_TAU, self.rng);
         *self.line = DelayLine::new(s.obs_delay, cfg.dt, y);
         *self.episode = Episode {

@@ -1,6 +1,16 @@
-//! Fixed-step implicit integration of F(ẏ, y, u) = 0 with stiffly accurate, L-stable SDIRK methods.
+//! Fixed-step implicit integration of F(ẏ, y, u) = 0 with stiffly accurate, L-stable SDIRK methods
+//! (SDIRK3, the default) or a linearly implicit Rosenbrock method (Rodas3).
 //!
-//! Each stage solves F(K_i, y_n + h Σ_j a_ij K_j) = 0 for the stage derivative K_i by simplified
+//! **Rodas3** (Sandu et al. 1997; Hairer & Wanner II, §IV.7 and §VI.4) treats the stage derivative
+//! K = ẏ as the algebraic variable of the index-1 DAE y' = K, 0 = F(K, y) and takes one Rosenbrock
+//! step of it: one residual with its Jacobians, one LU of F_K + hγ F_y, four linear solves and
+//! two more residuals. The rows of F that are linear in ẏ (θ, θ̇, a) are first made consistent
+//! with the new excitation and disturbance (`Model::consistent_rates`), which is exact and free.
+//! The embedded order-2 solution gives a local error estimate; a step whose estimate exceeds
+//! `IntegratorOptions::local_tol` is split in halves, recursively, like a failed Newton step
+//! (at the deepest split a finite step is accepted).
+//!
+//! **SDIRK.** Each stage solves F(K_i, y_n + h Σ_j a_ij K_j) = 0 for the stage derivative K_i by simplified
 //! Newton: the iteration matrix F_K + hγ F_y is formed from the analytic Jacobians once per step
 //! and refreshed only when the iteration contracts too slowly. Because the unknown is the stage
 //! derivative, the same code integrates the implicit ODE (β > 0) and the index-1 DAE that it
@@ -29,9 +39,52 @@ pub struct Tableau {
     pub name: &'static str,
 }
 
+/// A Rosenbrock method with at most four stages, in the transformed form of Hairer & Wanner
+/// (VI.4, eq. 4.7'): (M/(hγ) − J) U_i = f(z_n + Σ_j a_ij U_j) + M Σ_j (c_ij/h) U_j,
+/// z_{n+1} = z_n + Σ_i m_i U_i, with the error estimate Σ_i e_i U_i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RosenbrockTableau {
+    pub stages: usize,
+    pub gamma: f64,
+    pub a: [[f64; 4]; 4],
+    pub c: [[f64; 4]; 4],
+    pub m: [f64; 4],
+    pub e: [f64; 4],
+    /// Whether stage i evaluates f afresh (otherwise it reuses stage i − 1's value: a_i = a_{i−1}).
+    pub new_f: [bool; 4],
+    pub order: u32,
+}
+
+/// Rodas3: 4 stages, order 3 (embedded order 2), L-stable, stiffly accurate (m = a_4 + e_4), for
+/// index-1 DAEs. Coefficients of Sandu, Verwer, Blom et al. (1997), "Benchmarking stiff ODE
+/// solvers for atmospheric chemistry problems II: Rosenbrock solvers", Atmos. Env. 31, 3459.
+pub const RODAS3: RosenbrockTableau = RosenbrockTableau {
+    stages: 4,
+    gamma: 0.5,
+    a: [
+        [0.0; 4],
+        [0.0, 0.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0, 0.0],
+        [2.0, 0.0, 1.0, 0.0],
+    ],
+    c: [
+        [0.0; 4],
+        [4.0, 0.0, 0.0, 0.0],
+        [1.0, -1.0, 0.0, 0.0],
+        [1.0, -1.0, -8.0 / 3.0, 0.0],
+    ],
+    m: [2.0, 0.0, 1.0, 1.0],
+    e: [0.0, 0.0, 0.0, 1.0],
+    new_f: [true, false, true, true],
+    order: 3,
+};
+
 /// The implicit methods on offer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
+    /// Rodas3, linearly implicit: order 3, L-stable, stiffly accurate; one Jacobian and three
+    /// residuals per accepted step.
+    Rodas3,
     /// Backward Euler: order 1, L-stable.
     BackwardEuler,
     /// Alexander's 2-stage SDIRK, γ = 1 − 1/√2: order 2, L-stable, stiffly accurate.
@@ -46,6 +99,7 @@ impl Method {
             "backward_euler" => Some(Method::BackwardEuler),
             "sdirk2" => Some(Method::Sdirk2),
             "sdirk3" => Some(Method::Sdirk3),
+            "rodas3" => Some(Method::Rodas3),
             _ => None,
         }
     }
@@ -56,11 +110,22 @@ impl Method {
             Method::BackwardEuler => "backward_euler",
             Method::Sdirk2 => "sdirk2",
             Method::Sdirk3 => "sdirk3",
+            Method::Rodas3 => "rodas3",
         }
     }
 
-    pub fn tableau(&self) -> Tableau {
-        match self {
+    /// The classical order of the method.
+    pub fn order(&self) -> u32 {
+        match self.tableau() {
+            Some(t) => t.order,
+            None => RODAS3.order,
+        }
+    }
+
+    /// The SDIRK tableau (`None` for the Rosenbrock method).
+    pub fn tableau(&self) -> Option<Tableau> {
+        Some(match self {
+            Method::Rodas3 => return None,
             Method::BackwardEuler => Tableau {
                 stages: 1,
                 a: [[1.0, 0.0, 0.0], [0.0; 3], [0.0; 3]],
@@ -92,7 +157,7 @@ impl Method {
                     name: self.name(),
                 }
             }
-        }
+        })
     }
 }
 
@@ -111,6 +176,10 @@ pub struct IntegratorOptions {
     pub max_newton: usize,
     /// Largest number of recursive halvings of a failing step (default 10).
     pub max_split: u32,
+    /// Rosenbrock only: largest accepted local error estimate of a step, in the scaled max norm of
+    /// the Newton tolerance (θ in rad, θ̇ in 10 rad/s, l_m in l_m0, a); larger splits the step
+    /// (default 1e-5).
+    pub local_tol: f64,
 }
 
 impl IntegratorOptions {
@@ -121,6 +190,7 @@ impl IntegratorOptions {
         newton_tol: 1e-8,
         max_newton: 12,
         max_split: 10,
+        local_tol: 1e-5,
     };
 }
 
@@ -171,17 +241,85 @@ where
         s
     }
 
-    /// One SDIRK step of size h from `z`, or `None` when Newton does not converge.
+    /// One Rodas3 step of size h from `z`, or `None` when the linear system is singular, the
+    /// result is not finite, or (with `check_error`) the local error estimate exceeds
+    /// `opts.local_tol`.
+    ///
+    /// With z = (y, K) and J = [[0, I], [F_y, F_K]], stage i of H&W's eq. 4.7' splits into
+    /// U_y = hγ (U_K + b) and (F_K + hγ F_y) U_K = −F(K_i, y_i) − hγ F_y b, where
+    /// b = K_i + Σ_j (c_ij/h) U_y,j and (K_i, y_i) = (K, y) + Σ_j a_ij (U_K,j, U_y,j).
+    fn try_rosenbrock(
+        &self,
+        z: &Integrand<N>,
+        u: &SVector<f64, M>,
+        td: f64,
+        h: f64,
+        check_error: bool,
+        opts: &IntegratorOptions,
+        stats: &mut StepStats,
+    ) -> Option<Integrand<N>> {
+        let tab = &RODAS3;
+        let hg = h * tab.gamma;
+        stats.jacobians += 1;
+        stats.residuals += 1;
+        let mut k0 = z.k;
+        let mut r = self.residual_jacobian(&k0, &z.y, u, td, Branch::Auto);
+        self.consistent_rates(&mut k0, &mut r.f);
+        let lu = (r.f_k + r.f_y * hg).lu();
+        let mut uy = [SVector::<f64, N>::zeros(); 4];
+        let mut uk = [SVector::<f64, N>::zeros(); 4];
+        let mut f = r.f;
+        for i in 0..tab.stages {
+            let mut yi = z.y;
+            let mut ki = k0;
+            let mut b = SVector::<f64, N>::zeros();
+            for j in 0..i {
+                yi += uy[j] * tab.a[i][j];
+                ki += uk[j] * tab.a[i][j];
+                b += uy[j] * (tab.c[i][j] / h);
+            }
+            b += ki;
+            if i > 0 && tab.new_f[i] {
+                stats.residuals += 1;
+                f = self.residual(&ki, &yi, u, td);
+            }
+            let rhs = -(f + r.f_y * (b * hg));
+            uk[i] = lu.solve(&rhs)?;
+            uy[i] = (uk[i] + b) * hg;
+        }
+        let mut next = *z;
+        next.k = k0;
+        let mut err = SVector::<f64, N>::zeros();
+        for i in 0..tab.stages {
+            next.y += uy[i] * tab.m[i];
+            next.k += uk[i] * tab.m[i];
+            err += uy[i] * tab.e[i];
+        }
+        let err = err.component_div(&self.newton_scale()).amax();
+        if (check_error && (err > opts.local_tol || err.is_nan()))
+            || !next.y.iter().chain(next.k.iter()).all(|v| v.is_finite())
+        {
+            return None;
+        }
+        Some(next)
+    }
+
+    /// One SDIRK step of size h from `z` (or a Rosenbrock step, for Rodas3), or `None` when
+    /// Newton does not converge.
     fn try_step(
         &self,
         z: &Integrand<N>,
         u: &SVector<f64, M>,
         td: f64,
         h: f64,
+        depth: u32,
         opts: &IntegratorOptions,
         stats: &mut StepStats,
     ) -> Option<Integrand<N>> {
-        let tab = opts.method.tableau();
+        let Some(tab) = opts.method.tableau() else {
+            // At the deepest split the error estimate no longer rejects a (finite) step.
+            return self.try_rosenbrock(z, u, td, h, depth < opts.max_split, opts, stats);
+        };
         let hg = h * tab.gamma;
         let tol_inv = self.newton_scale().map(|s| 1.0 / (s * opts.newton_tol));
         let jac = |k: &SVector<f64, N>, y: &SVector<f64, N>, stats: &mut StepStats| {
@@ -240,7 +378,7 @@ where
         opts: &IntegratorOptions,
         stats: &mut StepStats,
     ) -> Option<Integrand<N>> {
-        if let Some(next) = self.try_step(z, u, td, h, opts, stats) {
+        if let Some(next) = self.try_step(z, u, td, h, depth, opts, stats) {
             return Some(next);
         }
         if depth >= opts.max_split {
@@ -290,9 +428,9 @@ where
             match self.step_recursive(z, u, td, h, 0, opts, stats) {
                 Some(next) => *z = next,
                 None => {
-                    // Hold the state; restart Newton from rest derivatives next time.
+                    // Hold the state; restart from consistent rates next time.
                     stats.failures += 1;
-                    *z = Integrand::new(z.y);
+                    *z = self.integrand(z.y, opts);
                 }
             }
             if self.project(z) {

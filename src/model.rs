@@ -16,6 +16,7 @@ use nalgebra::{SMatrix, SVector};
 use crate::activation::{activation_rate, Branch};
 use crate::body::Body;
 use crate::error::ModelError;
+use crate::integrator::{Integrand, IntegratorOptions};
 use crate::muscle::{MuscleTendonUnit, UnitEval};
 
 /// The model with M muscles and N = 2 + 2M states.
@@ -137,6 +138,25 @@ impl<const M: usize, const N: usize> Model<M, N> {
         Residual { f, f_k, f_y, f_u }
     }
 
+    /// Make the rows of F that are linear in ẏ hold exactly: given F = `f` at (`k`, y), move k's
+    /// θ, θ̇ and activation entries so that rows 0, 1 and 2+M.. vanish (eqs. 5.2/5.8, 5.3/5.9,
+    /// 5.5/5.12-5.13, whose ẏ coefficients are 1, I_a and 1), and zero those rows of `f`. The fibre
+    /// rows do not depend on these entries, and no row's Jacobian depends on them, so the
+    /// Jacobians at (k, y) are the Jacobians at the new k. This is how a new excitation or
+    /// disturbance torque reaches the rates at the start of a step.
+    #[inline]
+    pub fn consistent_rates(&self, k: &mut SVector<f64, N>, f: &mut SVector<f64, N>) {
+        k[THETA] -= f[THETA];
+        f[THETA] = 0.0;
+        k[OMEGA] -= f[OMEGA] / self.body.inertia;
+        f[OMEGA] = 0.0;
+        for i in 0..M {
+            let ai = act::<M>(i);
+            k[ai] -= f[ai];
+            f[ai] = 0.0;
+        }
+    }
+
     /// ẏ of the implicit model at (y, u): θ̈ from eq. 4.4/4.17, l̇_m from the fibre balance,
     /// ȧ from eq. 4.16.
     pub fn derivatives(
@@ -166,6 +186,24 @@ impl<const M: usize, const N: usize> Model<M, N> {
         }
         k[OMEGA] = (b.gbar * y[THETA].sin() - torque + td) / b.inertia;
         Ok(k)
+    }
+
+    /// The integration state that starts `opts.method` at y. SDIRK's Newton starts from rest
+    /// derivatives (`Integrand::new`). The linearly implicit Rodas3 needs consistent rates: the
+    /// fibre velocities solve the fibre balance (`MuscleTendonUnit::fiber_velocity`) where it
+    /// determines them, 0 where it does not (a·f_l = 0 with no damping); the rates of θ, θ̇ and a
+    /// follow at the first step (`consistent_rates`).
+    pub fn integrand(&self, y: SVector<f64, N>, opts: &IntegratorOptions) -> Integrand<N> {
+        let mut z = Integrand::new(y);
+        if opts.method.tableau().is_some() {
+            return z;
+        }
+        for i in 0..M {
+            let li = fiber::<M>(i);
+            let v = self.units[i].fiber_velocity(y[THETA], y[li], y[act::<M>(i)]);
+            z.k[li] = v.filter(|v| v.is_finite()).unwrap_or(0.0);
+        }
+        z
     }
 
     /// Ankle torque Σ f_m0 f_t r of all units at (θ, l_m) (N m).

@@ -12,7 +12,7 @@ use crate::control::Controller;
 use crate::delay::DelayLine;
 use crate::disturbance::{Disturbance, DEFAULT_TAU};
 use crate::error::ModelError;
-use crate::integrator::{Integrand, IntegratorOptions, StepStats};
+use crate::integrator::{IntegratorOptions, StepStats};
 use crate::model::{fiber, Model, THETA};
 
 /// Simulation settings.
@@ -123,7 +123,7 @@ where
         rng.set_stream(0);
         let mut dist = Disturbance::stationary(cfg.disturbance_std, cfg.disturbance_tau, &mut rng);
         let mut delay = DelayLine::new(cfg.delay, cfg.dt, y0);
-        let mut z = Integrand::new(y0);
+        let mut z = self.integrand(y0, &cfg.integrator);
         let mut tr = Trajectory::<M, N>::default();
         let mut stats = StepStats::default();
         for n in 0..=steps {

@@ -1,5 +1,5 @@
 //! Observed order of convergence of each `integrator::Method` on a smooth problem, against the
-//! method's theoretical order (backward Euler 1, SDIRK2 2, SDIRK3 3).
+//! method's theoretical order (backward Euler 1, SDIRK2 2, SDIRK3 3, Rodas3 3).
 //!
 //! The problem is the SOL model started 0.002 rad off its a = 0.2 equilibrium under a constant
 //! excitation that keeps u − a of one sign (so eq. 4.15 never switches branch), over 0.1 s. Along
@@ -13,7 +13,7 @@
 
 use nalgebra::SVector;
 use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{Integrand, IntegratorOptions, Method, StepStats};
+use swaygym::integrator::{IntegratorOptions, Method, StepStats};
 use swaygym::model::{act, fiber, Model, THETA};
 
 const HORIZON: f64 = 0.1;
@@ -52,7 +52,7 @@ fn run(
     let eps_t = p.toe_ratio * p.eps0;
     let (l, a) = (fiber::<1>(0), act::<1>(0));
     let uu = SVector::<f64, 1>::new(u);
-    let mut z = Integrand::new(y0);
+    let mut z = m.integrand(y0, &opts);
     let mut stats = StepStats::default();
     let n = (HORIZON / h).round() as usize;
     assert!((n as f64 * h - HORIZON).abs() < 1e-12);
@@ -60,10 +60,16 @@ fn run(
         m.advance(&mut z, &uu, 0.0, h, &opts, &mut stats);
         let y = z.y;
         // The method is stiffly accurate, so z.k is the stage derivative at y: its fibre entry is
-        // the fibre velocity at y. Check it against the fibre balance before relying on it.
+        // the fibre velocity at y (exactly for SDIRK's Newton, to the method's order for the
+        // linearly implicit Rodas3). Check it against the fibre balance before relying on it.
         let e = unit.eval(y[THETA], y[l], z.k[l], y[a]);
+        let balance_tol = if method.tableau().is_some() {
+            1e-9
+        } else {
+            1e-5
+        };
         assert!(
-            e.residual.abs() < 1e-9,
+            e.residual.abs() < balance_tol,
             "step {step}: balance residual {}",
             e.residual
         );
@@ -143,7 +149,7 @@ fn observed_orders(
 }
 
 fn check(method: Method, expected: u32) {
-    assert_eq!(method.tableau().order, expected);
+    assert_eq!(method.order(), expected);
     let m = ModelConfig::new(Variant::Sol).build_single().unwrap();
     let e = m.equilibrium(0.2).unwrap();
     // Leaning back 0.002 rad slackens the tendon a little: the fibre shortens from the start, and
@@ -175,4 +181,9 @@ fn sdirk2_is_second_order() {
 #[test]
 fn sdirk3_is_third_order() {
     check(Method::Sdirk3, 3);
+}
+
+#[test]
+fn rodas3_is_third_order() {
+    check(Method::Rodas3, 3);
 }

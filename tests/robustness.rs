@@ -13,7 +13,7 @@ use nalgebra::{Const, DimMin, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{Integrand, IntegratorOptions, StepStats, MIN_FIBER_RATIO};
+use swaygym::integrator::{IntegratorOptions, StepStats, MIN_FIBER_RATIO};
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
 use swaygym::muscle::MuscleTendonUnit;
 
@@ -167,7 +167,7 @@ where
     let start = std::time::Instant::now();
     for _ in 0..samples {
         let (y0, u, td) = sample(m, &mut rng, &mut counts, unit_ok);
-        let mut z = Integrand::new(y0);
+        let mut z = m.integrand(y0, &opts);
         let mut stats = StepStats::default();
         m.advance(&mut z, &u, td, CONTROL_STEP, &opts, &mut stats);
         let here = || {

@@ -43,7 +43,7 @@ pub(crate) fn set_params(
 pub(crate) fn integrator_options(method: &str, max_step: f64) -> PyResult<IntegratorOptions> {
     let method = Method::by_name(method).ok_or_else(|| {
         PyValueError::new_err(format!(
-            "method = {method:?} is not one of \"sdirk3\", \"sdirk2\", \"backward_euler\""
+            "method = {method:?} is not one of \"rodas3\", \"sdirk3\", \"sdirk2\", \"backward_euler\""
         ))
     })?;
     if !(max_step.is_finite() && max_step > 0.0) {

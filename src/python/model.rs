@@ -13,7 +13,7 @@ use crate::activation::Branch;
 use crate::config::{ModelConfig, Variant};
 use crate::equilibrium::Equilibrium;
 use crate::force_length::ForceLength;
-use crate::integrator::{Integrand, IntegratorOptions, StepStats};
+use crate::integrator::{IntegratorOptions, StepStats};
 use crate::model::Model;
 use crate::simulate::SimConfig;
 
@@ -216,7 +216,7 @@ impl PyModel {
             d.set_item(name, value)?;
         }
         d.set_item("force_length", self.config.force_length.name())?;
-        d.set_item("method", self.options.method.tableau().name)?;
+        d.set_item("method", self.options.method.name())?;
         d.set_item("max_step", self.options.max_step)?;
         Ok(d)
     }
@@ -407,7 +407,7 @@ impl PyModel {
                 None => vec![0.0; us.len()],
             };
             let (states, stats) = py.detach(|| {
-                let mut z = Integrand::new(y0);
+                let mut z = m.integrand(y0, &opts);
                 let mut stats = StepStats::default();
                 let mut out = Vec::with_capacity(us.len() + 1);
                 out.push(z.y);
