@@ -483,7 +483,7 @@ def accuracy_rows(method: str | None, starts: int) -> list[str]:
             f"| {yes(glob < 1e-3 and local <= 1e-5)} |"
         )
     settings = [(None, "default 10 ms")]
-    settings += [(0.0025, "2.5 ms"), (0.00125, "1.25 ms")]
+    settings += [(0.0025, "2.5 ms"), (0.000625, "0.625 ms")]
     for variant in ("SOL", "MG+SOL"):
         for max_step, label in settings:
             mkw = dict(kw) if max_step is None else {**kw, "max_step": max_step}

@@ -80,3 +80,26 @@ def test_simulate_per_interval_error_matches_radau(closed_loop):
         for i, u in enumerate(result["excitation"][:-1])
     ]
     assert max(dev) <= 1e-5, (max(dev), int(np.argmax(dev)))
+
+
+#: Random-excitation goal: every step within 1e-3 degrees of θ and 1e-3 of each other state's
+#: scale (θ̇ in rad/s, l_m in l_m0, a) of Radau.
+RANDOM_TOL = {"theta_deg": 1e-3, "omega": 1e-3, "fiber": 1e-3, "activation": 1e-3}
+#: The step that meets it. The default 10 ms step does not: random excitations jump every 10 ms
+#: and move the fibre velocity through eq. 4.12's kink at l̇_m = 0 (f_v' doubles there) and the
+#: activation through its fast transient, where neither method keeps its order
+#: (docs/model.md#numerics has the errors at every step size).
+RANDOM_SETTINGS = [("sdirk3", 0.000625)]
+
+
+@pytest.mark.parametrize("variant", ["SOL", "MG+SOL"])
+@pytest.mark.parametrize(("method", "max_step"), RANDOM_SETTINGS)
+def test_random_excitations_match_radau(variant, method, max_step):
+    """Open loop from 6 states near the equilibria under uniform random excitations redrawn
+    every 10 ms, over 1 s: every step's state against Radau (rtol 1e-10) driven by the same
+    piecewise-constant excitations (baselines.accuracy.random_excitations)."""
+    from baselines.accuracy import random_excitations
+
+    err = random_excitations(variant, starts=6, seed=1, method=method, max_step=max_step)
+    for key, tol in RANDOM_TOL.items():
+        assert err[key] <= tol, (key, err)
