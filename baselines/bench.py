@@ -21,9 +21,10 @@ the median of ``--repeats`` (5) timed repeats of at least ``--seconds`` each, af
 (f) EnvPool's ``Pendulum-v1`` and ``Hopper-v4`` (``envpool.make_gymnasium``, random actions) at
     the Rust rows' N >= 64 and threads, when EnvPool is installed (``pip install swaygym[bench]``;
     skipped with a note otherwise);
-(g) two independent single-threaded processes stepping the Rust batch at once (random
-    excitations, N = 64, 256, 4096): their summed throughput over one process's is what the two
-    cores give without any threading, the yardstick of the 2-thread speed-up.
+(g) at N = 64, 256, 4096 with random excitations, in separate processes and in alternation
+    (three rounds, so that all three see the same load): one batch on 1 thread, one on 2
+    threads, and two independent 1-thread processes at once. The last, summed, over the first
+    is what the two cores give without any threading, the yardstick of the 2-thread speed-up.
 
 After the table it prints the issue's goal table (throughput, cost of random against constant
 excitations, growth of the per-env cost with N, the 1 -> 2 thread speed-up) from this run's
@@ -309,10 +310,10 @@ def run(cases: list[Case], seconds: float, repeats: int) -> None:
     bar.close()
 
 
-def worker(n: int, seconds: float, repeats: int, method: str | None) -> float:
-    """Median env-steps/s of one single-threaded Rust batch under random excitations."""
+def worker(n: int, threads: int, seconds: float, repeats: int, method: str | None) -> float:
+    """Median env-steps/s of one Rust batch under random excitations."""
     kw = {} if method is None else {"method": method}
-    batch = swaygym.Batch("QuietStanding", n, num_threads=1, **kw)
+    batch = swaygym.Batch("QuietStanding", n, num_threads=threads, **kw)
     batch.reset(seed=0)
     act = action_source(n, "random", np.float64)
     step = lambda: batch.step(act())  # noqa: E731
@@ -321,18 +322,24 @@ def worker(n: int, seconds: float, repeats: int, method: str | None) -> float:
 
 
 def independent(
-    ns: tuple[int, ...], seconds: float, repeats: int, method: str | None
-) -> dict[int, float]:
-    """Summed env-steps/s of two single-threaded processes stepping at once, per N."""
-    out: dict[int, float] = {}
-    for n in ns:
-        cmd = [sys.executable, "-m", "baselines.bench", "--worker", str(n)]
-        cmd += ["--seconds", str(seconds), "--repeats", str(repeats)]
+    ns: tuple[int, ...], seconds: float, repeats: int, method: str | None, rounds: int = 3
+) -> dict[int, tuple[float, float, float]]:
+    """Per N, median env-steps/s (random excitations) of one process on 1 thread, one process on
+    2 threads, and two 1-thread processes at once (summed), measured in alternation, ``rounds``
+    times, so that all three see the same load."""
+
+    def launch(n: int, threads: int, copies: int) -> float:
+        cmd = [sys.executable, "-m", "baselines.bench", "--worker", str(n), "--threads"]
+        cmd += [str(threads), "--seconds", str(seconds), "--repeats", str(repeats)]
         if method is not None:
             cmd += ["--method", method]
-        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
-        rates = [float(p.communicate()[0].split()[-1]) for p in procs]
-        out[n] = sum(rates)
+        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(copies)]
+        return sum(float(p.communicate()[0].split()[-1]) for p in procs)
+
+    out: dict[int, tuple[float, float, float]] = {}
+    for n in ns:
+        runs = [(launch(n, 1, 1), launch(n, 2, 1), launch(n, 1, 2)) for _ in range(rounds)]
+        out[n] = tuple(statistics.median(r[i] for r in runs) for i in range(3))  # type: ignore[assignment]
     return out
 
 
@@ -426,7 +433,7 @@ def yes(ok: bool) -> str:
     return "yes" if ok else "no"
 
 
-def goal_table(cases: list[Case], two_procs: dict[int, float]) -> list[str]:
+def goal_table(cases: list[Case], two_procs: dict[int, tuple[float, float, float]]) -> list[str]:
     """The issue's goal table from this run's medians (a missing row says why)."""
     by = {c.key: c.median for c in cases}
     rust = next((c.impl for c in cases if c.group == "a"), "")
@@ -454,18 +461,21 @@ def goal_table(cases: list[Case], two_procs: dict[int, float]) -> list[str]:
                 f"| per-env step cost N = 4096 / N = 256, 1 thread, {kind} | <= 1.1 "
                 f"| {small / big:.2f} | {yes(small / big <= 1.1)} |"
             )
+    for n, (one, two, procs) in two_procs.items():
+        met = two / one >= 1.6 or two >= 0.9 * procs
+        lines.append(
+            f"| speed-up 1 -> 2 threads, N = {n}, random (processes in alternation, (g)) "
+            f"| >= 1.6x or within 10% of two 1-thread processes | {two / one:.2f}x; two "
+            f"processes {procs / one:.2f}x | {yes(met)} |"
+        )
     for kind in ("random", "constant"):
         for n in INDEPENDENT_NS:
             one, two = by.get((rust, n, 1, kind)), by.get((rust, n, 2, kind))
-            if not (one and two):
-                continue
-            procs = two_procs.get(n) if kind == "random" else None
-            ref = f" (two 1-thread processes: {procs / one:.2f}x)" if procs else ""
-            met = two / one >= 1.6 or (procs is not None and two >= 0.9 * procs)
-            lines.append(
-                f"| speed-up 1 -> 2 threads, N = {n}, {kind} | >= 1.6x or within 10% of two "
-                f"processes | {two / one:.2f}x{ref} | {yes(met)} |"
-            )
+            if one and two:
+                lines.append(
+                    f"| speed-up 1 -> 2 threads, N = {n}, {kind} (table (a)) | >= 1.6x "
+                    f"| {two / one:.2f}x | {yes(two / one >= 1.6)} |"
+                )
     return lines
 
 
@@ -525,13 +535,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--no-accuracy", action="store_true", help="skip the accuracy rows")
     ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--threads", type=int, default=1, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else (0.05 if args.quick else 1.0)
     repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
     if seconds <= 0 or repeats < 1:
         ap.error("--seconds must be > 0 and --repeats >= 1")
     if args.worker is not None:
-        print(worker(args.worker, seconds, repeats, args.method))
+        print(worker(args.worker, args.threads, seconds, repeats, args.method))
         return 0
 
     cases, notes = build_cases(args.method)
@@ -544,7 +555,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average at start: {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
     t0 = time.perf_counter()
     run(cases, seconds, repeats)
-    two_procs = independent(INDEPENDENT_NS, seconds, repeats, args.method)
+    two_procs = independent(INDEPENDENT_NS, seconds, 3, args.method, 1 if args.quick else 3)
     load1 = os.getloadavg()
     print(
         f"load average at end: {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} "
@@ -558,10 +569,11 @@ def main(argv: list[str] | None = None) -> int:
     print()
     for line in ratios(cases, args.floor_ns, args.residual_ns, args.jacobian_ns):
         print(f"- {line}")
-    for n, rate in two_procs.items():
+    for n, (one, two, procs) in two_procs.items():
         print(
-            f"- (g) two independent 1-thread processes, N = {n}, random: "
-            f"{fmt_rate(rate)} env-steps/s"
+            f"- (g) N = {n}, random, separate processes in alternation: 1 thread "
+            f"{fmt_rate(one)}, 2 threads {fmt_rate(two)}, two 1-thread processes together "
+            f"{fmt_rate(procs)} env-steps/s"
         )
     print()
     goals = goal_table(cases, two_procs)
