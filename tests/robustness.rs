@@ -13,7 +13,7 @@ use nalgebra::{Const, DimMin, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{IntegratorOptions, StepStats, MIN_FIBER_RATIO};
+use swaygym::integrator::{IntegratorOptions, Method, StepStats, MIN_FIBER_RATIO};
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
 use swaygym::muscle::MuscleTendonUnit;
 
@@ -155,12 +155,12 @@ fn run_box<const M: usize, const N: usize>(
     seed: u64,
     samples: usize,
     unit_ok: UnitFilter,
+    opts: IntegratorOptions,
 ) -> (StepStats, Counts)
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let opts = IntegratorOptions::default();
     let mut total = StepStats::default();
     let mut counts = Counts::default();
     let mut failed: Vec<String> = Vec::new();
@@ -206,7 +206,7 @@ where
         start.elapsed().as_secs_f64()
     );
     // ⌈10 ms / max_step⌉ integration steps per control step.
-    let per_control = (0.01 / IntegratorOptions::default().max_step - 1e-9).ceil() as u64;
+    let per_control = (0.01 / opts.max_step - 1e-9).ceil() as u64;
     assert_eq!(total.steps, per_control * samples as u64);
     assert_eq!(
         total.failures, 0,
@@ -231,8 +231,31 @@ fn check_default<const M: usize, const N: usize>(name: &str, m: &Model<M, N>, se
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    let (_, counts) = run_box(name, m, seed, SAMPLES, ANY_STATE);
+    let (_, counts) = run_box(
+        name,
+        m,
+        seed,
+        SAMPLES,
+        ANY_STATE,
+        IntegratorOptions::default(),
+    );
     check_counts(name, &counts, M);
+}
+
+/// The selectable Rosenbrock method from the same box: every step finite and admissible, no
+/// failure (its error estimate splits the hard ones).
+#[test]
+fn rodas3_one_step_from_anywhere_in_the_box() {
+    let opts = IntegratorOptions {
+        method: Method::Rodas3,
+        ..IntegratorOptions::default()
+    };
+    let single = ModelConfig::new(Variant::Sol).build_single().unwrap();
+    let (_, counts) = run_box("SOL, rodas3", &single, 104, SAMPLES, ANY_STATE, opts);
+    check_counts("SOL, rodas3", &counts, 1);
+    let pair = ModelConfig::new(Variant::MgSol).build_pair().unwrap();
+    let (_, counts) = run_box("MG+SOL, rodas3", &pair, 105, SAMPLES, ANY_STATE, opts);
+    check_counts("MG+SOL, rodas3", &counts, 2);
 }
 
 #[test]
@@ -289,10 +312,24 @@ fn undamped_one_step_from_well_posed_states() {
         let name = format!("{}, fiber_damping = 0", variant.name());
         if variant == Variant::MgSol {
             let m = c.build_pair().unwrap();
-            run_box(&name, &m, seed, SAMPLES_UNDAMPED, WELL_POSED);
+            run_box(
+                &name,
+                &m,
+                seed,
+                SAMPLES_UNDAMPED,
+                WELL_POSED,
+                IntegratorOptions::default(),
+            );
         } else {
             let m = c.build_single().unwrap();
-            run_box(&name, &m, seed, SAMPLES_UNDAMPED, WELL_POSED);
+            run_box(
+                &name,
+                &m,
+                seed,
+                SAMPLES_UNDAMPED,
+                WELL_POSED,
+                IntegratorOptions::default(),
+            );
         }
     }
 }
