@@ -580,8 +580,11 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_accuracy:
         goals += accuracy_rows(args.method, 2 if args.quick else 6)
     print("\n".join(goals))
-    load2 = os.getloadavg()
-    print(f"\nload average after the accuracy rows: {load2[0]:.2f} {load2[1]:.2f} {load2[2]:.2f}")
+    if not args.no_accuracy:
+        load2 = os.getloadavg()
+        print(
+            f"\nload average after the accuracy rows: {load2[0]:.2f} {load2[1]:.2f} {load2[2]:.2f}"
+        )
     return 0
 
 
