@@ -12,7 +12,7 @@ use super::{integrator_options, set_params, to_py};
 use crate::activation::Branch;
 use crate::config::{ModelConfig, Variant};
 use crate::equilibrium::Equilibrium;
-use crate::integrator::{Integrand, IntegratorOptions, StepStats};
+use crate::integrator::{IntegratorOptions, StepStats};
 use crate::model::Model;
 use crate::simulate::SimConfig;
 
@@ -219,7 +219,7 @@ impl PyModel {
             "force_length",
             super::force_length::report(py, &self.config)?,
         )?;
-        d.set_item("method", self.options.method.tableau().name)?;
+        d.set_item("method", self.options.method.name())?;
         d.set_item("max_step", self.options.max_step)?;
         Ok(d)
     }
@@ -410,7 +410,7 @@ impl PyModel {
                 None => vec![0.0; us.len()],
             };
             let (states, stats) = py.detach(|| {
-                let mut z = Integrand::new(y0);
+                let mut z = m.integrand(y0, &opts);
                 let mut stats = StepStats::default();
                 let mut out = Vec::with_capacity(us.len() + 1);
                 out.push(z.y);
