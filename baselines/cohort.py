@@ -47,9 +47,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from swaygym.cohort import theta_max_deg
 
 from baselines.schedule import DONE, Job, job_seed, run_jobs
-from baselines.study import DEFAULT_TIMESTEPS, MODEL_FILES, QUICK_TIMESTEPS, delay_tag, train_job
+from baselines.study import (
+    DEFAULT_TIMESTEPS,
+    MODEL_FILES,
+    QUICK_TIMESTEPS,
+    cell,
+    delay_tag,
+    job_seconds,
+    train_job,
+)
+from baselines.study import write_csv as study_write_csv
 
 #: The task of the protocol.
 TASK = "QuietStanding"
@@ -370,6 +380,12 @@ def _ratio_of_sums(total: np.ndarray, count: np.ndarray, idx: tuple[np.ndarray, 
         return t.sum(axis=(1, 2)) / c.sum(axis=(1, 2))
 
 
+def _boot_mean(values: np.ndarray, runs: np.ndarray, subjects: np.ndarray) -> np.ndarray:
+    """Per resample, the mean of the (runs, subjects) ``values`` over its resampled runs and
+    subjects."""
+    return _ratio_of_sums(values, np.ones_like(values), (runs, subjects))
+
+
 def pooled(res: Result, metric: str) -> tuple[np.ndarray, np.ndarray]:
     """(runs, subjects) sums and counts of the finite episodes of ``metric``."""
     v = res.values[metric]
@@ -417,8 +433,7 @@ def difference(
         runs = rng.integers(0, f.shape[0], size=(REPS, f.shape[0]))
         if subjects is None:
             subjects = rng.integers(0, f.shape[1], size=(REPS, f.shape[1]))
-        boot = np.array([f[runs[i]][:, subjects[i]].mean() for i in range(REPS)])
-        return float(f.mean()), boot
+        return float(f.mean()), _boot_mean(f, runs, subjects)
 
     ma, ba = rate(a, sub)
     mb, bb = rate(b, sub)
@@ -440,9 +455,7 @@ def gap_closed(ppo: Result, dr: Result, oracle: Result) -> tuple[float, float, f
     sub = rng.integers(0, n, size=(REPS, n))
     f = {k: r.values["fall"].mean(axis=2) for k, r in (("p", ppo), ("d", dr), ("o", oracle))}
     runs = {k: rng.integers(0, v.shape[0], size=(REPS, v.shape[0])) for k, v in f.items()}
-    boot = {
-        k: np.array([v[runs[k][i]][:, sub[i]].mean() for i in range(REPS)]) for k, v in f.items()
-    }
+    boot = {k: _boot_mean(v, runs[k], sub) for k, v in f.items()}
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = (boot["p"] - boot["d"]) / (boot["p"] - boot["o"])
         mean = (f["p"].mean() - f["d"].mean()) / (f["p"].mean() - f["o"].mean())
@@ -510,19 +523,12 @@ def sensitivity(res: Result, subjects: Sequence[Any], reps: int = 200) -> list[d
 THESIS_THETA_MAX = {0.033: 9.07, 0.055: 6.17}
 
 
-def theta_max_deg(**params: float) -> float:
-    """θ_max (deg): the equilibrium angle at a_MG = a_SOL = 1 of the subject ``params``."""
-    from swaygym import Model
-
-    return math.degrees(Model("MG+SOL", **params).equilibrium_activations(1.0, 1.0).state[0])
-
-
 def tendon_claim() -> list[dict[str, Any]]:
     """θ_max of the default subject at the thesis's two tendon strains, beside its values."""
     return [
         {
             "eps0": eps,
-            "theta_max_deg": theta_max_deg(mg_eps0=eps, sol_eps0=eps),
+            "theta_max_deg": theta_max_deg({"mg_eps0": eps, "sol_eps0": eps}),
             "thesis_deg": thesis,
         }
         for eps, thesis in THESIS_THETA_MAX.items()
@@ -571,13 +577,6 @@ def tendon_cohort(cohorts: dict[str, Sequence[Any]], reps: int = 2000) -> list[d
 # --- tables and plots --------------------------------------------------------------------------
 
 
-def _cell(v: tuple[float, float, float], fmt: str = "{:.3f}") -> str:
-    mean, lo, hi = v
-    if not np.isfinite(mean):
-        return "–"
-    return f"{fmt.format(mean)} [{fmt.format(lo)}, {fmt.format(hi)}]"
-
-
 def cohort_table(results: dict[tuple[str, str], Result]) -> list[dict[str, Any]]:
     """Per cohort and controller: fall rate, subjects that fall, sway and score."""
     rows = []
@@ -605,14 +604,8 @@ def cohort_table(results: dict[tuple[str, str], Result]) -> list[dict[str, Any]]
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Rows as CSV (floats to 6 significant digits)."""
-    if not rows:
-        return
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in r.items()})
+    """Rows as CSV, floats to 6 significant digits (:func:`baselines.study.write_csv`)."""
+    study_write_csv(path, rows, float_format=lambda v: f"{v:.6g}")
 
 
 #: Display units of the drawn parameters: (label, scale from SI).
@@ -724,7 +717,7 @@ def plot_tendon(
     grid = np.linspace(0.02, 0.09, 15)
     a.plot(
         grid * 100,
-        [theta_max_deg(mg_eps0=e, sol_eps0=e) for e in grid],
+        [theta_max_deg({"mg_eps0": e, "sol_eps0": e}) for e in grid],
         "k-",
         lw=1.5,
         label="default subject, both ε0",
@@ -773,11 +766,9 @@ def plot_tendon(
 
 
 def _job_seconds(plan: Plan, root: Path) -> str:
-    parts = []
-    for kind, jobs in (("training", plan.train_jobs()), ("evaluation", plan.eval_jobs())):
-        walls = [json.loads((root / j.path / DONE).read_text())["wall_s"] for j in jobs]
-        parts.append(f"{kind} {len(walls)} jobs {sum(walls):,.0f} s")
-    return ", ".join(parts)
+    names = {"train": "training", "evaluate": "evaluation"}
+    seconds = job_seconds(plan, root)  # type: ignore[arg-type]  # any plan with jobs
+    return ", ".join(f"{names[kind]} {n} jobs {t:,.0f} s" for kind, (n, t) in seconds.items())
 
 
 def write_report(plan: Plan, root: Path, wall_s: float) -> str:
@@ -821,7 +812,7 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
     for r in table:
 
         def c3(key: str, fmt: str = "{:.3f}", r: dict[str, Any] = r) -> str:
-            return _cell((r[key], r[f"{key}_lo"], r[f"{key}_hi"]), fmt)
+            return cell(r[key], r[f"{key}_lo"], r[f"{key}_hi"], fmt)
 
         lines.append(
             f"| {r['cohort']} | {r['controller']} | {r['runs']} | {c3('fall_rate')} | "
@@ -835,15 +826,15 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
         d = difference(ppo, lqr, ppo0, lqr0)
         lines.append(
             f"| {c} | degradation of nominal PPO minus nominal LQR (fall rate on the cohort less "
-            f"on the nominal subject) | {_cell(d)} |"
+            f"on the nominal subject) | {cell(*d)} |"
         )
         gap = gap_closed(ppo, results[(c, "ppo_dr")], results[(c, "lqr_oracle")])
         lines.append(
             f"| {c} | share of the PPO-to-oracle fall-rate gap closed by domain randomisation | "
-            f"{_cell(gap, '{:.2f}')} |"
+            f"{cell(*gap, '{:.2f}')} |"
         )
         dr = difference(results[(c, "ppo_dr")], results[(c, "lqr_oracle")])
-        lines.append(f"| {c} | fall rate of PPO-DR minus the LQR oracle | {_cell(dr)} |")
+        lines.append(f"| {c} | fall rate of PPO-DR minus the LQR oracle | {cell(*dr)} |")
     lines += ["", f"### What makes a subject fall ({first} cohort)", ""]
     lines += [
         "Logistic regression of each episode's fall on the standardised drawn parameters "
@@ -873,7 +864,7 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
     for r in tendon:
         lines.append(
             f"| {r['cohort']} | {r['subjects']} | "
-            f"{_cell((r['median_theta_max_deg'], r['ci_low'], r['ci_high']), '{:.2f}')} | "
+            f"{cell(r['median_theta_max_deg'], r['ci_low'], r['ci_high'], '{:.2f}')} | "
             f"{r['slope_mg_eps0_deg_per_pct']:.2f} {r['slope_mg_eps0_ci']} | "
             f"{r['slope_sol_eps0_deg_per_pct']:.2f} {r['slope_sol_eps0_ci']} |"
         )

@@ -187,7 +187,7 @@ def rollout(
         disturbance_std: Disturbance torque std (N m; ``None``: the env's default 0.64).
         subjects: One subject per env (a dict of :class:`swaygym.Model` keywords each, as
             ``reset(options={"params": ...})`` takes), or ``None`` for the env's own subjects.
-            Envs given the same dict object share one reset.
+            Envs with equal subjects are reset together.
         **env_kwargs: Further env options (``obs_noise``, ``params``, ``randomize``, ``dt``...).
 
     Returns:
@@ -240,9 +240,9 @@ def _run(
     m = len(muscles)
     obs, _ = envs.reset(seed=seeds[0])
     if subjects is not None:
-        groups: dict[int, list[int]] = {}
+        groups: dict[str, list[int]] = {}  # envs with equal subjects share one masked reset
         for i, p in enumerate(subjects):
-            groups.setdefault(id(p), []).append(i)
+            groups.setdefault(repr(sorted(p.items())), []).append(i)
         for idx in groups.values():
             mask = np.zeros(n, dtype=np.bool_)
             mask[idx] = True

@@ -40,7 +40,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -547,18 +547,22 @@ def intermittency(runs: list[Run]) -> list[dict[str, Any]]:
 # --- writing -----------------------------------------------------------------------------------
 
 
-def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    """``rows`` as CSV, floats as ``repr`` (so that two studies compare byte for byte)."""
+def write_csv(
+    path: Path, rows: list[dict[str, Any]], float_format: Callable[[float], str] = repr
+) -> None:
+    """``rows`` as CSV, floats as ``float_format`` gives them (``repr`` by default, so that two
+    studies compare byte for byte)."""
     with open(path, "w", newline="") as fh:
         if not rows:
             return
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(list(rows[0]))
         for row in rows:
-            w.writerow([repr(v) if isinstance(v, float) else v for v in row.values()])
+            w.writerow([float_format(v) if isinstance(v, float) else v for v in row.values()])
 
 
-def _cell(mean: float, lo: float, hi: float, fmt: str = "{:.3f}") -> str:
+def cell(mean: float, lo: float, hi: float, fmt: str = "{:.3f}") -> str:
+    """``mean [lo, hi]`` in ``fmt``, or "–" where the mean is not finite."""
     if not np.isfinite(mean):
         return "–"
     return f"{fmt.format(mean)} [{fmt.format(lo)}, {fmt.format(hi)}]"
@@ -607,7 +611,7 @@ def markdown(
     for row in tables["aggregate"]:
         agg.setdefault(row["arm"], {})[row["estimator"]] = row
     for arm, est in agg.items():
-        cells = [_cell(est[e]["point"], est[e]["ci_low"], est[e]["ci_high"]) for e in est]
+        cells = [cell(est[e]["point"], est[e]["ci_low"], est[e]["ci_high"]) for e in est]
         lines.append(f"| {arm} | {next(iter(est.values()))['runs']} | " + " | ".join(cells) + " |")
     lines += ["", "### Per task", ""]
     lines += [
@@ -621,7 +625,7 @@ def markdown(
 
         def c(key: str, fmt: str = "{:.3f}", m: dict = m) -> str:
             r = m.get(key)
-            return _cell(r["mean"], r["ci_low"], r["ci_high"], fmt) if r else "–"
+            return cell(r["mean"], r["ci_low"], r["ci_high"], fmt) if r else "–"
 
         lines.append(
             f"| {task} | {arm} | {m['score']['n']} | {c('score')} | {c('fall_rate', '{:.2f}')} | "
@@ -631,7 +635,7 @@ def markdown(
         lines += ["", "### Probability of improvement P(X > Y) over tasks", ""]
         lines += ["| X | Y | P(X > Y) |", "|---|---|---|"]
         for row in tables["improvement"]:
-            cells = _cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
+            cells = cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
             lines.append(f"| {row['x']} | {row['y']} | {cells} |")
     if tables["intermittency"]:
         lines += [
@@ -644,7 +648,7 @@ def markdown(
             "|---|---|---|---|",
         ]
         for row in tables["intermittency"]:
-            frac = _cell(row["fraction"], row["ci_low"], row["ci_high"], "{:.2f}")
+            frac = cell(row["fraction"], row["ci_low"], row["ci_high"], "{:.2f}")
             lines.append(
                 f"| {row['task']} | {row['arm']} | {row['intermittent']}/{row['seeds']} | {frac} |"
             )

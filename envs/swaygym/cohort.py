@@ -126,7 +126,9 @@ def _spec(name: str) -> CohortSpec:
     return COHORTS[name]
 
 
-def _theta_max_deg(params: Mapping[str, float]) -> float:
+def theta_max_deg(params: Mapping[str, float]) -> float:
+    """θ_max (deg): the equilibrium angle at a_MG = a_SOL = 1 of the MG+SOL subject ``params``
+    (Table 5.2's last row), NaN where it does not solve."""
     try:
         return math.degrees(Model("MG+SOL", **params).equilibrium_activations(1.0, 1.0).state[0])
     except ValueError:
@@ -166,7 +168,7 @@ def generate(name: str, size: int | None = None, progress: bool = False) -> list
                     tuned=tuned,
                     reference_state=tuple(float(v) for v in p["reference_state"]),
                     reference_excitation=tuple(float(v) for v in p["reference_excitation"]),
-                    theta_max_deg=_theta_max_deg({**drawn, **tuned}),
+                    theta_max_deg=theta_max_deg({**drawn, **tuned}),
                 )
             )
             bar.update()
@@ -283,5 +285,6 @@ __all__ = [
     "generate",
     "load",
     "ranges",
+    "theta_max_deg",
     "to_csv",
 ]
