@@ -618,10 +618,10 @@ def markdown(
         "| task | arm | runs | score | fall rate (runs) | falls (pooled episodes) | RMS sway (°) |",
         "|---|---|---|---|---|---|---|",
     ]
-    cell: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
+    by_task_arm: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
     for row in tables["per_task"]:
-        cell.setdefault((row["task"], row["arm"]), {})[row["metric"]] = row
-    for (task, arm), m in cell.items():
+        by_task_arm.setdefault((row["task"], row["arm"]), {})[row["metric"]] = row
+    for (task, arm), m in by_task_arm.items():
 
         def c(key: str, fmt: str = "{:.3f}", m: dict = m) -> str:
             r = m.get(key)
