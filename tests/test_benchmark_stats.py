@@ -131,7 +131,8 @@ def test_probability_of_improvement_and_iqm_equal_rliable() -> None:
     assert agg.point == pytest.approx(float(rm.aggregate_iqm(run_x)))
     assert agg.low < agg.point < agg.high
     one = st.probability_of_improvement(tasks_x[0], tasks_y[0], n_resamples=2000)
-    assert one.point == pytest.approx(float(rm.probability_of_improvement(run_x[:, :1], run_y[:, :1])))
+    ref = rm.probability_of_improvement(run_x[:, :1], run_y[:, :1])
+    assert one.point == pytest.approx(float(ref))
 
 
 def test_bootstrap_is_reproducible() -> None:
