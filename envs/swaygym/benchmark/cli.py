@@ -1,0 +1,293 @@
+"""``python -m swaygym.benchmark``: the score card, the shipped baselines, the recoverable region.
+
+    python -m swaygym.benchmark score AGENT [AGENT ...] [--tasks T ...] [--delay S]
+        [--episodes N] [--out DIR] [--no-progress]
+    python -m swaygym.benchmark baselines [--models docs/study/models] [--episodes-out DIR]
+    python -m swaygym.benchmark region [--out DIR]
+
+``score`` evaluates AGENT (:func:`swaygym.benchmark.scorecard.load_agent`; several AGENTs are
+training seeds of one method, scored with the crossed bootstrap) and LQR on the test seeds and
+prints each task's normalised score and fall rate with 95% intervals, the paired difference with
+LQR and P(agent > LQR), beside the shipped baselines; it writes ``scorecard.csv`` and
+``scorecard.json`` to ``--out``. ``baselines`` rewrites the package's reference scores and
+baseline table and the per-episode CSVs. This module is a leaf: nothing imports it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+import time
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from swaygym.benchmark import protocol, scorecard
+from swaygym.benchmark.evaluate import Evaluation, evaluate
+from swaygym.benchmark.intermittency import sensitivity
+
+#: Columns of the printed card: (key, heading, low key, high key, format).
+_CARD = (
+    ("normalised", "normalised score", "normalised_low", "normalised_high", "{:.3f}"),
+    ("fall_rate", "fall rate", "fall_low", "fall_high", "{:.2f}"),
+    ("vs_lqr", "minus LQR (paired)", "vs_lqr_low", "vs_lqr_high", "{:+.3f}"),
+    ("p_above_lqr", "P(> LQR)", "p_low", "p_high", "{:.2f}"),
+)
+
+
+def _cell(row: dict[str, Any], key: str, lo: str, hi: str, fmt: str) -> str:
+    v = row.get(key)
+    if v is None or v == "" or not np.isfinite(float(v)):
+        return "–"
+    return f"{fmt.format(float(v))} [{fmt.format(float(row[lo]))}, {fmt.format(float(row[hi]))}]"
+
+
+def card_text(rows: Sequence[dict[str, Any]], baselines: Sequence[dict[str, Any]]) -> str:
+    """The printed card: per task, the agent's rows, then the shipped baselines at its delay."""
+    head = "| arm | runs × episodes | " + " | ".join(c[1] for c in _CARD) + " |"
+    lines = []
+    for row in rows:
+        lines += [f"\n{row['task']} at {protocol.delay_tag(row['delay_s'])}", head]
+        lines.append("|" + "---|" * (2 + len(_CARD)))
+        same = [
+            b
+            for b in baselines
+            if b["task"] == row["task"] and protocol.delay_tag(float(b["delay_s"])) ==
+            protocol.delay_tag(row["delay_s"])
+        ]  # fmt: skip
+        for r in [row, *same]:
+            cells = " | ".join(_cell(r, *c[:4], c[4]) for c in _CARD)
+            lines.append(f"| {r['arm']} | {int(r['runs'])} × {int(r['episodes'])} | {cells} |")
+    return "\n".join(lines)
+
+
+def write_rows(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """``rows`` as CSV (floats as ``repr``, so that the file round-trips)."""
+    keys: list[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(keys)
+        for r in rows:
+            w.writerow(
+                [
+                    repr(float(v)) if isinstance(v, float) else v
+                    for v in (r.get(k, "") for k in keys)
+                ]
+            )
+
+
+def _score(args: argparse.Namespace) -> int:
+    seeds = protocol.TEST_SEEDS[: args.episodes]
+    if len(seeds) < protocol.N_TEST_EPISODES:
+        print(f"note: {len(seeds)} episodes per run is off protocol {protocol.VERSION} "
+              f"({protocol.N_TEST_EPISODES})", file=sys.stderr)  # fmt: skip
+    rows = []
+    name = args.name or Path(args.agent[0]).stem.replace(":", "_")
+    for task in args.tasks:
+        try:
+            policies = [scorecard.load_agent(a, task) for a in args.agent]
+            for a, p in zip(args.agent, policies, strict=True):
+                scorecard.check_policy(p, a, task)
+        except scorecard.AgentError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        delay = args.delay if args.delay is not None else scorecard.agent_delay(policies[0])
+        row, _, _ = scorecard.score_task(
+            policies, name, protocol.task_name(task), delay, seeds, progress=not args.no_progress
+        )
+        rows.append(row)
+    print(card_text(rows, scorecard.baseline_rows()))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(out / "scorecard.csv", rows)
+    (out / "scorecard.json").write_text(scorecard.jsonable(rows) + "\n")
+    print(f"\nwrote {out / 'scorecard.csv'} and {out / 'scorecard.json'}")
+    return 0
+
+
+def _controllers(task: str) -> dict[str, Any]:
+    from swaygym.controllers import ConstantController, LQRController, SwitchingController
+
+    return {
+        "lqr": LQRController.for_task(task, symmetric=True),
+        "switch_ga_fit": SwitchingController.for_task(task, law="ga_fit", symmetric=True),
+        "open_loop": ConstantController.for_task(task, symmetric=True),
+    }
+
+
+def _agents(models: Path, task: str, delay: float) -> dict[str, list[Path]]:
+    root = models / task / protocol.delay_tag(delay)
+    out: dict[str, list[Path]] = {}
+    for algo in ("ppo", "sac"):
+        paths = sorted((root / algo).glob("seed*/model.zip"), key=lambda p: p.parent.name)
+        if paths:
+            out[algo] = paths
+    return out
+
+
+def _budget(path: Path) -> dict[str, Any]:
+    import json
+
+    run = json.loads((path.parent / "run.json").read_text())
+    done = path.parent / "done.json"
+    wall = json.loads(done.read_text())["result"].get("train_wall_s") if done.exists() else None
+    return {"train_seed": int(path.parent.name.removeprefix("seed")),
+            "env_steps": int(run["timesteps"]), "train_wall_s": wall}  # fmt: skip
+
+
+#: Differential-evolution generations of the intermittency fits of the baselines (the harness
+#: uses 200 on 20 episodes; on 100 episodes that takes minutes a fit on 2 shared cores; a
+#: shorter search can only under-state the best law's agreement, so it errs towards "not
+#: intermittent").
+_FIT_MAXITER = 60
+#: Its population per parameter (the harness uses 30).
+_FIT_POPSIZE = 20
+
+
+def _renormalise(ev: Evaluation, ref: protocol.Reference) -> None:
+    ev.episodes["normalised"] = (ev.episodes["score"] - ref.open_loop) / (ref.lqr - ref.open_loop)
+
+
+def _episode_rows(task: str, delay: float, arm: str, seed: Any, ev: Evaluation) -> list[dict]:
+    keys = list(ev.episodes)
+    return [
+        {"task": task, "delay_s": delay, "arm": arm, "train_seed": seed}
+        | {k: (bool(ev.episodes[k][i]) if k == "fall" else ev.episodes[k][i].item()) for k in keys}
+        for i in range(len(ev.episodes["seed"]))
+    ]
+
+
+def _possible(task: str, seeds: Sequence[int]) -> np.ndarray | None:
+    """PushRecovery: which test seeds' starts full excitation can stop (None for other tasks)."""
+    if task != "PushRecovery":
+        return None
+    from swaygym.benchmark.region import impossible_starts
+
+    return impossible_starts(seeds) == 0.0
+
+
+def _recoverable(runs: Sequence[Evaluation], possible: np.ndarray | None) -> dict[str, Any]:
+    """The fall rate on the recoverable starts (crossed bootstrap; Wilson for one run)."""
+    if possible is None:
+        return {}
+    from swaygym.benchmark import stats
+
+    falls = np.stack([np.asarray(r.episodes["fall"], float)[possible] for r in runs])
+    if falls.shape[0] == 1:
+        iv = stats.wilson_interval(float(falls.sum()), falls.size)
+    else:
+        iv = stats.crossed_bootstrap(falls, bounds=(0.0, 1.0))
+    return {"recoverable_starts": int(possible.sum()), "fall_recoverable": iv.point,
+            "fall_recoverable_low": iv.low, "fall_recoverable_high": iv.high}  # fmt: skip
+
+
+def _baselines_cell(
+    task: str, delay: float, models: Path, progress: bool
+) -> tuple[protocol.Reference, list[dict], list[dict], list[dict]]:
+    """References, baseline rows, per-episode rows and intermittency rows of one task and delay."""
+    seeds = protocol.TEST_SEEDS
+    ctrl = {
+        k: evaluate(c, task, delay, seeds, progress=False) for k, c in _controllers(task).items()
+    }
+    scores = {k: float(ev.episodes["score"].mean()) for k, ev in ctrl.items()}
+    ref = protocol.Reference(scores["open_loop"], scores["lqr"])
+    for ev in ctrl.values():
+        _renormalise(ev, ref)
+    rows, episodes, inter = [], [], []
+    for arm, ev in ctrl.items():
+        rows.append(
+            scorecard.summary_rows(arm, task, delay, [ev], ctrl["lqr"], {"budget": "model"})
+        )
+        episodes += _episode_rows(task, delay, arm, "", ev)
+    for algo, paths in _agents(models, task, delay).items():
+        runs, budgets = [], []
+        for p in paths:
+            t0 = time.perf_counter()
+            ev = evaluate(scorecard.load_agent(str(p), task), task, delay, seeds, progress=progress)
+            _renormalise(ev, ref)
+            runs.append(ev)
+            budgets.append(_budget(p) | {"eval_wall_s": time.perf_counter() - t0})
+            episodes += _episode_rows(task, delay, algo, budgets[-1]["train_seed"], ev)
+            row = ev.intermittency(maxiter=_FIT_MAXITER, popsize=_FIT_POPSIZE)
+            row |= {"fit_maxiter": _FIT_MAXITER, "fit_popsize": _FIT_POPSIZE}
+            inter.append({"task": task, "delay_s": delay, "arm": algo} | budgets[-1] | row)
+        steps = sorted({b["env_steps"] for b in budgets})
+        walls = [b["train_wall_s"] for b in budgets if b["train_wall_s"] is not None]
+        budget = f"{steps[0]:,} env steps" + (
+            f", {min(walls):.0f}-{max(walls):.0f} s training" if walls else ""
+        )
+        rows.append(
+            scorecard.summary_rows(algo, task, delay, runs, ctrl["lqr"], {"budget": budget})
+        )
+    return ref, rows, episodes, inter
+
+
+def _baselines(args: argparse.Namespace) -> int:
+    models = Path(args.models)
+    refs, rows, episodes, inter = [], [], [], []
+    for task in protocol.TASKS:
+        for delay in protocol.DELAYS:
+            print(f"{task} at {protocol.delay_tag(delay)}", file=sys.stderr)
+            ref, r, e, i = _baselines_cell(task, delay, models, not args.no_progress)
+            refs.append({"task": task, "delay_s": delay, "open_loop_score": ref.open_loop,
+                         "lqr_score": ref.lqr, "episodes": len(protocol.TEST_SEEDS),
+                         "first_seed": protocol.TEST_SEEDS[0]})  # fmt: skip
+            rows, episodes, inter = rows + r, episodes + e, inter + i
+    data = Path(args.data) if args.data else Path(str(resources.files("swaygym"))) / "data"
+    write_rows(data / protocol.REFERENCES_FILE, refs)
+    write_rows(data / scorecard.BASELINES_FILE, rows)
+    write_rows(data / "benchmark_v1_intermittency.csv", inter)
+    out = Path(args.episodes_out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(out / "episodes_v1.csv", episodes)
+    sens = []
+    for key in sorted({(r["task"], r["delay_s"], r["arm"]) for r in inter}):
+        group = [r for r in inter if (r["task"], r["delay_s"], r["arm"]) == key]
+        sens += [{"task": key[0], "delay_s": key[1], "arm": key[2]} | s for s in sensitivity(group)]
+    write_rows(out / "intermittency_sensitivity_v1.csv", sens)
+    print(card_text([], rows) or "", file=sys.stderr)
+    print(f"wrote {data}/benchmark_v1_*.csv and {out}/*.csv")
+    return 0
+
+
+def _region(args: argparse.Namespace) -> int:
+    from swaygym.benchmark import region
+
+    return region.main_region(Path(args.out), Path(args.models))
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line's parser."""
+    p = argparse.ArgumentParser(
+        prog="python -m swaygym.benchmark", description=__doc__.split("\n")[0]
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("score", help="score an agent on protocol v1")
+    s.add_argument("agent", nargs="+", help="model.zip, RLlib checkpoint dir, or module:callable")
+    s.add_argument("--tasks", nargs="+", default=list(protocol.TASKS))
+    s.add_argument("--delay", type=float, default=None, help="s (default: the agent's own, else 0)")
+    s.add_argument("--episodes", type=int, default=protocol.N_TEST_EPISODES)
+    s.add_argument("--name", default=None, help="the agent's row label")
+    s.add_argument("--out", default="scorecard")
+    b = sub.add_parser("baselines", help="rewrite the shipped baseline results")
+    b.add_argument("--models", default="docs/study/models")
+    b.add_argument("--data", default=None, help="where the data files go (default the package's)")
+    b.add_argument("--episodes-out", default="docs/benchmark")
+    r = sub.add_parser("region", help="PushRecovery's recoverable region")
+    r.add_argument("--out", default="docs/benchmark")
+    r.add_argument("--models", default="docs/study/models")
+    for q in (s, b, r):
+        q.add_argument("--no-progress", action="store_true", help="no progress bars")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = parser().parse_args(argv)
+    return {"score": _score, "baselines": _baselines, "region": _region}[args.command](args)

@@ -1,0 +1,321 @@
+"""Evaluate any policy on protocol v1: one episode per test seed, all seeds at once.
+
+:func:`evaluate` runs anything with stable-baselines3's ``predict(obs, deterministic=True)`` on
+batched observations (an SB3 model, a :class:`swaygym.frame.SavedAgent` from
+:func:`swaygym.frame.load_sb3`, a :mod:`swaygym.controllers` controller) on one Rust batch of
+``len(seeds)`` envs (``gymnasium.make_vec``, autoreset disabled), and returns an
+:class:`Evaluation`: per-episode records (seed, return, score, normalised score, fall, sway,
+centre of pressure, effort, MG duty and switching rate) and the MG trace that the intermittency
+criterion reads (:meth:`Evaluation.intermittency`).
+
+The metrics are those of the study harness (``baselines/evaluate.py``) episode for episode:
+
+- ``score`` = return / T (T = :data:`~swaygym.benchmark.protocol.EPISODE_STEPS`), and
+  ``normalised`` (:func:`~swaygym.benchmark.protocol.normalise`; NaN off the protocol's delays);
+- ``fall``: the episode terminated (θ left the fall band);
+- ``rms_sway_deg``, ``p2p_sway_deg``: RMS of θ − θ_ref and max − min of θ over the second half
+  (NaN for a fall); ``cop_rms_mm``, ``cop_mean_velocity_mm_s``: the centre of pressure
+  T_ankle / (½ m g) over the same window;
+- ``effort`` (mean Σu²), ``effort_mg``, ``effort_sol``;
+- ``mg_duty``, ``mg_switch_rate`` (1/s): the MG switch, a controller's own ``switch`` or
+  u_MG ≥ ½ its reference excitation (:data:`MG_OFF_FRACTION`);
+- ForwardSway: ``settling_time_s`` (within 0.5° of the target until the end) and
+  ``overshoot_deg``.
+
+Deterministic per seed: env i is seeded from ``seeds[0] + i`` (the seeds must be consecutive) and
+the policy acts deterministically, so the same policy gives the same records.
+
+>>> import swaygym
+>>> from swaygym.benchmark.evaluate import evaluate
+>>> ev = evaluate(swaygym.LQRController.for_task("QuietStanding"), "QuietStanding",
+...               seeds=range(4), episode_steps=200, progress=False)
+>>> ev.episodes["fall"].tolist(), ev.episodes["seed"].tolist()
+([False, False, False, False], [0, 1, 2, 3])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+
+from swaygym.benchmark import protocol
+from swaygym.benchmark.intermittency import assess
+
+__all__ = ["MG_OFF_FRACTION", "SETTLING_BAND_DEG", "Evaluation", "evaluate"]
+
+#: The MG counts as off below this fraction of its reference excitation (as the harness).
+MG_OFF_FRACTION = 0.5
+#: Half-width of ForwardSway's settling band about the target (degrees).
+SETTLING_BAND_DEG = 0.5
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass
+class Evaluation:
+    """One policy's episodes on one task and delay."""
+
+    #: Task name.
+    task: str
+    #: Observation delay (s).
+    delay: float
+    #: Control step (s).
+    dt: float
+    #: Per-episode records, each ``(n_episodes,)``: ``seed`` and the metrics above.
+    episodes: dict[str, npt.NDArray[Any]]
+    #: Per-step ``(n_episodes, T)`` traces, NaN after each episode: the observed ``theta`` and
+    #: ``omega`` the policy acted on, the MG ``switch`` (NaN without MG), ``theta_ref``.
+    trace: dict[str, FloatArray] = field(repr=False, default_factory=dict)
+
+    def intermittency(self, **kwargs: Any) -> dict[str, Any]:
+        """This run's row of the intermittency table
+        (:func:`swaygym.benchmark.intermittency.assess`; ``kwargs`` go to it)."""
+        t = self.trace
+        return assess(
+            t["theta"], t["omega"], t["switch"], t["theta_ref"], self.dt, self.episodes["fall"],
+            **kwargs,
+        )  # fmt: skip
+
+
+def _consecutive(seeds: Iterable[int]) -> list[int]:
+    out = [int(s) for s in seeds]
+    if not out or out[0] < 0 or any(s != out[0] + i for i, s in enumerate(out)):
+        raise ValueError(
+            f"seeds = {out[:5]}...: give consecutive seeds s, s + 1, ... with s >= 0 (env i of the "
+            "vector env is seeded from s + i)"
+        )
+    return out
+
+
+class _FramedAgent:
+    """A :class:`swaygym.frame.SavedAgent` trained in the reference frame, acting on raw env
+    observations: its frame is that of the task's default subject (the protocol's envs), built
+    from ``agent.make()`` as the study harness does."""
+
+    def __init__(self, agent: Any) -> None:
+        self.model = agent.model
+        self.frame = agent.make().unwrapped.reference_frame
+        #: Whether the env actions are 2u − 1.
+        self.symmetric = bool(self.frame.symmetric)
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:  # fmt: skip
+        """Env actions for raw observations ``(n_envs, D)``."""
+        action, state = self.model.predict(
+            self.frame.observation(observation), state, episode_start, deterministic=deterministic
+        )
+        return self.frame.action(action), state
+
+
+def _as_policy(policy: Any) -> Any:
+    """``policy``, or the raw-observation form of a framed :class:`~swaygym.frame.SavedAgent`."""
+    kwargs = getattr(policy, "env_kwargs", None)
+    if isinstance(kwargs, dict) and hasattr(policy, "model"):
+        return _FramedAgent(policy) if kwargs.get("reference_frame") else policy.model
+    return policy
+
+
+def _symmetric(policy: Any) -> bool:
+    """Whether ``policy`` acts in [−1, 1]: its ``symmetric``, or its action space's low."""
+    if hasattr(policy, "symmetric"):
+        return bool(policy.symmetric)
+    space = getattr(policy, "action_space", None)
+    if space is not None and hasattr(space, "low"):
+        return bool(np.all(np.asarray(space.low) == -1.0))
+    return False
+
+
+def _make(task: str, n: int, steps: int, delay: float, policy: Any, **kw: Any) -> Any:
+    kwargs: dict[str, Any] = {"max_steps": steps, "num_threads": 1, "obs_delay": float(delay)}
+    kwargs["symmetric"] = _symmetric(policy)
+    kwargs.update(kw)
+    return gym.make_vec(
+        f"swaygym/{task}-v0",
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        autoreset_mode=gym.vector.AutoresetMode.DISABLED,
+        **kwargs,
+    )
+
+
+class _Recorder:
+    """Per-step arrays ``(n, steps[, m])``, NaN until written."""
+
+    KEYS = ("theta", "omega", "obs_theta", "obs_omega", "ankle_torque", "theta_ref", "reward")
+
+    def __init__(self, n: int, steps: int, m: int) -> None:
+        self.data = {k: np.full((n, steps), np.nan) for k in self.KEYS}
+        self.data["switch"] = np.full((n, steps), np.nan)
+        self.excitation = np.full((n, steps, m), np.nan)
+
+
+def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -> dict[str, Any]:
+    """Step every env to its end; the raw arrays of the episodes."""
+    base = envs.unwrapped
+    batch = base.batch
+    n, m = len(seeds), len(base.muscles)
+    names = list(base.obs_names)
+    i_th, i_om = names.index("theta"), names.index("omega")
+    rec = _Recorder(n, steps, m)
+    has_switch = callable(getattr(policy, "switch", None))
+    active, fell = np.ones(n, bool), np.zeros(n, bool)
+    length = np.zeros(n, np.int64)
+    obs, _ = envs.reset(seed=seeds[0])
+    for k in _steps(steps, progress):
+        idx = np.flatnonzero(active)
+        actions, _ = policy.predict(obs, deterministic=True)
+        if has_switch:
+            rec.data["switch"][idx, k] = np.asarray(policy.switch(obs), np.float64)[idx]
+        rec.data["obs_theta"][idx, k] = obs[idx, i_th]
+        rec.data["obs_omega"][idx, k] = obs[idx, i_om]
+        obs, reward, term, trunc, info = envs.step(np.asarray(actions))
+        for key in ("ankle_torque", "theta_ref"):
+            rec.data[key][idx, k] = info[key][idx]
+        rec.data["reward"][idx, k] = reward[idx]
+        rec.excitation[idx, k] = info["excitation"][idx]
+        state = batch.state()[idx]
+        rec.data["theta"][idx, k], rec.data["omega"][idx, k] = state[:, 0], state[:, 1]
+        fell |= active & term
+        length[idx] = k + 1
+        active &= ~(term | trunc)
+        if not active.any():
+            break
+        ended = np.asarray(term | trunc, dtype=np.bool_)
+        if ended.any():  # autoreset is disabled: reset what ended, recorded or not
+            obs, _ = envs.reset(options={"reset_mask": ended})
+    u_ref = [base.params(i)["reference_excitation"] for i in range(n)]
+    return {"rec": rec, "fell": fell, "length": length, "has_switch": has_switch, "u_ref": u_ref}
+
+
+def _steps(steps: int, progress: bool) -> Iterable[int]:
+    if not progress:
+        return range(steps)
+    from tqdm.auto import tqdm
+
+    return tqdm(range(steps), desc="steps", leave=False)  # type: ignore[no-any-return]
+
+
+def _switch(raw: dict[str, Any], muscles: list[str]) -> FloatArray:
+    rec = raw["rec"]
+    if "mg" not in muscles:
+        return np.full_like(rec.data["switch"], np.nan)
+    if raw["has_switch"]:
+        return np.asarray(rec.data["switch"])
+    mg = muscles.index("mg")
+    u = rec.excitation[..., mg]
+    ref = np.array([r[mg] for r in raw["u_ref"]])[:, None]
+    return np.where(np.isfinite(u), (u >= MG_OFF_FRACTION * ref).astype(float), np.nan)
+
+
+def _episode_metrics(
+    i: int, raw: dict[str, Any], switch: FloatArray, muscles: list[str], task: str, dt: float,
+    mass_weight: float,
+) -> dict[str, float]:  # fmt: skip
+    rec, n_steps = raw["rec"].data, int(raw["length"][i])
+    u = raw["rec"].excitation[i, :n_steps]
+    u2 = u**2
+    out = {
+        "effort": float(np.mean(np.sum(u2, axis=1))),
+        "return": float(np.sum(rec["reward"][i, :n_steps])),
+    }
+    out["effort_mg"] = float(np.mean(u2[:, muscles.index("mg")])) if "mg" in muscles else np.nan
+    out["effort_sol"] = float(np.mean(u2[:, muscles.index("sol")])) if "sol" in muscles else np.nan
+    on = switch[i, :n_steps]
+    out["mg_duty"] = float(np.nanmean(on)) if "mg" in muscles else np.nan
+    out["mg_switch_rate"] = (
+        float(np.sum(on[1:] != on[:-1]) / (n_steps * dt)) if "mg" in muscles else np.nan
+    )
+    theta, ref = rec["theta"][i, :n_steps], rec["theta_ref"][i, :n_steps]
+    fell = bool(raw["fell"][i])
+    if _FACTS[task]["observes_target"]:
+        out["settling_time_s"] = out["overshoot_deg"] = np.nan
+        if not fell:
+            outside = np.flatnonzero(np.abs(np.rad2deg(theta - ref)) > SETTLING_BAND_DEG)
+            if outside.size == 0:
+                out["settling_time_s"] = 0.0
+            elif outside[-1] < n_steps - 1:
+                out["settling_time_s"] = float((outside[-1] + 2) * dt)
+            out["overshoot_deg"] = max(0.0, float(np.rad2deg(np.max(theta - ref))))
+    for key in ("rms_sway_deg", "p2p_sway_deg", "cop_rms_mm", "cop_mean_velocity_mm_s"):
+        out[key] = np.nan
+    if fell:
+        return out
+    half = slice(n_steps // 2, n_steps)
+    dev = np.rad2deg(theta[half] - ref[half])
+    out["rms_sway_deg"] = float(np.sqrt(np.mean(dev**2)))
+    out["p2p_sway_deg"] = float(np.rad2deg(np.ptp(theta[half])))
+    x = rec["ankle_torque"][i, :n_steps][half] / mass_weight * 1e3
+    out["cop_rms_mm"] = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+    if x.size > 1:
+        out["cop_mean_velocity_mm_s"] = float(np.mean(np.abs(np.diff(x))) / dt)
+    return out
+
+
+_FACTS = protocol.task_facts()
+#: Column order of :attr:`Evaluation.episodes`.
+_COLUMNS = (
+    "seed", "return", "score", "normalised", "fall", "rms_sway_deg", "p2p_sway_deg", "cop_rms_mm",
+    "cop_mean_velocity_mm_s", "effort", "effort_mg", "effort_sol", "mg_duty", "mg_switch_rate",
+)  # fmt: skip
+
+
+def evaluate(
+    policy: Any,
+    task: str,
+    delay: float = 0.0,
+    seeds: Iterable[int] = protocol.TEST_SEEDS,
+    *,
+    episode_steps: int = protocol.EPISODE_STEPS,
+    progress: bool = True,
+    **env_kwargs: Any,
+) -> Evaluation:
+    """Run ``policy`` for one episode per seed of ``task`` at observation delay ``delay`` (s).
+
+    Args:
+        policy: Anything with ``predict(obs, deterministic=True) -> (actions, state)`` on
+            ``(n_envs, obs_dim)`` observations. Its action range follows its ``symmetric``, a
+            :class:`swaygym.frame.SavedAgent`'s ``env_kwargs`` (which also put it in the
+            reference frame it was trained in), or its ``action_space``.
+        task: A protocol task (``"PushRecovery"`` or its id).
+        delay: Observation delay (s); the normalised score is NaN off :data:`protocol.DELAYS`.
+        seeds: Consecutive seeds, one episode each (default the test seeds).
+        episode_steps: Episode length (control steps).
+        progress: Show a tqdm bar over the steps.
+        **env_kwargs: Further env options (``disturbance_std``, ...).
+    """
+    name = protocol.task_name(task)
+    seeds = _consecutive(seeds)
+    policy = _as_policy(policy)
+    envs = _make(name, len(seeds), int(episode_steps), delay, policy, **env_kwargs)
+    try:
+        raw = _run(policy, envs, seeds, int(episode_steps), progress)
+        muscles, dt = list(envs.unwrapped.muscles), float(envs.unwrapped.batch.dt)
+        params = [envs.unwrapped.params(i) for i in range(len(seeds))]
+    finally:
+        envs.close()
+    switch = _switch(raw, muscles)
+    rows = []
+    for i, p in enumerate(params):
+        weight = float(p.get("leg_share", 0.5)) * float(p["mass"]) * float(p.get("gravity", 9.81))
+        rows.append(_episode_metrics(i, raw, switch, muscles, name, dt, weight))
+    episodes: dict[str, npt.NDArray[Any]] = {"seed": np.array(seeds, dtype=np.int64)}
+    for key in rows[0]:
+        episodes[key] = np.array([r[key] for r in rows], dtype=np.float64)
+    episodes["fall"] = raw["fell"].copy()
+    episodes["score"] = episodes["return"] / int(episode_steps)
+    try:
+        episodes["normalised"] = np.asarray(protocol.normalise(episodes["score"], name, delay))
+    except (ValueError, FileNotFoundError):  # off the protocol's delays, or no references yet
+        episodes["normalised"] = np.full(len(seeds), np.nan)
+    order = [k for k in _COLUMNS if k in episodes] + [k for k in episodes if k not in _COLUMNS]
+    rec = raw["rec"].data
+    trace = {"theta": rec["obs_theta"], "omega": rec["obs_omega"], "switch": switch}
+    trace["theta_ref"] = rec["theta_ref"]
+    return Evaluation(name, float(delay), dt, {k: episodes[k] for k in order}, trace)

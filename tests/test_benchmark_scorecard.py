@@ -1,0 +1,127 @@
+"""The score card: a plain SB3 agent scored without the harness, bad AGENTs refused by name, and
+the card's numbers equal to evaluate + stats."""
+
+from __future__ import annotations
+
+import csv
+import sys
+import types
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from swaygym.benchmark import protocol, stats
+from swaygym.benchmark.cli import main
+from swaygym.benchmark.evaluate import evaluate
+from swaygym.benchmark.scorecard import AgentError, check_policy, load_agent
+from swaygym.controllers import LQRController
+from swaygym.frame import load_sb3
+
+ROOT = Path(__file__).resolve().parents[1]
+PPO_SEED0 = ROOT / "docs/study/models/PushRecovery/0ms/ppo/seed0/model.zip"
+
+
+def _card(out: Path) -> list[dict[str, str]]:
+    with open(out / "scorecard.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_a_plain_sb3_ppo_is_scored_without_the_harness(tmp_path: Path) -> None:
+    from stable_baselines3 import PPO
+
+    model = PPO("MlpPolicy", gym.make("swaygym/QuietStanding-v0"), n_steps=128, batch_size=64,
+                n_epochs=1, seed=0, device="cpu")  # fmt: skip
+    model.learn(256)
+    model.save(tmp_path / "plain.zip")
+    rc = main(["score", str(tmp_path / "plain.zip"), "--tasks", "QuietStanding", "--episodes",
+               "8", "--out", str(tmp_path / "card"), "--no-progress"])  # fmt: skip
+    assert rc == 0
+    (row,) = _card(tmp_path / "card")
+    assert row["task"] == "QuietStanding" and row["arm"] == "plain"
+    assert int(row["episodes"]) == 8 and int(row["first_seed"]) == protocol.TEST_SEEDS[0]
+    assert 0.0 <= float(row["fall_low"]) <= float(row["fall_rate"]) <= float(row["fall_high"]) <= 1
+    assert "baselines" not in sys.modules
+    assert (tmp_path / "card" / "scorecard.json").exists()
+
+
+def test_module_callable_lqr_scores_one(tmp_path: Path) -> None:
+    rc = main(["score", "swaygym.controllers:LQRController.for_task", "--tasks", "PushRecovery",
+               "--out", str(tmp_path), "--no-progress"])  # fmt: skip
+    assert rc == 0
+    (row,) = _card(tmp_path)
+    # LQR on the test seeds is the normalisation's 1 (its actions in [0, 1] here, the
+    # reference's in [-1, 1]: equal up to rounding), and it equals itself paired.
+    assert float(row["normalised"]) == pytest.approx(1.0, abs=1e-6)
+    assert float(row["vs_lqr"]) == pytest.approx(0.0, abs=1e-6)
+
+
+def _bad(tmp_path: Path, agent: str, capsys: pytest.CaptureFixture[str], task: str) -> str:
+    rc = main(["score", agent, "--tasks", task, "--episodes", "4", "--out", str(tmp_path),
+               "--no-progress"])  # fmt: skip
+    assert rc == 2
+    return capsys.readouterr().err
+
+
+def test_bad_agents_are_refused_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from stable_baselines3 import PPO
+
+    missing = str(tmp_path / "nope.zip")
+    assert missing in _bad(tmp_path, missing, capsys, "QuietStanding")
+    PPO("MlpPolicy", gym.make("swaygym/QuietStandingSoleus-v0"), device="cpu").save(
+        tmp_path / "soleus.zip"
+    )
+    err = _bad(tmp_path, str(tmp_path / "soleus.zip"), capsys, "QuietStanding")
+    assert "soleus.zip" in err and "observation shape (4,)" in err
+    assert "not callable" in _bad(
+        tmp_path, "swaygym.benchmark.protocol:VERSION", capsys, "QuietStanding"
+    )
+    assert "no attribute" in _bad(
+        tmp_path, "swaygym.benchmark.protocol:nothing", capsys, "QuietStanding"
+    )
+    assert "cannot import" in _bad(tmp_path, "no_such_module_x:f", capsys, "QuietStanding")
+    (tmp_path / "empty").mkdir()
+    assert "not supported" in _bad(tmp_path, str(tmp_path / "empty"), capsys, "QuietStanding")
+
+
+def test_wrong_action_space_is_refused() -> None:
+    wide = types.SimpleNamespace(
+        predict=lambda obs, deterministic=True: (np.zeros((len(obs), 3)), None)
+    )
+    with pytest.raises(AgentError, match=r"'wide'.*shape \(2, 3\)"):
+        check_policy(wide, "wide", "QuietStanding")
+    big = types.SimpleNamespace(
+        predict=lambda obs, deterministic=True: (np.full((len(obs), 2), 5.0), None)
+    )
+    with pytest.raises(AgentError, match="'big'.*leave the action space"):
+        check_policy(big, "big", "QuietStanding")
+    boxed = types.SimpleNamespace(
+        action_space=gym.spaces.Discrete(3), predict=lambda o, deterministic=True: (o, None)
+    )
+    with pytest.raises(AgentError, match="'boxed': action space Discrete"):
+        check_policy(boxed, "boxed", "QuietStanding")
+
+
+def test_card_numbers_equal_evaluate_and_stats(tmp_path: Path) -> None:
+    rc = main(["score", str(PPO_SEED0), "--tasks", "PushRecovery", "--episodes", "20",
+               "--out", str(tmp_path), "--no-progress"])  # fmt: skip
+    assert rc == 0
+    (row,) = _card(tmp_path)
+    seeds = protocol.TEST_SEEDS[:20]
+    ev = evaluate(load_sb3(PPO_SEED0), "PushRecovery", 0.0, seeds, progress=False)
+    lqr = evaluate(LQRController.for_task("PushRecovery", symmetric=True), "PushRecovery", 0.0,
+                   seeds, progress=False)  # fmt: skip
+    norm = ev.episodes["normalised"][None, :]
+    iv = stats.eval_seed_bootstrap(norm[0])
+    assert [float(row[k]) for k in ("normalised", "normalised_low", "normalised_high")] == list(iv)
+    falls = ev.episodes["fall"]
+    w = stats.wilson_interval(float(falls.sum()), falls.size)
+    assert [float(row[k]) for k in ("fall_rate", "fall_low", "fall_high")] == list(w)
+    d = stats.paired_difference(norm, lqr.episodes["normalised"][None, :])
+    assert [float(row[k]) for k in ("vs_lqr", "vs_lqr_low", "vs_lqr_high")] == list(d)
+    assert float(row["delay_s"]) == 0.0  # the agent's own delay (its run.json)
+
+
+def test_load_agent_reads_the_run_json() -> None:
+    agent = load_agent(str(PPO_SEED0.parent), "PushRecovery")
+    assert agent.env_kwargs["reference_frame"] and agent.env_id == "swaygym/PushRecovery-v0"
