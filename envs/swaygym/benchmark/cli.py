@@ -65,6 +65,46 @@ def card_text(rows: Sequence[dict[str, Any]], baselines: Sequence[dict[str, Any]
     return "\n".join(lines)
 
 
+#: Columns of the baseline table: (key, heading, low key, high key, format).
+_TABLE = (
+    ("normalised", "normalised score", "normalised_low", "normalised_high", "{:.3f}"),
+    ("vs_lqr", "minus LQR (paired)", "vs_lqr_low", "vs_lqr_high", "{:+.3f}"),
+    ("p_above_lqr", "P(> LQR)", "p_low", "p_high", "{:.2f}"),
+    ("fall_rate", "fall rate", "fall_low", "fall_high", "{:.2f}"),
+    ("fall_recoverable", "falls, recoverable starts", "fall_recoverable_low",
+     "fall_recoverable_high", "{:.3f}"),
+    ("rms_sway_deg", "RMS sway (°)", "sway_low", "sway_high", "{:.3f}"),
+)  # fmt: skip
+
+
+def baseline_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """The baseline rows as one Markdown table per task and delay (generated, never typed)."""
+    out = []
+    for task in protocol.TASKS:
+        for delay in protocol.DELAYS:
+            tag = protocol.delay_tag(delay)
+            group = [
+                r
+                for r in rows
+                if r["task"] == task and protocol.delay_tag(float(r["delay_s"])) == tag
+            ]
+            if not group:
+                continue
+            cols = [
+                c for c in _TABLE if any(str(r.get(c[0], "")) not in ("", "nan") for r in group)
+            ]
+            out += [f"\n#### {task}, {protocol.delay_tag(delay)} delay\n"]
+            out.append(
+                "| arm | runs × episodes | budget | " + " | ".join(c[1] for c in cols) + " |"
+            )
+            out.append("|" + "---|" * (3 + len(cols)))
+            for r in group:
+                cells = " | ".join(_cell(r, *c[:4], c[4]) for c in cols)
+                out.append(f"| {r['arm']} | {int(float(r['runs']))} × {int(float(r['episodes']))} "
+                           f"| {r.get('budget', '')} | {cells} |")  # fmt: skip
+    return "\n".join(out).lstrip("\n") + "\n"
+
+
 def write_rows(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     """``rows`` as CSV (floats as ``repr``, so that the file round-trips)."""
     keys: list[str] = []
@@ -251,7 +291,7 @@ def _baselines(args: argparse.Namespace) -> int:
         group = [r for r in inter if (r["task"], r["delay_s"], r["arm"]) == key]
         sens += [{"task": key[0], "delay_s": key[1], "arm": key[2]} | s for s in sensitivity(group)]
     write_rows(out / "intermittency_sensitivity_v1.csv", sens)
-    print(card_text([], rows) or "", file=sys.stderr)
+    (out / "baselines_v1.md").write_text(baseline_markdown(rows))
     print(f"wrote {data}/benchmark_v1_*.csv and {out}/*.csv")
     return 0
 
