@@ -125,3 +125,19 @@ def test_card_numbers_equal_evaluate_and_stats(tmp_path: Path) -> None:
 def test_load_agent_reads_the_run_json() -> None:
     agent = load_agent(str(PPO_SEED0.parent), "PushRecovery")
     assert agent.env_kwargs["reference_frame"] and agent.env_id == "swaygym/PushRecovery-v0"
+
+
+@pytest.mark.slow
+def test_shipped_ppo_row_is_the_score_card_of_the_committed_models() -> None:
+    from swaygym.benchmark.scorecard import baseline_rows, score_task
+
+    paths = sorted((PPO_SEED0.parents[1]).glob("seed*/model.zip"))
+    policies = [load_agent(str(p), "PushRecovery") for p in paths]
+    row, _, _ = score_task(policies, "ppo", "PushRecovery", 0.0, progress=False)
+    (shipped,) = [
+        r for r in baseline_rows()
+        if (r["task"], r["arm"], r["delay_s"]) == ("PushRecovery", "ppo", 0.0)
+    ]  # fmt: skip
+    for key in ("normalised", "normalised_low", "normalised_high", "fall_rate", "fall_low",
+                "fall_high", "vs_lqr", "vs_lqr_low", "vs_lqr_high", "p_above_lqr"):  # fmt: skip
+        assert row[key] == pytest.approx(shipped[key], abs=1e-12), key

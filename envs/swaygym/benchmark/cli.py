@@ -60,7 +60,7 @@ def card_text(rows: Sequence[dict[str, Any]], baselines: Sequence[dict[str, Any]
             protocol.delay_tag(row["delay_s"])
         ]  # fmt: skip
         for r in [row, *same]:
-            cells = " | ".join(_cell(r, *c[:4], c[4]) for c in _CARD)
+            cells = " | ".join(_cell(r, c[0], c[2], c[3], c[4]) for c in _CARD)
             lines.append(f"| {r['arm']} | {int(r['runs'])} × {int(r['episodes'])} | {cells} |")
     return "\n".join(lines)
 
@@ -99,7 +99,7 @@ def baseline_markdown(rows: Sequence[dict[str, Any]]) -> str:
             )
             out.append("|" + "---|" * (3 + len(cols)))
             for r in group:
-                cells = " | ".join(_cell(r, *c[:4], c[4]) for c in cols)
+                cells = " | ".join(_cell(r, c[0], c[2], c[3], c[4]) for c in cols)
                 out.append(f"| {r['arm']} | {int(float(r['runs']))} × {int(float(r['episodes']))} "
                            f"| {r.get('budget', '')} | {cells} |")  # fmt: skip
     return "\n".join(out).lstrip("\n") + "\n"
@@ -240,10 +240,10 @@ def _baselines_cell(
     for ev in ctrl.values():
         _renormalise(ev, ref)
     rows, episodes, inter = [], [], []
+    possible = _possible(task, seeds)
     for arm, ev in ctrl.items():
-        rows.append(
-            scorecard.summary_rows(arm, task, delay, [ev], ctrl["lqr"], {"budget": "model"})
-        )
+        extra = {"budget": "model"} | _recoverable([ev], possible)
+        rows.append(scorecard.summary_rows(arm, task, delay, [ev], ctrl["lqr"], extra))
         episodes += _episode_rows(task, delay, arm, "", ev)
     for algo, paths in _agents(models, task, delay).items():
         runs, budgets = [], []
@@ -262,9 +262,8 @@ def _baselines_cell(
         budget = f"{steps[0]:,} env steps" + (
             f", {min(walls):.0f}-{max(walls):.0f} s training" if walls else ""
         )
-        rows.append(
-            scorecard.summary_rows(algo, task, delay, runs, ctrl["lqr"], {"budget": budget})
-        )
+        extra = {"budget": budget} | _recoverable(runs, possible)
+        rows.append(scorecard.summary_rows(algo, task, delay, runs, ctrl["lqr"], extra))
     return ref, rows, episodes, inter
 
 

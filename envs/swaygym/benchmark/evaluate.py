@@ -118,6 +118,9 @@ def _as_policy(policy: Any) -> Any:
     """``policy``, or the raw-observation form of a framed :class:`~swaygym.frame.SavedAgent`."""
     kwargs = getattr(policy, "env_kwargs", None)
     if isinstance(kwargs, dict) and hasattr(policy, "model"):
+        import torch
+
+        torch.set_num_threads(1)  # one env batch, small networks: threads only contend
         return _FramedAgent(policy) if kwargs.get("reference_frame") else policy.model
     return policy
 
