@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -127,6 +127,7 @@ def crossed_counts(
     """Multinomial counts ``(B, n_rows)`` and ``(B, n_cols)`` of B crossed resamples: row i is
     drawn ``rows[b, i]`` times and column j ``cols[b, j]`` times in resample b (each row sums to
     n_rows, resp. n_cols). One row (a single run) is always drawn once."""
+    rows: npt.NDArray[Any]
     if n_rows == 1:
         rows = np.ones((n_resamples, 1))
     else:
