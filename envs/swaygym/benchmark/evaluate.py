@@ -24,6 +24,9 @@ The metrics are those of the study harness (``baselines/evaluate.py``) episode f
 
 Deterministic per seed: env i is seeded from ``seeds[0] + i`` (the seeds must be consecutive) and
 the policy acts deterministically, so the same policy gives the same records.
+A :class:`~swaygym.frame.SavedAgent` is run on raw observations through the frame of the task's
+default subject (as the study harness does), and torch is set to one thread
+(``torch.set_num_threads(1)``: one batch of small networks gains nothing from more).
 
 >>> import swaygym
 >>> from swaygym.benchmark.evaluate import evaluate
