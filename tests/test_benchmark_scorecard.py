@@ -4,6 +4,7 @@ the card's numbers equal to evaluate + stats."""
 from __future__ import annotations
 
 import csv
+import subprocess
 import sys
 import types
 from pathlib import Path
@@ -27,6 +28,20 @@ def _card(out: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+def test_the_benchmark_package_never_imports_the_harness() -> None:
+    import ast
+
+    for path in (ROOT / "envs" / "swaygym" / "benchmark").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            assert not any(n.split(".")[0] == "baselines" for n in names), (path.name, names)
+
+
+@pytest.mark.slow  # a fresh interpreter importing torch and SB3: 45 s measured on the shared 2-core box
 def test_a_plain_sb3_ppo_is_scored_without_the_harness(tmp_path: Path) -> None:
     from stable_baselines3 import PPO
 
@@ -34,14 +49,23 @@ def test_a_plain_sb3_ppo_is_scored_without_the_harness(tmp_path: Path) -> None:
                 n_epochs=1, seed=0, device="cpu")  # fmt: skip
     model.learn(256)
     model.save(tmp_path / "plain.zip")
-    rc = main(["score", str(tmp_path / "plain.zip"), "--tasks", "QuietStanding", "--episodes",
-               "8", "--out", str(tmp_path / "card"), "--no-progress"])  # fmt: skip
-    assert rc == 0
+    # A fresh interpreter, as a user's: the card runs and never imports the harness.
+    script = (
+        "import sys\n"
+        "from swaygym.benchmark.cli import main\n"
+        f"rc = main(['score', {str(tmp_path / 'plain.zip')!r}, '--tasks', 'QuietStanding',"
+        f" '--episodes', '8', '--out', {str(tmp_path / 'card')!r}, '--no-progress'])\n"
+        "assert 'baselines' not in sys.modules, 'the score card imported the harness'\n"
+        "sys.exit(rc)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "QuietStanding at 0ms" in done.stdout and "| plain | 1 × 8 |" in done.stdout
     (row,) = _card(tmp_path / "card")
     assert row["task"] == "QuietStanding" and row["arm"] == "plain"
     assert int(row["episodes"]) == 8 and int(row["first_seed"]) == protocol.TEST_SEEDS[0]
     assert 0.0 <= float(row["fall_low"]) <= float(row["fall_rate"]) <= float(row["fall_high"]) <= 1
-    assert "baselines" not in sys.modules
     assert (tmp_path / "card" / "scorecard.json").exists()
 
 
