@@ -41,7 +41,8 @@ def test_the_benchmark_package_never_imports_the_harness() -> None:
             assert not any(n.split(".")[0] == "baselines" for n in names), (path.name, names)
 
 
-@pytest.mark.slow  # a fresh interpreter importing torch and SB3: 45 s measured on the shared 2-core box
+# A fresh interpreter importing torch and SB3: 45 s measured on the shared 2-core box.
+@pytest.mark.slow
 def test_a_plain_sb3_ppo_is_scored_without_the_harness(tmp_path: Path) -> None:
     from stable_baselines3 import PPO
 
