@@ -1,11 +1,18 @@
-"""SwayGym's benchmark protocol v1: held-out test seeds, normalised scores, crossed-design
-statistics, the intermittency criterion, and a score card for anyone's agent.
+"""SwayGym protocol v1: held-out test seeds, normalised scores, crossed-design statistics, the
+intermittency criterion, and a score card for anyone's agent (docs/benchmark.md).
 
+- :mod:`swaygym.benchmark.protocol`: the protocol declared once (tasks, delays, episode length,
+  fall band, test seeds 10 000-10 099, the normalised score and its shipped references);
+- :mod:`swaygym.benchmark.evaluate`: :func:`~swaygym.benchmark.evaluate.evaluate` runs anything with
+  SB3's ``predict`` on the test seeds, all at once, and returns per-episode records;
 - :mod:`swaygym.benchmark.stats`: the one bootstrap engine (training seeds × evaluation seeds,
   crossed), paired comparisons against a baseline, Wilson, rliable-style aggregates;
 - :mod:`swaygym.benchmark.intermittency`: whether an MG is controlled intermittently, measured
-  against chance (Cohen's κ) and against the better constant law.
+  against chance (Cohen's κ) and against the better constant law, with a ±20% sensitivity table;
+- :mod:`swaygym.benchmark.scorecard`: loading and checking an AGENT, the score card's rows;
+- :mod:`swaygym.benchmark.region`: PushRecovery's recoverable region and its physical limit;
+- :mod:`swaygym.benchmark.cli`: ``python -m swaygym.benchmark score | baselines | region`` (a leaf).
 
-Statistics and criteria are pure functions over arrays; nothing here reads or writes files except
-the command line (``python -m swaygym.benchmark``), which nothing imports.
+The model is that of G. A. Mohammed, *Modelling, Analysis and Feedback Control Design for Upright
+Standing Sways*, PhD thesis, University of Hull, 2017.
 """
