@@ -9,10 +9,10 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
-use swaygym::activation::Branch;
-use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{IntegratorOptions, StepStats};
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
+use swaygym::model::{ModelConfig, Variant};
+use swaygym::muscle::Branch;
+use swaygym::solve::{IntegratorOptions, StepStats};
 
 /// The equilibrium at a_MG = 0.12 with a small perturbation of every state, and excitations
 /// 0.01 above the equilibrium's (so both muscles activate).

@@ -1,10 +1,10 @@
 //! `Batch::reset` checks everything before it changes anything: a fixed subject that cannot be
 //! solved, or a mask of the wrong length, is an error and leaves every env as it was.
 
-use swaygym::batch::{Batch, BatchConfig};
-use swaygym::config::{ModelConfig, Variant};
+use swaygym::env::Task;
+use swaygym::env::{Batch, BatchConfig};
 use swaygym::error::ModelError;
-use swaygym::task::Task;
+use swaygym::model::{ModelConfig, Variant};
 
 fn twins() -> (Batch<2, 6>, Batch<2, 6>) {
     let cfg = BatchConfig::new(Task::QuietStanding, 3);

@@ -3,7 +3,7 @@
 //! right-sided difference, each normalised curve's optimum at (1, 1), and the thesis's numbers
 //! (§A.2, Table 3.1) where it prints them.
 
-use swaygym::force_length::{ForceLength, NAMES};
+use swaygym::muscle::{ForceLength, NAMES};
 
 const H: f64 = 1e-6;
 

@@ -1,4 +1,4 @@
-//! Observed order of convergence of each `integrator::Method` on a smooth problem, against the
+//! Observed order of convergence of each `solve::Method` on a smooth problem, against the
 //! method's theoretical order (backward Euler 1, SDIRK2 2, SDIRK3 3, Rodas3 3).
 //!
 //! The problem is the SOL model started 0.002 rad off its a = 0.2 equilibrium under a constant
@@ -12,9 +12,9 @@
 //! the state scaled by (1 rad, 10 rad/s, l_m0, 1).
 
 use nalgebra::SVector;
-use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{IntegratorOptions, Method, StepStats};
 use swaygym::model::{act, fiber, Model, THETA};
+use swaygym::model::{ModelConfig, Variant};
+use swaygym::solve::{IntegratorOptions, Method, StepStats};
 
 const HORIZON: f64 = 0.1;
 /// Coarsest step: 40 steps over the horizon. h·|λ| ≤ 0.16 for the fastest mode (activation,

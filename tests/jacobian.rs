@@ -11,9 +11,9 @@
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use swaygym::activation::Branch;
-use swaygym::config::{ModelConfig, Variant};
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
+use swaygym::model::{ModelConfig, Variant};
+use swaygym::muscle::Branch;
 use swaygym::muscle::MuscleTendonUnit;
 
 /// Relative step of the finite differences, in units of each variable's scale.

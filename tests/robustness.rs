@@ -12,10 +12,11 @@
 use nalgebra::{Const, DimMin, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use swaygym::config::{ModelConfig, Variant};
-use swaygym::integrator::{IntegratorOptions, Method, StepStats, MIN_FIBER_RATIO};
+use swaygym::model::MIN_FIBER_RATIO;
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
+use swaygym::model::{ModelConfig, Variant};
 use swaygym::muscle::MuscleTendonUnit;
+use swaygym::solve::{IntegratorOptions, Method, StepStats};
 
 /// Samples per model with the default fibre damping (the test profile is optimised, see
 /// Cargo.toml, so 10^5 per model take a few seconds).

@@ -9,16 +9,16 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
 use super::{integrator_options, set_params, to_py};
-use crate::batch::{
+use crate::env::Task;
+use crate::env::{
     default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range, DEFAULT_AUTORESET,
     DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY, DEFAULT_OBS_NOISE,
     DEFAULT_SYMMETRIC,
 };
-use crate::config::ModelConfig;
-use crate::force_length::ForceLength;
-use crate::integrator::IntegratorOptions;
 use crate::model::Model;
-use crate::task::Task;
+use crate::model::ModelConfig;
+use crate::muscle::ForceLength;
+use crate::solve::IntegratorOptions;
 use nalgebra::{Const, DimMin};
 
 enum AnyBatch {
@@ -564,7 +564,7 @@ impl PyBatch {
     fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         dispatch!(self, b => {
             let d = PyDict::new(py);
-            let sum = |f: &dyn Fn(&crate::integrator::StepStats) -> u64| b.stats.iter().map(f).sum::<u64>();
+            let sum = |f: &dyn Fn(&crate::solve::StepStats) -> u64| b.stats.iter().map(f).sum::<u64>();
             d.set_item("steps", sum(&|s| s.steps))?;
             d.set_item("residuals", sum(&|s| s.residuals))?;
             d.set_item("jacobians", sum(&|s| s.jacobians))?;

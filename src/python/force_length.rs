@@ -1,5 +1,5 @@
 //! `swaygym._core.force_length`, `force_length_optimum`, `force_length_params`: the curves of
-//! `crate::force_length`, vectorised over lengths, for `swaygym.force_length`'s fits.
+//! `crate::muscle`, vectorised over lengths, for `swaygym.force_length`'s fits.
 
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
 
 use super::arrays::{self, In};
-use crate::force_length::{ForceLength, NAMES};
+use crate::muscle::{ForceLength, NAMES};
 
 type Arr<'py> = Bound<'py, PyArray1<f64>>;
 
@@ -53,7 +53,7 @@ pub fn force_length_optimum(name: &str, params: Option<In<'_>>) -> PyResult<(f64
 pub fn force_length_params(name: &str) -> PyResult<Vec<f64>> {
     ForceLength::thesis_params(name)
         .map(<[f64]>::to_vec)
-        .ok_or_else(|| PyValueError::new_err(crate::force_length::unknown_name(name)))
+        .ok_or_else(|| PyValueError::new_err(crate::muscle::unknown_name(name)))
 }
 
 /// The curve names, in the order of chapter 3.
@@ -85,7 +85,7 @@ pub fn names(value: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 /// The `force_length` a model reports: its name, or the `(mg, sol)` pair where they differ.
 pub fn report<'py>(
     py: Python<'py>,
-    config: &crate::config::ModelConfig,
+    config: &crate::model::ModelConfig,
 ) -> PyResult<Bound<'py, PyAny>> {
     let muscles = config.variant.muscles();
     let names: Vec<&str> = muscles

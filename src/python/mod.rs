@@ -13,10 +13,10 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::config::ModelConfig;
 use crate::error::ModelError;
-use crate::integrator::{IntegratorOptions, Method};
+use crate::model::ModelConfig;
 use crate::params::{BodyParams, MuscleParams};
+use crate::solve::{IntegratorOptions, Method};
 
 pub(crate) fn to_py(e: ModelError) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -91,7 +91,7 @@ fn lqr<'py>(
     q: arrays::In<'py>,
     r: arrays::In<'py>,
 ) -> PyResult<arrays::Mat<'py>> {
-    riccati(py, crate::lqr::lqr, [a, b, q, r])
+    riccati(py, crate::control::lqr, [a, b, q, r])
 }
 
 /// The stabilising solution P of AᵀP + PA − PBR⁻¹BᵀP + Q = 0.
@@ -103,7 +103,7 @@ fn care<'py>(
     q: arrays::In<'py>,
     r: arrays::In<'py>,
 ) -> PyResult<arrays::Mat<'py>> {
-    riccati(py, crate::lqr::care, [a, b, q, r])
+    riccati(py, crate::control::care, [a, b, q, r])
 }
 
 /// Eigenvalues of a square matrix (complex128), from nalgebra's real Schur form.
@@ -141,7 +141,7 @@ fn controllability_rank(a: arrays::In<'_>, b: arrays::In<'_>) -> PyResult<usize>
             b.ncols()
         )));
     }
-    Ok(crate::linearize::controllability_rank(&a, &b))
+    Ok(crate::model::controllability_rank(&a, &b))
 }
 
 /// Every parameter: name (as a `Model` keyword), unit, MG and SOL defaults, source and meaning.
@@ -190,11 +190,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::task_facts, m)?)?;
     m.add(
         "DEFAULT_DISTURBANCE_STD",
-        crate::batch::DEFAULT_DISTURBANCE_STD,
+        crate::env::DEFAULT_DISTURBANCE_STD,
     )?;
     m.add(
         "END_REASONS",
-        pyo3::types::PyTuple::new(m.py(), crate::task::END_REASONS)?,
+        pyo3::types::PyTuple::new(m.py(), crate::env::END_REASONS)?,
     )?;
     Ok(())
 }

@@ -9,12 +9,12 @@ use pyo3::types::PyDict;
 use super::arrays::{self, from_smatrix, from_svector, rows, svector, In, Mat};
 use super::controllers::PyController;
 use super::{integrator_options, set_params, to_py};
-use crate::activation::Branch;
-use crate::config::{ModelConfig, Variant};
-use crate::equilibrium::Equilibrium;
-use crate::integrator::{IntegratorOptions, StepStats};
+use crate::control::SimConfig;
+use crate::model::Equilibrium;
 use crate::model::Model;
-use crate::simulate::SimConfig;
+use crate::model::{ModelConfig, Variant};
+use crate::muscle::Branch;
+use crate::solve::{IntegratorOptions, StepStats};
 
 enum Any {
     Single(Box<Model<1, 4>>),

@@ -1,11 +1,11 @@
 //! Building a model: the variant, every parameter, and the §4.3.1.5 tuning at construction.
 
-use crate::body::Body;
 use crate::error::ModelError;
-use crate::force_length::ForceLength;
-use crate::geometry::{tune_foot_angle, MuscleGeometry};
+use crate::model::Body;
 use crate::model::Model;
+use crate::muscle::ForceLength;
 use crate::muscle::MuscleTendonUnit;
+use crate::muscle::{tune_foot_angle, MuscleGeometry};
 use crate::params::{BodyParams, MuscleParams};
 
 /// Which muscles the model has.

@@ -13,10 +13,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::activation::{activation_rate, Branch};
-use crate::body::Body;
 use crate::error::ModelError;
-use crate::integrator::{Integrand, IntegratorOptions};
+use crate::model::Body;
+use crate::model::{act, fiber, OMEGA, THETA};
+use crate::muscle::{activation_rate, Branch};
 use crate::muscle::{MuscleTendonUnit, UnitEval};
 
 /// The model with M muscles and N = 2 + 2M states.
@@ -32,16 +32,6 @@ pub struct Residual<const M: usize, const N: usize> {
     pub f_k: SMatrix<f64, N, N>,
     pub f_y: SMatrix<f64, N, N>,
     pub f_u: SMatrix<f64, N, M>,
-}
-
-/// Index of θ, θ̇, the fibre lengths and the activations in the state.
-pub const THETA: usize = 0;
-pub const OMEGA: usize = 1;
-pub const fn fiber<const M: usize>(i: usize) -> usize {
-    2 + i
-}
-pub const fn act<const M: usize>(i: usize) -> usize {
-    2 + M + i
 }
 
 impl<const M: usize, const N: usize> Model<M, N> {
@@ -93,7 +83,20 @@ impl<const M: usize, const N: usize> Model<M, N> {
         td: f64,
         branch: Branch,
     ) -> Residual<M, N> {
-        let ev = self.units_at(k, y);
+        self.residual_jacobian_at(&self.units_at(k, y), k, y, u, td, branch)
+    }
+
+    /// [`Model::residual_jacobian`] from the units evaluated at (k, y) (`units_at`).
+    #[inline]
+    pub fn residual_jacobian_at(
+        &self,
+        ev: &[UnitEval; M],
+        k: &SVector<f64, N>,
+        y: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        td: f64,
+        branch: Branch,
+    ) -> Residual<M, N> {
         let b = &self.body;
         let mut f = SVector::<f64, N>::zeros();
         let mut f_k = SMatrix::<f64, N, N>::zeros();
@@ -186,24 +189,6 @@ impl<const M: usize, const N: usize> Model<M, N> {
         }
         k[OMEGA] = (b.gbar * y[THETA].sin() - torque + td) / b.inertia;
         Ok(k)
-    }
-
-    /// The integration state that starts `opts.method` at y. SDIRK's Newton starts from rest
-    /// derivatives (`Integrand::new`). The linearly implicit Rodas3 needs consistent rates: the
-    /// fibre velocities solve the fibre balance (`MuscleTendonUnit::fiber_velocity`) where it
-    /// determines them, 0 where it does not (a·f_l = 0 with no damping); the rates of θ, θ̇ and a
-    /// follow at the first step (`consistent_rates`).
-    pub fn integrand(&self, y: SVector<f64, N>, opts: &IntegratorOptions) -> Integrand<N> {
-        let mut z = Integrand::new(y);
-        if opts.method.tableau().is_some() {
-            return z;
-        }
-        for i in 0..M {
-            let li = fiber::<M>(i);
-            let v = self.units[i].fiber_velocity(y[THETA], y[li], y[act::<M>(i)]);
-            z.k[li] = v.filter(|v| v.is_finite()).unwrap_or(0.0);
-        }
-        z
     }
 
     /// Ankle torque Σ f_m0 f_t r of all units at (θ, l_m) (N m).

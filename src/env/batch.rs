@@ -13,14 +13,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::config::ModelConfig;
-use crate::delay::DelayLine;
-use crate::disturbance::{standard_normal, Disturbance, DEFAULT_STD, DEFAULT_TAU};
-use crate::equilibrium::Equilibrium;
+use crate::control::DelayLine;
+use crate::control::{standard_normal, Disturbance, DEFAULT_STD, DEFAULT_TAU};
+use crate::env::{EndReason, Reward, Task, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD};
 use crate::error::ModelError;
-use crate::integrator::{Integrand, IntegratorOptions, StepStats};
+use crate::model::Equilibrium;
+use crate::model::ModelConfig;
 use crate::model::{act, fiber, Model, OMEGA, THETA};
-use crate::task::{EndReason, Reward, Task, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD};
+use crate::solve::{Integrand, IntegratorOptions, StepStats};
 
 /// Largest observation length (6 states + target).
 pub const MAX_OBS: usize = 7;
@@ -90,7 +90,7 @@ pub struct Range {
 }
 
 /// Default ranges for "virtual subjects": min and max over the thesis's anatomical survey
-/// (App. C, `shared/data/anatomical_survey.csv`), ε_0 over 2-9% (§5.1.4, Zajac 1989), and the body
+/// (App. C, the anatomical survey), ε_0 over 2-9% (§5.1.4, Zajac 1989), and the body
 /// over Robinovitch et al. (2002)'s subjects (54-106 kg, 1.51-1.97 m). The SOL's l_t0 is not
 /// sampled: the §4.3.1.5 tuning solves it for each subject.
 pub fn default_ranges() -> Vec<Range> {

@@ -8,13 +8,13 @@
 //! with l̃ = l_m/l_m0, ε = (l_mt(θ) − l_m cos α)/l_t0 − 1 (eq. 4.10) and β the fibre damping of
 //! Millard et al. (2013), which vanishes at equilibrium. It is never divided by a·f_l or cos α.
 
-use crate::force_length::ForceLength;
-use crate::force_velocity::force_velocity;
-use crate::geometry::MuscleGeometry;
+use crate::muscle::force_velocity;
+use crate::muscle::ForceLength;
+use crate::muscle::MuscleGeometry;
+use crate::muscle::PassiveForce;
+use crate::muscle::Pennation;
+use crate::muscle::Tendon;
 use crate::params::MuscleParams;
-use crate::passive_force::PassiveForce;
-use crate::pennation::Pennation;
-use crate::tendon::Tendon;
 
 /// |R(0)| (normalised force) below which the fibre is taken to be at rest.
 pub const ZERO_VELOCITY_RESIDUAL: f64 = 1e-12;

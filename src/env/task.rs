@@ -32,8 +32,8 @@
 //! analysis CLI (`swaygym.analysis.forward_sway`) keeps the thesis's activations instead (0.12 to
 //! Table 5.2 row 7's a_MG = 0.47, 6.50° here), to run the thesis's controller as it was designed.
 
-use crate::config::Variant;
 use crate::error::ModelError;
+use crate::model::Variant;
 use crate::model::THETA;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

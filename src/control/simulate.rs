@@ -9,11 +9,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::control::Controller;
-use crate::delay::DelayLine;
-use crate::disturbance::{Disturbance, DEFAULT_TAU};
+use crate::control::DelayLine;
+use crate::control::{Disturbance, DEFAULT_TAU};
 use crate::error::ModelError;
-use crate::integrator::{IntegratorOptions, StepStats};
 use crate::model::{fiber, Model, THETA};
+use crate::solve::{IntegratorOptions, StepStats};
 
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,9 +8,9 @@
 
 use nalgebra::{Const, DMatrix, DimMin, SMatrix, SVector};
 
-use crate::activation::Branch;
 use crate::error::ModelError;
 use crate::model::{Model, OMEGA, THETA};
+use crate::muscle::Branch;
 
 /// A and B of the linearisation.
 pub struct Linearization<const M: usize, const N: usize> {

@@ -1,0 +1,14 @@
+//! The integrator's work counters.
+
+/// Work counters, summed over steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepStats {
+    pub steps: u64,
+    pub residuals: u64,
+    pub jacobians: u64,
+    pub splits: u64,
+    /// Steps whose Newton iteration failed even at the smallest split; the state was held.
+    pub failures: u64,
+    /// Post-step projections onto a ∈ [0, 1] or l_m ≥ `crate::model::MIN_FIBER_RATIO` l_m0 (the system's `ImplicitSystem::project`).
+    pub projections: u64,
+}
