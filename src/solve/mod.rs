@@ -7,6 +7,7 @@
 mod method;
 pub mod newton;
 mod options;
+mod prothero_robinson;
 mod rosenbrock;
 mod sdirk;
 mod stats;
@@ -16,6 +17,7 @@ mod tableau;
 
 pub use self::method::*;
 pub use self::options::*;
+pub use self::prothero_robinson::*;
 pub use self::rosenbrock::*;
 pub use self::sdirk::*;
 pub use self::stats::*;
