@@ -10,7 +10,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::SVector;
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
-use swaygym::model::{ModelConfig, Variant};
+use swaygym::model::{ModelConfig, ModelSize, Variant};
 use swaygym::muscle::Branch;
 use swaygym::solve::{IntegratorOptions, StepStats};
 

@@ -13,7 +13,7 @@
 
 use nalgebra::SVector;
 use swaygym::model::{act, fiber, Model, THETA};
-use swaygym::model::{ModelConfig, Variant};
+use swaygym::model::{ModelConfig, ModelSize, Variant};
 use swaygym::solve::{IntegratorOptions, Method, StepStats};
 
 const HORIZON: f64 = 0.1;

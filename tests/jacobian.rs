@@ -8,11 +8,11 @@
 //! pennation clamp at l_m sin α_max = l_m0 sin α_0, and the activation branch switch at u = a.
 //! Between kinks every function is smooth, so central differences are accurate to O(h²).
 
-use nalgebra::{Const, DimMin, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
-use swaygym::model::{ModelConfig, Variant};
+use swaygym::model::{ModelConfig, ModelSize, Variant};
 use swaygym::muscle::Branch;
 use swaygym::muscle::MuscleTendonUnit;
 
@@ -498,7 +498,7 @@ fn check_linearize_at_equilibrium<const M: usize, const N: usize>(
     y: SVector<f64, N>,
     u: SVector<f64, M>,
 ) where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let (sy, _, su) = scales(m);
     // The equilibrium is a rest point: ẏ = 0 up to the equilibrium solver's tolerance.
@@ -659,7 +659,7 @@ fn check_linearize_random<const M: usize, const N: usize>(
     seed: u64,
     samples: usize,
 ) where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (sy, _, su) = scales(m);

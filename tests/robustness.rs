@@ -9,12 +9,12 @@
 //! (the last near the asymmetric Gaussian's zero), at a = 0, at u = 0 and u = 1, and with a slack
 //! tendon (l_mt(θ) − l_m cos α < l_t0).
 
-use nalgebra::{Const, DimMin, SVector};
+use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use swaygym::model::MIN_FIBER_RATIO;
 use swaygym::model::{act, fiber, Model, OMEGA, THETA};
-use swaygym::model::{ModelConfig, Variant};
+use swaygym::model::{ModelConfig, ModelSize, Variant};
 use swaygym::muscle::MuscleTendonUnit;
 use swaygym::solve::{IntegratorOptions, Method, StepStats};
 
@@ -159,7 +159,7 @@ fn run_box<const M: usize, const N: usize>(
     opts: IntegratorOptions,
 ) -> (StepStats, Counts)
 where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut total = StepStats::default();
@@ -230,7 +230,7 @@ fn check_counts(name: &str, c: &Counts, muscles: usize) {
 
 fn check_default<const M: usize, const N: usize>(name: &str, m: &Model<M, N>, seed: u64)
 where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let (_, counts) = run_box(
         name,

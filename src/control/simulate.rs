@@ -4,7 +4,7 @@
 //! Per control step of length dt: the controller reads the delayed state and sets u; the
 //! disturbance takes its exact OU transition over dt and is held; the model advances dt.
 
-use nalgebra::{Const, DimMin, SVector};
+use nalgebra::SVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -12,7 +12,7 @@ use crate::control::Controller;
 use crate::control::DelayLine;
 use crate::control::{Disturbance, DEFAULT_TAU};
 use crate::error::ModelError;
-use crate::model::{fiber, Model, THETA};
+use crate::model::{fiber, Model, ModelSize, THETA};
 use crate::solve::{IntegratorOptions, StepStats};
 
 /// Simulation settings.
@@ -108,7 +108,7 @@ pub struct Trajectory<const M: usize, const N: usize> {
 
 impl<const M: usize, const N: usize> Model<M, N>
 where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Self: ModelSize<M, N>,
 {
     /// Simulate `controller` from `y0`.
     pub fn simulate(

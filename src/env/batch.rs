@@ -8,7 +8,7 @@
 //! The pool is rebuilt when the process id changes, so a batch inherited through `fork` (SB3's
 //! SubprocVecEnv, multiprocessing) never waits on the parent's dead worker threads.
 
-use nalgebra::{Const, DimMin, SVector};
+use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -19,7 +19,7 @@ use crate::env::{EndReason, Reward, Task, PUSH_MAX_THETA, PUSH_OMEGA, START_THET
 use crate::error::ModelError;
 use crate::model::Equilibrium;
 use crate::model::ModelConfig;
-use crate::model::{act, fiber, Model, OMEGA, THETA};
+use crate::model::{act, fiber, Model, ModelSize, OMEGA, THETA};
 use crate::solve::{Integrand, IntegratorOptions, StepStats};
 
 /// Largest observation length (6 states + target).
@@ -241,30 +241,6 @@ pub struct Subject<const M: usize, const N: usize> {
     pub disturbance_std: f64,
 }
 
-/// Builds models from configs; implemented for the two model sizes.
-pub trait BuildModel<const M: usize, const N: usize> {
-    fn build(config: &ModelConfig) -> Result<Model<M, N>, ModelError>;
-    fn equilibrium(model: &Model<M, N>, a: f64) -> Result<Equilibrium<M, N>, ModelError>;
-}
-
-impl BuildModel<1, 4> for Model<1, 4> {
-    fn build(config: &ModelConfig) -> Result<Model<1, 4>, ModelError> {
-        config.build_single()
-    }
-    fn equilibrium(model: &Model<1, 4>, a: f64) -> Result<Equilibrium<1, 4>, ModelError> {
-        model.equilibrium(a)
-    }
-}
-
-impl BuildModel<2, 6> for Model<2, 6> {
-    fn build(config: &ModelConfig) -> Result<Model<2, 6>, ModelError> {
-        config.build_pair()
-    }
-    fn equilibrium(model: &Model<2, 6>, a: f64) -> Result<Equilibrium<2, 6>, ModelError> {
-        model.equilibrium(a)
-    }
-}
-
 /// Batches smaller than this step on the calling thread whatever `num_threads` says.
 pub const SERIAL_BELOW: usize = 64;
 
@@ -294,8 +270,7 @@ pub struct Batch<const M: usize, const N: usize> {
 
 impl<const M: usize, const N: usize> Batch<M, N>
 where
-    Model<M, N>: BuildModel<M, N>,
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     pub fn obs_dim(&self) -> usize {
         N + usize::from(self.cfg.task.observes_target())
@@ -331,13 +306,9 @@ where
         obs_delay: f64,
         dstd: f64,
     ) -> Result<Subject<M, N>, ModelError> {
-        let model = <Model<M, N> as BuildModel<M, N>>::build(&config)?;
-        let reference = <Model<M, N> as BuildModel<M, N>>::equilibrium(
-            &model,
-            cfg.task.reference_activation(),
-        )?;
-        let start =
-            <Model<M, N> as BuildModel<M, N>>::equilibrium(&model, cfg.task.start_activation())?;
+        let model = Model::<M, N>::build(&config)?;
+        let reference = model.equilibrium_at(cfg.task.reference_activation())?;
+        let start = model.equilibrium_at(cfg.task.start_activation())?;
         Ok(Subject {
             model,
             config,
@@ -630,8 +601,7 @@ struct EnvView<'a, const M: usize, const N: usize> {
 
 impl<'a, const M: usize, const N: usize> EnvView<'a, M, N>
 where
-    Model<M, N>: BuildModel<M, N>,
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     fn new(b: &'a mut Batch<M, N>, i: usize) -> Self {
         EnvView {

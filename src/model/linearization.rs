@@ -18,25 +18,26 @@ pub struct Linearization<const M: usize, const N: usize> {
     pub b: SMatrix<f64, N, M>,
 }
 
-impl<const M: usize, const N: usize> Model<M, N>
+/// A and B of `model` at state `y` and excitation `u` (no disturbance), on `branch` where u = a
+/// (`ModelSize::linearize`).
+pub(crate) fn linearize<const M: usize, const N: usize>(
+    model: &Model<M, N>,
+    y: &SVector<f64, N>,
+    u: &SVector<f64, M>,
+    branch: Branch,
+) -> Result<Linearization<M, N>, ModelError>
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    /// A and B at state `y` and excitation `u` (no disturbance), on `branch` where u = a.
-    pub fn linearize(
-        &self,
-        y: &SVector<f64, N>,
-        u: &SVector<f64, M>,
-        branch: Branch,
-    ) -> Result<Linearization<M, N>, ModelError> {
-        let k = self.derivatives(y, u, 0.0)?;
-        let r = self.residual_jacobian(&k, y, u, 0.0, branch);
-        let lu = r.f_k.lu();
-        let a = lu.solve(&(-r.f_y)).ok_or_else(singular)?;
-        let b = lu.solve(&(-r.f_u)).ok_or_else(singular)?;
-        Ok(Linearization { a, b })
-    }
+    let k = model.derivatives(y, u, 0.0)?;
+    let r = model.residual_jacobian(&k, y, u, 0.0, branch);
+    let lu = r.f_k.lu();
+    let a = lu.solve(&(-r.f_y)).ok_or_else(singular)?;
+    let b = lu.solve(&(-r.f_u)).ok_or_else(singular)?;
+    Ok(Linearization { a, b })
+}
 
+impl<const M: usize, const N: usize> Model<M, N> {
     /// Left-hand side of condition 7.17 at state `y` (N m/rad): ∂(Σ f_m0 f_t r)/∂θ − ḡ cos θ at
     /// fixed fibre lengths and activations, the element F_y[θ̇, θ] of the residual's Jacobian
     /// (row 1 of eq. 5.3 / 5.9 differentiated by θ; the ankle torque opposes gravity, hence the

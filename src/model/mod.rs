@@ -8,6 +8,7 @@ mod equilibrium;
 mod layout;
 mod linearization;
 mod residual;
+mod size;
 mod system;
 
 pub use self::body::*;
@@ -16,5 +17,6 @@ pub use self::equilibrium::*;
 pub use self::layout::*;
 pub use self::linearization::*;
 pub use self::residual::*;
+pub use self::size::ModelSize;
 pub use self::system::*;
 pub use crate::params::BodyParams;

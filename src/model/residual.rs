@@ -35,8 +35,9 @@ pub struct Residual<const M: usize, const N: usize> {
 }
 
 impl<const M: usize, const N: usize> Model<M, N> {
+    /// The model of `body` and `units`; N = 2 + 2M is checked at compile time.
     pub fn new(body: Body, units: [MuscleTendonUnit; M]) -> Self {
-        assert_eq!(N, 2 + 2 * M, "a model with M muscles has 2 + 2M states");
+        const { assert!(N == 2 + 2 * M, "a model with M muscles has 2 + 2M states") };
         Model { body, units }
     }
 

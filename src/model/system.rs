@@ -2,11 +2,11 @@
 //! (u, T_d), held over a step), the scale of each state component, consistent starting rates and
 //! the projection onto the admissible set.
 
-use nalgebra::{Const, DimMin, SVector};
+use nalgebra::SVector;
 
 use crate::model::{act, fiber, Model, OMEGA, THETA};
 use crate::muscle::Branch;
-use crate::solve::{self, ImplicitSystem, Integrand, IntegratorOptions, Jacobian, StepStats};
+use crate::solve::{self, ImplicitSystem, Integrand, IntegratorOptions, Jacobian};
 
 /// Shortest admissible fibre, as a fraction of l_m0 (below the asymmetric Gaussian's zero at 0.46).
 pub const MIN_FIBER_RATIO: f64 = 0.4;
@@ -99,26 +99,9 @@ impl<const M: usize, const N: usize> ImplicitSystem<N> for Model<M, N> {
     }
 }
 
-impl<const M: usize, const N: usize> Model<M, N>
-where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
-{
+impl<const M: usize, const N: usize> Model<M, N> {
     /// The integration state that starts `opts.method` at y (`ImplicitSystem::start`).
     pub fn integrand(&self, y: SVector<f64, N>, opts: &IntegratorOptions) -> Integrand<N> {
         solve::start(self, y, opts)
-    }
-
-    /// Advance `z` by `dt` seconds at constant excitation `u` (clipped to [0, 1] by the caller)
-    /// and disturbance torque `td`, in ⌈dt / max_step⌉ equal steps (`solve::advance`).
-    pub fn advance(
-        &self,
-        z: &mut Integrand<N>,
-        u: &SVector<f64, M>,
-        td: f64,
-        dt: f64,
-        opts: &IntegratorOptions,
-        stats: &mut StepStats,
-    ) {
-        solve::advance(self, z, &(*u, td), dt, opts, stats)
     }
 }

@@ -11,15 +11,14 @@ use super::arrays::{self, In};
 use super::{integrator_options, set_params, to_py};
 use crate::env::Task;
 use crate::env::{
-    default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range, DEFAULT_AUTORESET,
+    default_ranges, Autoreset, Batch, BatchConfig, EnvInfo, Range, DEFAULT_AUTORESET,
     DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY, DEFAULT_OBS_NOISE,
     DEFAULT_SYMMETRIC,
 };
-use crate::model::Model;
 use crate::model::ModelConfig;
+use crate::model::{Model, ModelSize};
 use crate::muscle::ForceLength;
 use crate::solve::IntegratorOptions;
-use nalgebra::{Const, DimMin};
 
 enum AnyBatch {
     Single(Box<Batch<1, 4>>),
@@ -152,8 +151,7 @@ fn outputs<'py, const M: usize, const N: usize>(
     b: &Batch<M, N>,
 ) -> PyResult<StepOutputs<'py>>
 where
-    Model<M, N>: BuildModel<M, N>,
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let n = b.cfg.num_envs;
     let dim = b.obs_dim();

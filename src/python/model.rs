@@ -1,6 +1,6 @@
 //! `swaygym.Model`: the three variants behind one class.
 
-use nalgebra::{Const, DimMin, SVector};
+use nalgebra::SVector;
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -11,7 +11,7 @@ use super::controllers::PyController;
 use super::{integrator_options, set_params, to_py};
 use crate::control::SimConfig;
 use crate::model::Equilibrium;
-use crate::model::Model;
+use crate::model::{Model, ModelSize};
 use crate::model::{ModelConfig, Variant};
 use crate::muscle::Branch;
 use crate::solve::{IntegratorOptions, StepStats};
@@ -123,7 +123,7 @@ fn simulate_with<'py, const M: usize, const N: usize>(
     cfg: &SimConfig,
 ) -> PyResult<Bound<'py, PyDict>>
 where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let c = controller.to_core::<M, N>()?;
     let y0 = svector::<N>("y0", y0)?;
