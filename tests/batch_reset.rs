@@ -19,21 +19,16 @@ fn twins() -> (Batch<2, 6>, Batch<2, 6>) {
     (a, b)
 }
 
-/// Every per-env field the reset would touch is the same in both batches.
+/// Every per-env field the reset would touch is the same in both batches: each env whole (its
+/// subject with its config, integration state, disturbance, streams, delay line, episode,
+/// pending reset and outputs), and whether the batch was seeded.
 fn assert_same(a: &Batch<2, 6>, b: &Batch<2, 6>) {
-    assert_eq!(a.z, b.z);
-    assert_eq!(a.rng, b.rng);
-    assert_eq!(a.noise_rng, b.noise_rng);
-    assert_eq!(a.seeded, b.seeded);
-    assert_eq!(a.dist, b.dist);
-    assert_eq!(a.obs_line, b.obs_line);
-    assert_eq!(a.episode, b.episode);
-    assert_eq!(a.needs_reset, b.needs_reset);
-    assert_eq!(a.out, b.out);
+    assert_eq!(a.envs(), b.envs());
+    assert_eq!(a.seeded(), b.seeded());
     let configs = |x: &Batch<2, 6>| {
-        x.subjects
+        x.envs()
             .iter()
-            .map(|s| s.config.clone())
+            .map(|e| e.subject().config.clone())
             .collect::<Vec<_>>()
     };
     assert_eq!(configs(a), configs(b));
@@ -76,6 +71,10 @@ fn a_solvable_fixed_subject_is_used_by_every_reset_env() {
     heavy.set("mass", 80.0).expect("an admissible value");
     a.reset(Some(&[true, false, true]), Some(3), Some(&heavy))
         .expect("a solvable subject");
-    let masses: Vec<f64> = a.subjects.iter().map(|s| s.config.body.mass).collect();
+    let masses: Vec<f64> = a
+        .envs()
+        .iter()
+        .map(|e| e.subject().config.body.mass)
+        .collect();
     assert_eq!(masses, [80.0, 69.0, 80.0]);
 }

@@ -77,10 +77,9 @@ impl<const M: usize, const N: usize> Controller<M, N> {
     /// Excitation in [0, 1] and the switch value s (1 when there is no switching law).
     #[inline]
     pub fn excitation(&self, x: &SVector<f64, N>) -> (SVector<f64, M>, f64) {
-        let clip = |u: SVector<f64, M>| u.map(|v| v.clamp(0.0, 1.0));
         match self {
             Controller::Constant(u) => (clip(*u), 1.0),
-            Controller::Linear { x_e, u_e, k } => (clip(u_e - k * (x - x_e)), 1.0),
+            Controller::Linear { x_e, u_e, k } => (linear(x_e, u_e, k, x), 1.0),
             Controller::Gated {
                 x_e,
                 u_e,
@@ -89,10 +88,28 @@ impl<const M: usize, const N: usize> Controller<M, N> {
                 gated,
             } => {
                 let s = law.switch(x[THETA], x[OMEGA], x_e[THETA]);
-                let mut u = clip(u_e - k * (x - x_e));
+                let mut u = linear(x_e, u_e, k, x);
                 u[*gated] *= s;
                 (u, s)
             }
         }
     }
+}
+
+/// u clipped to [0, 1].
+#[inline]
+fn clip<const M: usize>(u: SVector<f64, M>) -> SVector<f64, M> {
+    u.map(|v| v.clamp(0.0, 1.0))
+}
+
+/// The linear feedback u = u_e − K(x − x_e) of eq. 7.1, clipped to [0, 1]; the gated law is this
+/// with one muscle's excitation switched.
+#[inline]
+fn linear<const M: usize, const N: usize>(
+    x_e: &SVector<f64, N>,
+    u_e: &SVector<f64, M>,
+    k: &SMatrix<f64, M, N>,
+    x: &SVector<f64, N>,
+) -> SVector<f64, M> {
+    clip(u_e - k * (x - x_e))
 }

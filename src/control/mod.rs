@@ -5,10 +5,12 @@ mod delay;
 mod disturbance;
 mod law;
 mod lqr;
+mod plant;
 mod simulate;
 
 pub use self::delay::*;
 pub use self::disturbance::*;
 pub use self::law::*;
 pub use self::lqr::*;
+pub use self::plant::*;
 pub use self::simulate::*;

@@ -8,11 +8,10 @@ use nalgebra::SVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::control::Controller;
-use crate::control::DelayLine;
-use crate::control::{Disturbance, DEFAULT_TAU};
+use crate::control::{Controller, DelayLine, Disturbance, Plant, DEFAULT_TAU};
+use crate::env::{FALL_MAX, FALL_MIN};
 use crate::error::ModelError;
-use crate::model::{fiber, Model, ModelSize, THETA};
+use crate::model::{Model, ModelSize, Report, THETA};
 use crate::solve::{IntegratorOptions, StepStats};
 
 /// Simulation settings.
@@ -31,8 +30,9 @@ pub struct SimConfig {
     /// Seed of the ChaCha8 stream (stream 0) that draws the disturbance.
     pub seed: u64,
     /// The run stops, marked as a fall, when θ leaves [fall_min, fall_max] (rad).
-    /// Defaults −0.035 rad (−2°: no dorsiflexor, §5.1) and 0.26 rad (≈ 15°, Robinovitch et al.
-    /// 2002's static recovery limit of 14.9°).
+    /// Defaults: the tasks' fall band, `env::FALL_MIN` = −0.035 rad (−2°: no dorsiflexor, §5.1)
+    /// and `env::FALL_MAX` = 0.26 rad (≈ 15°, Robinovitch et al. 2002's static recovery limit of
+    /// 14.9°).
     pub fall_min: f64,
     pub fall_max: f64,
     pub integrator: IntegratorOptions,
@@ -47,8 +47,8 @@ impl Default for SimConfig {
             disturbance_std: 0.0,
             disturbance_tau: DEFAULT_TAU,
             seed: 0,
-            fall_min: -0.035,
-            fall_max: 0.26,
+            fall_min: FALL_MIN,
+            fall_max: FALL_MAX,
             integrator: IntegratorOptions::default(),
         }
     }
@@ -121,15 +121,25 @@ where
         let steps = (cfg.duration / cfg.dt).round() as usize;
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         rng.set_stream(0);
-        let mut dist = Disturbance::stationary(cfg.disturbance_std, cfg.disturbance_tau, &mut rng);
-        let mut delay = DelayLine::new(cfg.delay, cfg.dt, y0);
-        let mut z = self.integrand(y0, &cfg.integrator);
+        let dist = Disturbance::stationary(cfg.disturbance_std, cfg.disturbance_tau, &mut rng);
+        let mut plant = Plant {
+            line: DelayLine::new(cfg.delay, cfg.dt, y0),
+            z: self.integrand(y0, &cfg.integrator),
+            dist,
+        };
         let mut tr = Trajectory::<M, N>::default();
         let mut stats = StepStats::default();
         for n in 0..=steps {
-            let y = z.y;
-            let (u, s) = controller.excitation(&delay.delayed());
-            self.record(&mut tr, n as f64 * cfg.dt, &y, &u, s, dist.value);
+            let y = plant.z.y;
+            let (u, s) = controller.excitation(&plant.line.delayed());
+            tr.record(
+                n as f64 * cfg.dt,
+                &y,
+                &u,
+                s,
+                plant.dist.value,
+                &self.report(&y),
+            );
             if n == steps
                 || y[THETA] < cfg.fall_min
                 || y[THETA] > cfg.fall_max
@@ -138,43 +148,33 @@ where
                 tr.fell = !(cfg.fall_min..=cfg.fall_max).contains(&y[THETA]);
                 break;
             }
-            self.advance(&mut z, &u, dist.value, cfg.dt, &cfg.integrator, &mut stats);
-            dist.advance(cfg.dt, &mut rng);
-            delay.push(z.y);
+            plant.step(self, &u, cfg.dt, &cfg.integrator, &mut rng, &mut stats);
         }
         tr.stats = stats;
         Ok(tr)
     }
+}
 
+impl<const M: usize, const N: usize> Trajectory<M, N> {
+    /// Append the row of instant t.
     fn record(
-        &self,
-        tr: &mut Trajectory<M, N>,
+        &mut self,
         t: f64,
         y: &SVector<f64, N>,
         u: &SVector<f64, M>,
         s: f64,
         td: f64,
+        r: &Report<M>,
     ) {
-        let mut ft = SVector::<f64, M>::zeros();
-        let mut r = SVector::<f64, M>::zeros();
-        let mut lt = SVector::<f64, M>::zeros();
-        let mut torque = 0.0;
-        for i in 0..M {
-            let e = self.units[i].eval(y[THETA], y[fiber::<M>(i)], 0.0, 0.0);
-            ft[i] = e.tendon_force;
-            r[i] = e.moment_arm;
-            lt[i] = e.tendon_length;
-            torque += e.torque;
-        }
-        tr.t.push(t);
-        tr.state.push(*y);
-        tr.excitation.push(*u);
-        tr.switch.push(s);
-        tr.ankle_torque.push(torque);
-        tr.toppling_torque.push(self.body.toppling_torque(y[THETA]));
-        tr.disturbance.push(td);
-        tr.tendon_force.push(ft);
-        tr.moment_arm.push(r);
-        tr.tendon_length.push(lt);
+        self.t.push(t);
+        self.state.push(*y);
+        self.excitation.push(*u);
+        self.switch.push(s);
+        self.ankle_torque.push(r.ankle_torque);
+        self.toppling_torque.push(r.toppling_torque);
+        self.disturbance.push(td);
+        self.tendon_force.push(SVector::from(r.tendon_force));
+        self.moment_arm.push(SVector::from(r.moment_arm));
+        self.tendon_length.push(SVector::from(r.tendon_length));
     }
 }

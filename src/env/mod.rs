@@ -1,8 +1,15 @@
-//! The RL environments: the tasks, their reward and episode ends, and the batch of envs stepped on
-//! a rayon pool.
+//! The RL environments: the tasks with their reward and episode ends, the observation table,
+//! virtual subjects, one env ([`Env`]: reset, step, observe, info), and the batch of envs stepped
+//! on a rayon pool.
 
 mod batch;
+mod environment;
+mod observation;
+mod subject;
 mod task;
 
 pub use self::batch::*;
+pub use self::environment::*;
+pub use self::observation::*;
+pub use self::subject::*;
 pub use self::task::*;

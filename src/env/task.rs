@@ -63,6 +63,11 @@ pub const PUSH_OMEGA: (f64, f64) = (-0.05, 0.25);
 pub const FALL_MIN: f64 = -0.035;
 pub const FALL_MAX: f64 = 0.26;
 
+/// The range of the score, an episode's return divided by its length in steps (also the range of
+/// one step's reward): at most W_UPRIGHT (upright, on target, no effort), at least
+/// −(W_SWAY + W_EFFORT) (fallen, the full sway penalty, every muscle at full excitation).
+pub const SCORE_RANGE: (f64, f64) = (-(W_SWAY + W_EFFORT), W_UPRIGHT);
+
 /// Why an episode ended, or that it has not; `info["end_reason"]` holds the code (`as u8`) and
 /// [`END_REASONS`] the names by code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -503,57 +503,16 @@ impl ForceLength {
     #[inline]
     pub fn eval(&self, l: f64) -> (f64, f64) {
         match *self {
-            ForceLength::AsymmetricGaussian { c } => {
-                let w = c[3] + c[4] * l;
-                let z = (l - c[2]) / w;
-                let e = (-z * z).exp();
-                let f = -c[0] + c[1] * e;
-                if f <= 0.0 {
-                    return (0.0, 0.0);
-                }
-                // eq. D.8: d/dl of the exponent's argument is (c3 + c2 c4)/w².
-                let df = -2.0 * c[1] * e * z * (c[3] + c[2] * c[4]) / (w * w);
-                (f, df)
-            }
-            ForceLength::ThelenGaussian { gamma } => {
-                let d = l - 1.0;
-                let f = (-d * d / gamma).exp();
-                (f, -2.0 * d / gamma * f)
-            }
-            ForceLength::Ghj { knots } => {
-                for k in 0..4 {
-                    let (l0, f0) = knots[k];
-                    let (l1, f1) = knots[k + 1];
-                    if l >= l0 && l < l1 {
-                        let slope = (f1 - f0) / (l1 - l0);
-                        return (f0 + slope * (l - l0), slope);
-                    }
-                }
-                (0.0, 0.0)
-            }
+            ForceLength::AsymmetricGaussian { c } => asymmetric_gaussian(&c, l),
+            ForceLength::ThelenGaussian { gamma } => thelen_gaussian(gamma, l),
+            ForceLength::Ghj { knots } => ghj(&knots, l),
             ForceLength::Otten {
                 fm,
                 lm,
                 beta,
                 omega,
                 rho,
-            } => {
-                if l <= 0.0 {
-                    return (0.0, 0.0);
-                }
-                // eq. 3.3: x = ((l/l_m)^β − 1)/ω, f = f_m exp(−|x|^ρ).
-                let r = l / lm;
-                let x = (r.powf(beta) - 1.0) / omega;
-                let dx = beta * r.powf(beta - 1.0) / (lm * omega);
-                let ax = x.abs();
-                let f = fm * (-ax.powf(rho)).exp();
-                let df = if ax == 0.0 {
-                    0.0
-                } else {
-                    -f * rho * ax.powf(rho - 1.0) * x.signum() * dx
-                };
-                (f, df)
-            }
+            } => otten(fm, lm, beta, omega, rho, l),
             ForceLength::Kaufman {
                 fm,
                 lm,
@@ -561,86 +520,10 @@ impl ForceLength {
                 ak,
                 bk,
                 ck,
-            } => {
-                if l <= 0.0 {
-                    return (0.0, 0.0);
-                }
-                let r = l / lm;
-                // eq. 3.4: x is the Gaussian's argument, dx its slope in l.
-                let (x, dx) = if ia < 1.0 {
-                    let beta = ak * (1.0 - 1.0 / ia);
-                    let omega = bk * (1.0 - ia);
-                    (
-                        (r.powf(beta) - 1.0) / omega,
-                        beta * r.powf(beta - 1.0) / (lm * omega),
-                    )
-                } else {
-                    (ck * r.ln(), ck / l)
-                };
-                let f = fm * (-x * x).exp();
-                (f, -2.0 * x * dx * f)
-            }
-            ForceLength::Polynomial { b, lo, hi } => {
-                // Held at its value beyond the hump's edges (0 at a root; at a local minimum the
-                // quartic's own value, where its slope is zero, so the curve stays C¹ there).
-                let (f, df) = poly(&b, l.clamp(lo, hi));
-                if f <= 0.0 || l <= lo || l >= hi {
-                    return (f.max(0.0), 0.0);
-                }
-                (f, df)
-            }
-            ForceLength::CubicSpline { knots, m } => {
-                for k in 0..4 {
-                    let (l0, f0) = knots[k];
-                    let (l1, f1) = knots[k + 1];
-                    if l >= l0 && l < l1 {
-                        // Press (2007) eq. 3.3.3 and its derivative eq. 3.3.5.
-                        let h = l1 - l0;
-                        let a = (l1 - l) / h;
-                        let bb = 1.0 - a;
-                        let f = a * f0
-                            + bb * f1
-                            + ((a * a * a - a) * m[k] + (bb * bb * bb - bb) * m[k + 1]) * h * h
-                                / 6.0;
-                        if f < 0.0 {
-                            return (0.0, 0.0);
-                        }
-                        let df = (f1 - f0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m[k]
-                            + (3.0 * bb * bb - 1.0) / 6.0 * h * m[k + 1];
-                        return (f, df);
-                    }
-                }
-                (0.0, 0.0)
-            }
-            ForceLength::Bezier { p } => {
-                if !(l >= p[0].0 && l < p[8].0) {
-                    return (0.0, 0.0);
-                }
-                // eq. 3.6 a) and c): the linear end sections.
-                for (i, j) in [(0, 1), (7, 8)] {
-                    if l >= p[i].0 && l < p[j].0 {
-                        let slope = (p[j].1 - p[i].1) / (p[j].0 - p[i].0);
-                        return (p[i].1 + slope * (l - p[i].0), slope);
-                    }
-                }
-                // eq. 3.6 b): quadratic on (p_{2i}, p_{2i+1}, p_{2i+2}); solve l(t) = l for t.
-                for s in 0..3 {
-                    let (q0, q1, q2) = (p[2 * s + 1], p[2 * s + 2], p[2 * s + 3]);
-                    if l >= q0.0 && l < q2.0 {
-                        let a = q0.0 - 2.0 * q1.0 + q2.0;
-                        let b = 2.0 * (q1.0 - q0.0);
-                        let c = q0.0 - l;
-                        let disc = (b * b - 4.0 * a * c).max(0.0);
-                        let t = (-2.0 * c / (b + disc.sqrt())).clamp(0.0, 1.0);
-                        let u = 1.0 - t;
-                        let f = u * u * q0.1 + 2.0 * t * u * q1.1 + t * t * q2.1;
-                        let dl = 2.0 * u * (q1.0 - q0.0) + 2.0 * t * (q2.0 - q1.0);
-                        let df = 2.0 * u * (q1.1 - q0.1) + 2.0 * t * (q2.1 - q1.1);
-                        return (f, df / dl);
-                    }
-                }
-                (0.0, 0.0)
-            }
+            } => kaufman(fm, lm, ia, ak, bk, ck, l),
+            ForceLength::Polynomial { b, lo, hi } => polynomial(&b, lo, hi, l),
+            ForceLength::CubicSpline { knots, m } => cubic_spline(&knots, &m, l),
+            ForceLength::Bezier { p } => bezier(&p, l),
         }
     }
 
@@ -654,4 +537,152 @@ impl ForceLength {
             _ => vec![],
         }
     }
+}
+
+/// f_l(l̃) and its slope for the asymmetric Gaussian, eq. 3.7 (slope eq. D.8).
+#[inline]
+fn asymmetric_gaussian(c: &[f64; 5], l: f64) -> (f64, f64) {
+    let w = c[3] + c[4] * l;
+    let z = (l - c[2]) / w;
+    let e = (-z * z).exp();
+    let f = -c[0] + c[1] * e;
+    if f <= 0.0 {
+        return (0.0, 0.0);
+    }
+    // eq. D.8: d/dl of the exponent's argument is (c3 + c2 c4)/w².
+    let df = -2.0 * c[1] * e * z * (c[3] + c[2] * c[4]) / (w * w);
+    (f, df)
+}
+
+/// f_l(l̃) and its slope for Thelen (2003)'s Gaussian.
+#[inline]
+fn thelen_gaussian(gamma: f64, l: f64) -> (f64, f64) {
+    let d = l - 1.0;
+    let f = (-d * d / gamma).exp();
+    (f, -2.0 * d / gamma * f)
+}
+
+/// f_l(l̃) and its slope for the GHJ curve, eq. 3.2: piecewise linear through five knots.
+#[inline]
+fn ghj(knots: &[(f64, f64); 5], l: f64) -> (f64, f64) {
+    for k in 0..4 {
+        let (l0, f0) = knots[k];
+        let (l1, f1) = knots[k + 1];
+        if l >= l0 && l < l1 {
+            let slope = (f1 - f0) / (l1 - l0);
+            return (f0 + slope * (l - l0), slope);
+        }
+    }
+    (0.0, 0.0)
+}
+
+/// f_l(l̃) and its slope for eq. 3.3 (Otten 1987).
+#[inline]
+fn otten(fm: f64, lm: f64, beta: f64, omega: f64, rho: f64, l: f64) -> (f64, f64) {
+    if l <= 0.0 {
+        return (0.0, 0.0);
+    }
+    // eq. 3.3: x = ((l/l_m)^β − 1)/ω, f = f_m exp(−|x|^ρ).
+    let r = l / lm;
+    let x = (r.powf(beta) - 1.0) / omega;
+    let dx = beta * r.powf(beta - 1.0) / (lm * omega);
+    let ax = x.abs();
+    let f = fm * (-ax.powf(rho)).exp();
+    let df = if ax == 0.0 {
+        0.0
+    } else {
+        -f * rho * ax.powf(rho - 1.0) * x.signum() * dx
+    };
+    (f, df)
+}
+
+/// f_l(l̃) and its slope for eq. 3.4 (Kaufman et al. 1989).
+#[inline]
+fn kaufman(fm: f64, lm: f64, ia: f64, ak: f64, bk: f64, ck: f64, l: f64) -> (f64, f64) {
+    if l <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let r = l / lm;
+    // eq. 3.4: x is the Gaussian's argument, dx its slope in l.
+    let (x, dx) = if ia < 1.0 {
+        let beta = ak * (1.0 - 1.0 / ia);
+        let omega = bk * (1.0 - ia);
+        (
+            (r.powf(beta) - 1.0) / omega,
+            beta * r.powf(beta - 1.0) / (lm * omega),
+        )
+    } else {
+        (ck * r.ln(), ck / l)
+    };
+    let f = fm * (-x * x).exp();
+    (f, -2.0 * x * dx * f)
+}
+
+/// f_l(l̃) and its slope for the quartic of eq. 3.5 between its hump's edges.
+#[inline]
+fn polynomial(b: &[f64; 5], lo: f64, hi: f64, l: f64) -> (f64, f64) {
+    // Held at its value beyond the hump's edges (0 at a root; at a local minimum the
+    // quartic's own value, where its slope is zero, so the curve stays C¹ there).
+    let (f, df) = poly(b, l.clamp(lo, hi));
+    if f <= 0.0 || l <= lo || l >= hi {
+        return (f.max(0.0), 0.0);
+    }
+    (f, df)
+}
+
+/// f_l(l̃) and its slope for the natural cubic spline through the GHJ knots (§3.2.5).
+#[inline]
+fn cubic_spline(knots: &[(f64, f64); 5], m: &[f64; 5], l: f64) -> (f64, f64) {
+    for k in 0..4 {
+        let (l0, f0) = knots[k];
+        let (l1, f1) = knots[k + 1];
+        if l >= l0 && l < l1 {
+            // Press (2007) eq. 3.3.3 and its derivative eq. 3.3.5.
+            let h = l1 - l0;
+            let a = (l1 - l) / h;
+            let bb = 1.0 - a;
+            let f = a * f0
+                + bb * f1
+                + ((a * a * a - a) * m[k] + (bb * bb * bb - bb) * m[k + 1]) * h * h / 6.0;
+            if f < 0.0 {
+                return (0.0, 0.0);
+            }
+            let df = (f1 - f0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m[k]
+                + (3.0 * bb * bb - 1.0) / 6.0 * h * m[k + 1];
+            return (f, df);
+        }
+    }
+    (0.0, 0.0)
+}
+
+/// f_l(l̃) and its slope for the joined Bézier curves of eq. 3.6 on nine control points.
+#[inline]
+fn bezier(p: &[(f64, f64); 9], l: f64) -> (f64, f64) {
+    if !(l >= p[0].0 && l < p[8].0) {
+        return (0.0, 0.0);
+    }
+    // eq. 3.6 a) and c): the linear end sections.
+    for (i, j) in [(0, 1), (7, 8)] {
+        if l >= p[i].0 && l < p[j].0 {
+            let slope = (p[j].1 - p[i].1) / (p[j].0 - p[i].0);
+            return (p[i].1 + slope * (l - p[i].0), slope);
+        }
+    }
+    // eq. 3.6 b): quadratic on (p_{2i}, p_{2i+1}, p_{2i+2}); solve l(t) = l for t.
+    for s in 0..3 {
+        let (q0, q1, q2) = (p[2 * s + 1], p[2 * s + 2], p[2 * s + 3]);
+        if l >= q0.0 && l < q2.0 {
+            let a = q0.0 - 2.0 * q1.0 + q2.0;
+            let b = 2.0 * (q1.0 - q0.0);
+            let c = q0.0 - l;
+            let disc = (b * b - 4.0 * a * c).max(0.0);
+            let t = (-2.0 * c / (b + disc.sqrt())).clamp(0.0, 1.0);
+            let u = 1.0 - t;
+            let f = u * u * q0.1 + 2.0 * t * u * q1.1 + t * t * q2.1;
+            let dl = 2.0 * u * (q1.0 - q0.0) + 2.0 * t * (q2.0 - q1.0);
+            let df = 2.0 * u * (q1.1 - q0.1) + 2.0 * t * (q2.1 - q1.1);
+            return (f, df / dl);
+        }
+    }
+    (0.0, 0.0)
 }

@@ -9,12 +9,13 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
 use super::{integrator_options, set_params, to_py};
-use crate::env::Task;
 use crate::env::{
-    default_ranges, Autoreset, Batch, BatchConfig, EnvInfo, Range, DEFAULT_AUTORESET,
-    DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY, DEFAULT_OBS_NOISE,
-    DEFAULT_SYMMETRIC,
+    batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
+    DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY,
+    DEFAULT_OBS_NOISE, DEFAULT_SYMMETRIC,
 };
+use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
+use crate::model::state_slices;
 use crate::model::ModelConfig;
 use crate::model::{Model, ModelSize};
 use crate::muscle::ForceLength;
@@ -153,18 +154,18 @@ fn outputs<'py, const M: usize, const N: usize>(
 where
     Model<M, N>: ModelSize<M, N>,
 {
-    let n = b.cfg.num_envs;
-    let dim = b.obs_dim();
-    let obs = Array2::from_shape_fn((n, dim), |(i, j)| b.out[i].obs[j]).into_pyarray(py);
-    let rew = Array1::from_iter(b.out.iter().map(|o| o.reward)).into_pyarray(py);
-    let term = Array1::from_iter(b.out.iter().map(|o| o.terminated)).into_pyarray(py);
-    let trunc = Array1::from_iter(b.out.iter().map(|o| o.truncated)).into_pyarray(py);
-    let infos: Vec<&EnvInfo<M>> = b.out.iter().map(|o| &o.info).collect();
+    let outs: Vec<&EnvOut<M>> = b.envs().iter().map(Env::out).collect();
+    let (n, dim) = (outs.len(), b.obs_dim());
+    let obs = Array2::from_shape_fn((n, dim), |(i, j)| outs[i].obs[j]).into_pyarray(py);
+    let rew = Array1::from_iter(outs.iter().map(|o| o.reward)).into_pyarray(py);
+    let term = Array1::from_iter(outs.iter().map(|o| o.terminated)).into_pyarray(py);
+    let trunc = Array1::from_iter(outs.iter().map(|o| o.truncated)).into_pyarray(py);
+    let infos: Vec<&EnvInfo<M>> = outs.iter().map(|o| &o.info).collect();
     let info = info_dict(py, &infos)?;
-    if b.cfg.autoreset == Autoreset::SameStep {
-        let mask = Array1::from_iter(b.out.iter().map(|o| o.ended)).into_pyarray(py);
-        let fobs = Array2::from_shape_fn((n, dim), |(i, j)| b.out[i].final_obs[j]).into_pyarray(py);
-        let finals: Vec<&EnvInfo<M>> = b.out.iter().map(|o| &o.final_info).collect();
+    if b.config().autoreset == Autoreset::SameStep {
+        let mask = Array1::from_iter(outs.iter().map(|o| o.ended)).into_pyarray(py);
+        let fobs = Array2::from_shape_fn((n, dim), |(i, j)| outs[i].final_obs[j]).into_pyarray(py);
+        let finals: Vec<&EnvInfo<M>> = outs.iter().map(|o| &o.final_info).collect();
         info.set_item("final_obs", fobs)?;
         info.set_item("_final_obs", mask.clone())?;
         info.set_item("final_info", info_dict(py, &finals)?)?;
@@ -212,6 +213,38 @@ fn check_actions(actions: &In<'_>, n: usize, m: usize) -> PyResult<Vec<f64>> {
     Ok(flat)
 }
 
+/// The base subject's config of `task`: the force-length curve (None: the core's default; every
+/// subject's equilibria are then found on the selected curve), then `params`.
+fn model_config(
+    task: Task,
+    force_length: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<ModelConfig> {
+    let mut model = ModelConfig::new(task.variant());
+    if let Some(value) = force_length {
+        let names = super::force_length::names(value)?;
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        model.set_force_length(&names).map_err(to_py)?;
+    }
+    apply_params(&mut model, params)?;
+    Ok(model)
+}
+
+/// `obs_noise` as one std per observation component: None is the default for each, a number is
+/// every component's, an array gives each (its length is checked by the core).
+fn parse_obs_noise(obs_noise: Option<&Bound<'_, PyAny>>, obs_dim: usize) -> PyResult<Vec<f64>> {
+    Ok(match obs_noise {
+        None => vec![DEFAULT_OBS_NOISE; obs_dim],
+        Some(v) if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() => {
+            vec![v.extract::<f64>()?; obs_dim]
+        }
+        Some(v) => {
+            let arr: In<'_> = v.extract()?;
+            arrays::vec1("obs_noise", &arr)?
+        }
+    })
+}
+
 impl PyBatch {
     /// The batch's model config with `params` (a dict of `Model` keywords, or None) applied, for
     /// a reset that fixes the subject; errors name `what`.
@@ -225,7 +258,7 @@ impl PyBatch {
                 let d = p
                     .cast::<PyDict>()
                     .map_err(|_| PyValueError::new_err(format!("{what} must be a dict")))?;
-                let mut c = dispatch!(self, b => b.cfg.model.clone());
+                let mut c = dispatch!(self, b => b.config().model.clone());
                 apply_params(&mut c, Some(d))?;
                 Ok(Some(c))
             }
@@ -286,65 +319,27 @@ impl PyBatch {
         kw.set_item("params", params)?;
 
         let task = Task::by_name(task).map_err(to_py)?;
-        if num_envs < 1 {
-            return Err(PyValueError::new_err(format!(
-                "num_envs = {num_envs} must be >= 1"
-            )));
-        }
-        if max_steps < 1 {
-            return Err(PyValueError::new_err(format!(
-                "max_steps = {max_steps} must be >= 1"
-            )));
-        }
-        let num_threads = match num_threads {
-            None => std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1),
-            Some(t) if t >= 1 => t as usize,
-            Some(t) => {
-                return Err(PyValueError::new_err(format!(
-                    "num_threads = {t} must be >= 1"
-                )))
-            }
-        };
-        let mut model = ModelConfig::new(task.variant());
-        // None is the core's default curve; the reference equilibrium of every subject is then
-        // found on the selected curve (`Batch::new` builds each subject from this config).
-        if let Some(value) = force_length {
-            let names = super::force_length::names(value)?;
-            let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            model.set_force_length(&names).map_err(to_py)?;
-        }
+        let (num_envs, max_steps, num_threads) =
+            batch_counts(num_envs, max_steps, num_threads).map_err(to_py)?;
+        let model = model_config(task, force_length, params)?;
         kw.set_item("force_length", super::force_length::report(py, &model)?)?;
         kw.set_item("method", method)?;
         kw.set_item("max_step", max_step)?;
-        apply_params(&mut model, params)?;
         let integrator = integrator_options(method, max_step)?;
-        let obs_dim = task.obs_names().len();
-        let noise = match obs_noise {
-            None => vec![DEFAULT_OBS_NOISE; obs_dim],
-            Some(v) if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() => {
-                vec![v.extract::<f64>()?; obs_dim]
-            }
-            Some(v) => {
-                let arr: In<'_> = v.extract()?;
-                arrays::vec1("obs_noise", &arr)?
-            }
-        };
         let cfg = BatchConfig {
             task,
-            num_envs: num_envs as usize,
+            num_envs,
             num_threads,
             dt,
-            max_steps: max_steps.min(u32::MAX as i64) as u32,
+            max_steps,
             obs_delay,
-            obs_noise: noise,
+            obs_noise: parse_obs_noise(obs_noise, task.obs_names().len())?,
             disturbance_std,
             symmetric,
             autoreset: Autoreset::by_name(autoreset).map_err(to_py)?,
             randomize: parse_ranges(randomize)?,
-            model,
             integrator,
+            model,
         };
         let muscles = task.variant().muscles().to_vec();
         let inner = if muscles.len() == 1 {
@@ -367,7 +362,7 @@ impl PyBatch {
 
     #[getter]
     fn num_envs(&mut self) -> usize {
-        dispatch!(self, b => b.cfg.num_envs)
+        dispatch!(self, b => b.config().num_envs)
     }
     #[getter]
     fn obs_dim(&mut self) -> usize {
@@ -383,23 +378,23 @@ impl PyBatch {
     }
     #[getter]
     fn task(&mut self) -> &'static str {
-        dispatch!(self, b => b.cfg.task.name())
+        dispatch!(self, b => b.config().task.name())
     }
     #[getter]
     fn dt(&mut self) -> f64 {
-        dispatch!(self, b => b.cfg.dt)
+        dispatch!(self, b => b.config().dt)
     }
     #[getter]
     fn max_steps(&mut self) -> u32 {
-        dispatch!(self, b => b.cfg.max_steps)
+        dispatch!(self, b => b.config().max_steps)
     }
     #[getter]
     fn autoreset(&mut self) -> &'static str {
-        dispatch!(self, b => b.cfg.autoreset.name())
+        dispatch!(self, b => b.config().autoreset.name())
     }
     #[getter]
     fn num_threads(&mut self) -> usize {
-        dispatch!(self, b => b.cfg.num_threads)
+        dispatch!(self, b => b.config().num_threads)
     }
     /// Names of the observation components.
     #[getter]
@@ -418,7 +413,7 @@ impl PyBatch {
     }
     #[getter]
     fn act_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let lo = if dispatch!(self, b => b.cfg.symmetric) {
+        let lo = if dispatch!(self, b => b.config().symmetric) {
             -1.0
         } else {
             0.0
@@ -478,7 +473,7 @@ impl PyBatch {
     fn step<'py>(&mut self, py: Python<'py>, actions: In<'py>) -> PyResult<StepOutputs<'py>> {
         let m = self.muscles.len();
         dispatch!(self, b => {
-            let a = check_actions(&actions, b.cfg.num_envs, m)?;
+            let a = check_actions(&actions, b.config().num_envs, m)?;
             py.detach(|| b.step(&a));
             outputs(py, b)
         })
@@ -488,11 +483,11 @@ impl PyBatch {
     fn render_state<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
         let muscles = self.muscles.clone();
         dispatch!(self, b => {
-            if index < 0 || index as usize >= b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
+            if index < 0 || index as usize >= b.config().num_envs {
+                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.config().num_envs)));
             }
             let index = index as usize;
-            let y = b.z[index].y;
+            let y = *b.envs()[index].state();
             let m = muscles.len();
             let d = PyDict::new(py);
             d.set_item("theta", y[0])?;
@@ -500,9 +495,9 @@ impl PyBatch {
             d.set_item("l", (0..m).map(|i| y[2 + i]).collect::<Vec<_>>())?;
             d.set_item("a", (0..m).map(|i| y[2 + m + i]).collect::<Vec<_>>())?;
             d.set_item("muscles", muscles)?;
-            d.set_item("theta_ref", b.subjects[index].reference.state[0])?;
-            d.set_item("com_distance", b.subjects[index].model.body.com_distance)?;
-            d.set_item("foot_height", b.subjects[index].config.body.foot_height)?;
+            d.set_item("theta_ref", b.envs()[index].subject().reference.state[0])?;
+            d.set_item("com_distance", b.envs()[index].subject().model.body.com_distance)?;
+            d.set_item("foot_height", b.envs()[index].subject().config.body.foot_height)?;
             Ok(d)
         })
     }
@@ -510,10 +505,10 @@ impl PyBatch {
     /// Model parameters of env `index` (its current subject).
     fn params<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
         dispatch!(self, b => {
-            if index < 0 || index as usize >= b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
+            if index < 0 || index as usize >= b.config().num_envs {
+                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.config().num_envs)));
             }
-            let s = &b.subjects[index as usize];
+            let s = b.envs()[index as usize].subject();
             let d = PyDict::new(py);
             for (name, value) in s.config.tuned().map_err(to_py)?.params() {
                 d.set_item(name, value)?;
@@ -530,17 +525,17 @@ impl PyBatch {
     /// The true (undelayed, noiseless) state of every env, `(num_envs, n_states)` float64: what
     /// `render_state` gives for one env, for all of them in one call.
     fn state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.z[i].y.as_slice().to_vec()))
+        dispatch!(self, b => rows(py, b.config().num_envs, |i| b.envs()[i].state().as_slice().to_vec()))
     }
 
     /// Each env's reference equilibrium state (its current subject's), `(num_envs, n_states)`.
     fn reference_state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.state.as_slice().to_vec()))
+        dispatch!(self, b => rows(py, b.config().num_envs, |i| b.envs()[i].subject().reference.state.as_slice().to_vec()))
     }
 
     /// Each env's reference excitation (its current subject's), `(num_envs, n_muscles)`.
     fn reference_excitation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.excitation.as_slice().to_vec()))
+        dispatch!(self, b => rows(py, b.config().num_envs, |i| b.envs()[i].subject().reference.excitation.as_slice().to_vec()))
     }
 
     /// Test hook, not part of the env API: overwrite env `index`'s true state with `state`
@@ -549,8 +544,8 @@ impl PyBatch {
     /// watch the next step handle it.
     fn _set_state(&mut self, index: i64, state: In<'_>) -> PyResult<()> {
         dispatch!(self, b => {
-            if index < 0 || index as usize >= b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
+            if index < 0 || index as usize >= b.config().num_envs {
+                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.config().num_envs)));
             }
             let y = arrays::svector_unchecked("state", &state)?;
             b.set_state_for_test(index as usize, y);
@@ -560,17 +555,7 @@ impl PyBatch {
 
     /// Integrator work counters summed over envs since construction.
     fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        dispatch!(self, b => {
-            let d = PyDict::new(py);
-            let sum = |f: &dyn Fn(&crate::solve::StepStats) -> u64| b.stats.iter().map(f).sum::<u64>();
-            d.set_item("steps", sum(&|s| s.steps))?;
-            d.set_item("residuals", sum(&|s| s.residuals))?;
-            d.set_item("jacobians", sum(&|s| s.jacobians))?;
-            d.set_item("splits", sum(&|s| s.splits))?;
-            d.set_item("failures", sum(&|s| s.failures))?;
-            d.set_item("projections", sum(&|s| s.projections))?;
-            Ok(d)
-        })
+        dispatch!(self, b => super::model::stats_dict(py, &b.stats()))
     }
 
     /// Default per-env parameter ranges for `randomize=True`.
@@ -618,8 +603,11 @@ pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// Each task's facts from `src/task.rs`: model variant, muscles, reference and start
-/// activations (the MG's for two muscles), whether the target is observed, observation names.
+/// Each task's facts from the core's task table (`env::Task`): model variant, muscles, reference
+/// and start activations (the MG's for two muscles), whether the target is observed, observation
+/// names; the fall band (rad), the reward weights (`upright`, `sway`, `effort`, and `sway_scale`
+/// in rad), the score range (return / steps) and the state layout's slices (`theta`, `omega`,
+/// `fiber`, `activation`: (start, stop) into the state).
 #[pyfunction]
 pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
@@ -631,7 +619,29 @@ pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         d.set_item("start_activation", task.start_activation())?;
         d.set_item("observes_target", task.observes_target())?;
         d.set_item("obs_names", task.obs_names())?;
+        d.set_item("fall_band", (FALL_MIN, FALL_MAX))?;
+        d.set_item("reward_weights", reward_weights(py)?)?;
+        d.set_item("score_range", SCORE_RANGE)?;
+        let slices = match task.variant().muscles().len() {
+            1 => state_slices::<1>(),
+            _ => state_slices::<2>(),
+        };
+        let sd = PyDict::new(py);
+        for (name, start, stop) in slices {
+            sd.set_item(name, (start, stop))?;
+        }
+        d.set_item("state_slices", sd)?;
         out.set_item(task.name(), d)?;
     }
     Ok(out)
+}
+
+/// The reward's weights and sway scale (`env::task`).
+fn reward_weights(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("upright", W_UPRIGHT)?;
+    d.set_item("sway", W_SWAY)?;
+    d.set_item("effort", W_EFFORT)?;
+    d.set_item("sway_scale", SWAY_SCALE)?;
+    Ok(d)
 }

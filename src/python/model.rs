@@ -104,7 +104,8 @@ fn check_excitation<const M: usize>(u: &SVector<f64, M>) -> PyResult<()> {
     Ok(())
 }
 
-fn stats_dict<'py>(py: Python<'py>, s: &StepStats) -> PyResult<Bound<'py, PyDict>> {
+/// The work counters as a dict (`Model.simulate`'s `stats`, `Batch.stats()`).
+pub(super) fn stats_dict<'py>(py: Python<'py>, s: &StepStats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("steps", s.steps)?;
     d.set_item("residuals", s.residuals)?;

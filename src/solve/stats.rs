@@ -12,3 +12,14 @@ pub struct StepStats {
     /// Post-step projections onto a ∈ [0, 1] or l_m ≥ `crate::model::MIN_FIBER_RATIO` l_m0 (the system's `ImplicitSystem::project`).
     pub projections: u64,
 }
+
+impl std::ops::AddAssign<&StepStats> for StepStats {
+    fn add_assign(&mut self, o: &StepStats) {
+        self.steps += o.steps;
+        self.residuals += o.residuals;
+        self.jacobians += o.jacobians;
+        self.splits += o.splits;
+        self.failures += o.failures;
+        self.projections += o.projections;
+    }
+}
