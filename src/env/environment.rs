@@ -25,8 +25,8 @@ pub struct Episode {
     /// Integrator steps that failed to converge even at the smallest split; the state was held
     /// through each (`StepStats::failures`, counted for this episode only).
     pub integrator_failures: u64,
-    /// Whether the subject is the base one because [`crate::env::SUBJECT_TRIES`] draws of the randomised
-    /// parameters all failed to give a subject whose task equilibria exist.
+    /// Whether the subject is the base one because [`crate::env::SUBJECT_TRIES`] draws of the
+    /// randomised parameters all failed to give a subject whose task equilibria exist.
     pub subject_fallback: bool,
 }
 
@@ -205,7 +205,7 @@ where
             let mut v = if j < N {
                 x[j]
             } else {
-                self.subject.reference.state[THETA]
+                self.subject.theta_ref()
             };
             if cfg.obs_noise[j] > 0.0 {
                 v += cfg.obs_noise[j] * standard_normal(&mut self.noise);
@@ -227,7 +227,7 @@ where
             moment_arm: r.moment_arm,
             tendon_length: r.tendon_length,
             excitation: *u,
-            theta_ref: self.subject.reference.state[THETA],
+            theta_ref: self.subject.theta_ref(),
             reward,
             episode: self.episode,
             end_reason,
@@ -270,7 +270,7 @@ where
         let y = &self.plant.z.y;
         let end = EndReason::after_step(y.as_slice(), self.episode.steps, cfg.max_steps);
         let (fallen, truncated) = (end.terminated(), end.truncated());
-        let theta_ref = self.subject.reference.state[THETA];
+        let theta_ref = self.subject.theta_ref();
         let reward = Reward::new(fallen, y[THETA], theta_ref, &u);
         self.out.reward = reward.total();
         self.out.terminated = fallen;

@@ -5,7 +5,7 @@ use rand::Rng;
 
 use crate::env::Task;
 use crate::error::ModelError;
-use crate::model::{Equilibrium, Model, ModelConfig, ModelSize};
+use crate::model::{Equilibrium, Model, ModelConfig, ModelSize, THETA};
 
 /// Tries per reset to draw a subject whose task equilibria exist, before using the base subject
 /// (and flagging it in `Episode::subject_fallback`).
@@ -59,6 +59,13 @@ pub struct Subject<const M: usize, const N: usize> {
     pub obs_delay: f64,
     /// Stationary std of the disturbance torque (N m).
     pub disturbance_std: f64,
+}
+
+impl<const M: usize, const N: usize> Subject<M, N> {
+    /// The target angle θ_ref (rad): the reference equilibrium's.
+    pub fn theta_ref(&self) -> f64 {
+        self.reference.state[THETA]
+    }
 }
 
 impl<const M: usize, const N: usize> Subject<M, N>

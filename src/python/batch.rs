@@ -15,30 +15,125 @@ use crate::env::{
     DEFAULT_OBS_NOISE, DEFAULT_SYMMETRIC,
 };
 use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
-use crate::model::state_slices;
+use crate::error::ModelError;
 use crate::model::ModelConfig;
+use crate::model::{act, fiber, state_slices, OMEGA, THETA};
 use crate::model::{Model, ModelSize};
 use crate::muscle::ForceLength;
-use crate::solve::IntegratorOptions;
+use crate::solve::{IntegratorOptions, StepStats};
 
-enum AnyBatch {
-    Single(Box<Batch<1, 4>>),
-    Pair(Box<Batch<2, 6>>),
+/// A batch of either model size behind one interface: what the Python methods need of it.
+trait AnyBatch: Send + Sync {
+    fn config(&self) -> &BatchConfig;
+    fn obs_dim(&self) -> usize;
+    fn obs_names(&self) -> Vec<String>;
+    fn obs_bounds(&self) -> (Vec<f64>, Vec<f64>);
+    fn reset(
+        &mut self,
+        mask: Option<&[bool]>,
+        seed: Option<u64>,
+        fixed: Option<&ModelConfig>,
+    ) -> Result<(), ModelError>;
+    fn step(&mut self, actions: &[f64]);
+    fn stats(&self) -> StepStats;
+    /// (obs, reward, terminated, truncated, info) of the last call.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<StepOutputs<'py>>;
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+        muscles: Vec<&'static str>,
+    ) -> PyResult<Bound<'py, PyDict>>;
+    fn params<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>>;
+    /// One row per env: its true state, its reference state or its reference excitation.
+    fn rows<'py>(&self, py: Python<'py>, what: Rows) -> Bound<'py, PyArray2<f64>>;
+    fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()>;
 }
 
-macro_rules! dispatch {
-    ($self:expr, $b:ident => $body:expr) => {
-        match &mut $self.inner {
-            AnyBatch::Single($b) => $body,
-            AnyBatch::Pair($b) => $body,
+/// Which per-env vector `AnyBatch::rows` gives.
+#[derive(Clone, Copy)]
+enum Rows {
+    State,
+    ReferenceState,
+    ReferenceExcitation,
+}
+
+impl<const M: usize, const N: usize> AnyBatch for Batch<M, N>
+where
+    Model<M, N>: ModelSize<M, N>,
+{
+    fn config(&self) -> &BatchConfig {
+        Batch::config(self)
+    }
+    fn obs_dim(&self) -> usize {
+        Batch::obs_dim(self)
+    }
+    fn obs_names(&self) -> Vec<String> {
+        Batch::obs_names(self)
+    }
+    fn obs_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        Batch::obs_bounds(self)
+    }
+    fn reset(
+        &mut self,
+        mask: Option<&[bool]>,
+        seed: Option<u64>,
+        fixed: Option<&ModelConfig>,
+    ) -> Result<(), ModelError> {
+        Batch::reset(self, mask, seed, fixed)
+    }
+    fn step(&mut self, actions: &[f64]) {
+        Batch::step(self, actions)
+    }
+    fn stats(&self) -> StepStats {
+        Batch::stats(self)
+    }
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<StepOutputs<'py>> {
+        outputs(py, self)
+    }
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+        muscles: Vec<&'static str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        render_dict(py, &self.envs()[index], muscles)
+    }
+    fn params<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.envs()[index].subject();
+        let d = PyDict::new(py);
+        for (name, value) in s.config.tuned().map_err(to_py)?.params() {
+            d.set_item(name, value)?;
         }
-    };
+        d.set_item("force_length", super::force_length::report(py, &s.config)?)?;
+        d.set_item("obs_delay", s.obs_delay)?;
+        d.set_item("disturbance_std", s.disturbance_std)?;
+        d.set_item("reference_state", s.reference.state.as_slice().to_vec())?;
+        d.set_item(
+            "reference_excitation",
+            s.reference.excitation.as_slice().to_vec(),
+        )?;
+        Ok(d)
+    }
+    fn rows<'py>(&self, py: Python<'py>, what: Rows) -> Bound<'py, PyArray2<f64>> {
+        let envs = self.envs();
+        rows(py, envs.len(), |i| match what {
+            Rows::State => envs[i].state().as_slice().to_vec(),
+            Rows::ReferenceState => envs[i].subject().reference.state.as_slice().to_vec(),
+            Rows::ReferenceExcitation => envs[i].subject().reference.excitation.as_slice().to_vec(),
+        })
+    }
+    fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()> {
+        let y = arrays::svector_unchecked("state", state)?;
+        self.set_state_for_test(index, y);
+        Ok(())
+    }
 }
 
 /// N environments of one task stepped in Rust (see `swaygym.vector` and `swaygym.sb3`).
 #[pyclass(name = "Batch", module = "swaygym._core")]
 pub struct PyBatch {
-    inner: AnyBatch,
+    inner: Box<dyn AnyBatch>,
     init_kwargs: Py<PyDict>,
     muscles: Vec<&'static str>,
 }
@@ -180,6 +275,29 @@ where
     ))
 }
 
+/// What a renderer needs of `env`: the state by name, the muscles, the target angle and the
+/// body's centre-of-mass distance and foot height (m).
+fn render_dict<'py, const M: usize, const N: usize>(
+    py: Python<'py>,
+    env: &Env<M, N>,
+    muscles: Vec<&'static str>,
+) -> PyResult<Bound<'py, PyDict>>
+where
+    Model<M, N>: ModelSize<M, N>,
+{
+    let (y, s) = (env.state(), env.subject());
+    let d = PyDict::new(py);
+    d.set_item("theta", y[THETA])?;
+    d.set_item("omega", y[OMEGA])?;
+    d.set_item("l", (0..M).map(|i| y[fiber::<M>(i)]).collect::<Vec<_>>())?;
+    d.set_item("a", (0..M).map(|i| y[act::<M>(i)]).collect::<Vec<_>>())?;
+    d.set_item("muscles", muscles)?;
+    d.set_item("theta_ref", s.theta_ref())?;
+    d.set_item("com_distance", s.model.body.com_distance)?;
+    d.set_item("foot_height", s.config.body.foot_height)?;
+    Ok(d)
+}
+
 /// An `(n, len)` float64 array whose row i is `row(i)` (every row the same length).
 fn rows<'py>(
     py: Python<'py>,
@@ -246,6 +364,17 @@ fn parse_obs_noise(obs_noise: Option<&Bound<'_, PyAny>>, obs_dim: usize) -> PyRe
 }
 
 impl PyBatch {
+    /// `index` as an env's index, checked.
+    fn env_index(&self, index: i64) -> PyResult<usize> {
+        let n = self.inner.config().num_envs;
+        if index < 0 || index as usize >= n {
+            return Err(PyValueError::new_err(format!(
+                "index = {index} is not an env (num_envs = {n})"
+            )));
+        }
+        Ok(index as usize)
+    }
+
     /// The batch's model config with `params` (a dict of `Model` keywords, or None) applied, for
     /// a reset that fixes the subject; errors name `what`.
     fn fixed_config(
@@ -258,7 +387,7 @@ impl PyBatch {
                 let d = p
                     .cast::<PyDict>()
                     .map_err(|_| PyValueError::new_err(format!("{what} must be a dict")))?;
-                let mut c = dispatch!(self, b => b.config().model.clone());
+                let mut c = self.inner.config().model.clone();
                 apply_params(&mut c, Some(d))?;
                 Ok(Some(c))
             }
@@ -342,10 +471,10 @@ impl PyBatch {
             model,
         };
         let muscles = task.variant().muscles().to_vec();
-        let inner = if muscles.len() == 1 {
-            AnyBatch::Single(Box::new(Batch::new(cfg).map_err(to_py)?))
+        let inner: Box<dyn AnyBatch> = if muscles.len() == 1 {
+            Box::new(Batch::<1, 4>::new(cfg).map_err(to_py)?)
         } else {
-            AnyBatch::Pair(Box::new(Batch::new(cfg).map_err(to_py)?))
+            Box::new(Batch::<2, 6>::new(cfg).map_err(to_py)?)
         };
         Ok(PyBatch {
             inner,
@@ -362,11 +491,11 @@ impl PyBatch {
 
     #[getter]
     fn num_envs(&mut self) -> usize {
-        dispatch!(self, b => b.config().num_envs)
+        self.inner.config().num_envs
     }
     #[getter]
     fn obs_dim(&mut self) -> usize {
-        dispatch!(self, b => b.obs_dim())
+        self.inner.obs_dim()
     }
     #[getter]
     fn act_dim(&self) -> usize {
@@ -378,42 +507,42 @@ impl PyBatch {
     }
     #[getter]
     fn task(&mut self) -> &'static str {
-        dispatch!(self, b => b.config().task.name())
+        self.inner.config().task.name()
     }
     #[getter]
     fn dt(&mut self) -> f64 {
-        dispatch!(self, b => b.config().dt)
+        self.inner.config().dt
     }
     #[getter]
     fn max_steps(&mut self) -> u32 {
-        dispatch!(self, b => b.config().max_steps)
+        self.inner.config().max_steps
     }
     #[getter]
     fn autoreset(&mut self) -> &'static str {
-        dispatch!(self, b => b.config().autoreset.name())
+        self.inner.config().autoreset.name()
     }
     #[getter]
     fn num_threads(&mut self) -> usize {
-        dispatch!(self, b => b.config().num_threads)
+        self.inner.config().num_threads
     }
     /// Names of the observation components.
     #[getter]
     fn obs_names(&mut self) -> Vec<String> {
-        dispatch!(self, b => b.obs_names())
+        self.inner.obs_names()
     }
     #[getter]
     fn obs_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let lo = dispatch!(self, b => b.obs_bounds().0);
+        let lo = self.inner.obs_bounds().0;
         Array1::from_iter(lo.iter().map(|v| *v as f32)).into_pyarray(py)
     }
     #[getter]
     fn obs_high<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let hi = dispatch!(self, b => b.obs_bounds().1);
+        let hi = self.inner.obs_bounds().1;
         Array1::from_iter(hi.iter().map(|v| *v as f32)).into_pyarray(py)
     }
     #[getter]
     fn act_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let lo = if dispatch!(self, b => b.config().symmetric) {
+        let lo = if self.inner.config().symmetric {
             -1.0
         } else {
             0.0
@@ -437,12 +566,12 @@ impl PyBatch {
         let seed = parse_seed(seed)?;
         let params = options.and_then(|o| o.get_item("params").ok().flatten());
         let fixed = self.fixed_config(params.as_ref(), "options[\"params\"]")?;
-        dispatch!(self, b => {
-            // The core checks everything first: a bad option raises and changes nothing.
-            py.detach(|| b.reset(None, seed, fixed.as_ref())).map_err(to_py)?;
-            let (obs, _, _, _, info) = outputs(py, b)?;
-            Ok((obs, info))
-        })
+        let b = &mut self.inner;
+        // The core checks everything first: a bad option raises and changes nothing.
+        py.detach(|| b.reset(None, seed, fixed.as_ref()))
+            .map_err(to_py)?;
+        let (obs, _, _, _, info) = b.outputs(py)?;
+        Ok((obs, info))
     }
 
     /// Reset only the envs where `mask` is true (optionally reseeding just those, from seed + i).
@@ -462,80 +591,48 @@ impl PyBatch {
             .map(|v| *v != 0.0)
             .collect();
         let fixed = self.fixed_config(params, "params")?;
-        dispatch!(self, b => {
-            b.reset(Some(&m), seed, fixed.as_ref()).map_err(to_py)?;
-            let (obs, _, _, _, info) = outputs(py, b)?;
-            Ok((obs, info))
-        })
+        let b = &mut self.inner;
+        b.reset(Some(&m), seed, fixed.as_ref()).map_err(to_py)?;
+        let (obs, _, _, _, info) = b.outputs(py)?;
+        Ok((obs, info))
     }
 
     /// Step every env; returns (obs, reward, terminated, truncated, info).
     fn step<'py>(&mut self, py: Python<'py>, actions: In<'py>) -> PyResult<StepOutputs<'py>> {
         let m = self.muscles.len();
-        dispatch!(self, b => {
-            let a = check_actions(&actions, b.config().num_envs, m)?;
-            py.detach(|| b.step(&a));
-            outputs(py, b)
-        })
+        let b = &mut self.inner;
+        let a = check_actions(&actions, b.config().num_envs, m)?;
+        py.detach(|| b.step(&a));
+        b.outputs(py)
     }
 
     /// What a renderer needs for env `index`.
     fn render_state<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
         let muscles = self.muscles.clone();
-        dispatch!(self, b => {
-            if index < 0 || index as usize >= b.config().num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.config().num_envs)));
-            }
-            let index = index as usize;
-            let y = *b.envs()[index].state();
-            let m = muscles.len();
-            let d = PyDict::new(py);
-            d.set_item("theta", y[0])?;
-            d.set_item("omega", y[1])?;
-            d.set_item("l", (0..m).map(|i| y[2 + i]).collect::<Vec<_>>())?;
-            d.set_item("a", (0..m).map(|i| y[2 + m + i]).collect::<Vec<_>>())?;
-            d.set_item("muscles", muscles)?;
-            d.set_item("theta_ref", b.envs()[index].subject().reference.state[0])?;
-            d.set_item("com_distance", b.envs()[index].subject().model.body.com_distance)?;
-            d.set_item("foot_height", b.envs()[index].subject().config.body.foot_height)?;
-            Ok(d)
-        })
+        let index = self.env_index(index)?;
+        self.inner.render(py, index, muscles)
     }
 
     /// Model parameters of env `index` (its current subject).
     fn params<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
-        dispatch!(self, b => {
-            if index < 0 || index as usize >= b.config().num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.config().num_envs)));
-            }
-            let s = b.envs()[index as usize].subject();
-            let d = PyDict::new(py);
-            for (name, value) in s.config.tuned().map_err(to_py)?.params() {
-                d.set_item(name, value)?;
-            }
-            d.set_item("force_length", super::force_length::report(py, &s.config)?)?;
-            d.set_item("obs_delay", s.obs_delay)?;
-            d.set_item("disturbance_std", s.disturbance_std)?;
-            d.set_item("reference_state", s.reference.state.as_slice().to_vec())?;
-            d.set_item("reference_excitation", s.reference.excitation.as_slice().to_vec())?;
-            Ok(d)
-        })
+        let index = self.env_index(index)?;
+        self.inner.params(py, index)
     }
 
     /// The true (undelayed, noiseless) state of every env, `(num_envs, n_states)` float64: what
     /// `render_state` gives for one env, for all of them in one call.
     fn state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.config().num_envs, |i| b.envs()[i].state().as_slice().to_vec()))
+        self.inner.rows(py, Rows::State)
     }
 
     /// Each env's reference equilibrium state (its current subject's), `(num_envs, n_states)`.
     fn reference_state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.config().num_envs, |i| b.envs()[i].subject().reference.state.as_slice().to_vec()))
+        self.inner.rows(py, Rows::ReferenceState)
     }
 
     /// Each env's reference excitation (its current subject's), `(num_envs, n_muscles)`.
     fn reference_excitation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.config().num_envs, |i| b.envs()[i].subject().reference.excitation.as_slice().to_vec()))
+        self.inner.rows(py, Rows::ReferenceExcitation)
     }
 
     /// Test hook, not part of the env API: overwrite env `index`'s true state with `state`
@@ -543,19 +640,13 @@ impl PyBatch {
     /// episode are left as they are. It puts an env where no episode would go, so that a test can
     /// watch the next step handle it.
     fn _set_state(&mut self, index: i64, state: In<'_>) -> PyResult<()> {
-        dispatch!(self, b => {
-            if index < 0 || index as usize >= b.config().num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.config().num_envs)));
-            }
-            let y = arrays::svector_unchecked("state", &state)?;
-            b.set_state_for_test(index as usize, y);
-            Ok(())
-        })
+        let index = self.env_index(index)?;
+        self.inner.set_state(index, &state)
     }
 
     /// Integrator work counters summed over envs since construction.
     fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        dispatch!(self, b => super::model::stats_dict(py, &b.stats()))
+        super::model::stats_dict(py, &self.inner.stats())
     }
 
     /// Default per-env parameter ranges for `randomize=True`.

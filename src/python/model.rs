@@ -11,7 +11,7 @@ use super::controllers::PyController;
 use super::{integrator_options, set_params, to_py};
 use crate::control::SimConfig;
 use crate::model::Equilibrium;
-use crate::model::{Model, ModelSize};
+use crate::model::{fiber, Model, ModelSize, THETA};
 use crate::model::{ModelConfig, Variant};
 use crate::muscle::Branch;
 use crate::solve::{IntegratorOptions, StepStats};
@@ -78,7 +78,7 @@ impl PyEquilibrium {
     fn __repr__(&self) -> String {
         format!(
             "Equilibrium(theta={:.4} deg, excitation={:?}, torque={:.3} N m)",
-            self.state[0].to_degrees(),
+            self.state[THETA].to_degrees(),
             self.excitation,
             self.torque
         )
@@ -358,7 +358,7 @@ impl PyModel {
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
             let d = PyDict::new(py);
-            let ev: Vec<_> = (0..M).map(|i| m.units[i].eval(y[0], y[2 + i], 0.0, 0.0)).collect();
+            let ev: Vec<_> = (0..M).map(|i| m.units[i].eval(y[THETA], y[fiber::<M>(i)], 0.0, 0.0)).collect();
             d.set_item("tendon_force", ev.iter().map(|e| e.tendon_force).collect::<Vec<_>>())?;
             d.set_item("moment_arm", ev.iter().map(|e| e.moment_arm).collect::<Vec<_>>())?;
             d.set_item("tendon_length", ev.iter().map(|e| e.tendon_length).collect::<Vec<_>>())?;

@@ -9,7 +9,7 @@ pub struct StepStats {
     pub splits: u64,
     /// Steps whose Newton iteration failed even at the smallest split; the state was held.
     pub failures: u64,
-    /// Post-step projections onto a ∈ [0, 1] or l_m ≥ `crate::model::MIN_FIBER_RATIO` l_m0 (the system's `ImplicitSystem::project`).
+    /// Post-step projections onto the system's admissible set (`ImplicitSystem::project`).
     pub projections: u64,
 }
 
