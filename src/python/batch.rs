@@ -9,36 +9,131 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
 use super::{integrator_options, set_params, to_py};
-use crate::batch::{
-    default_ranges, Autoreset, Batch, BatchConfig, BuildModel, EnvInfo, Range, DEFAULT_AUTORESET,
-    DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY, DEFAULT_OBS_NOISE,
-    DEFAULT_SYMMETRIC,
+use crate::env::{
+    batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
+    DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY,
+    DEFAULT_OBS_NOISE, DEFAULT_SYMMETRIC,
 };
-use crate::config::ModelConfig;
-use crate::force_length::ForceLength;
-use crate::integrator::IntegratorOptions;
-use crate::model::Model;
-use crate::task::Task;
-use nalgebra::{Const, DimMin};
+use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
+use crate::error::ModelError;
+use crate::model::ModelConfig;
+use crate::model::{act, fiber, state_slices, OMEGA, THETA};
+use crate::model::{Model, ModelSize};
+use crate::muscle::ForceLength;
+use crate::solve::{IntegratorOptions, StepStats};
 
-enum AnyBatch {
-    Single(Box<Batch<1, 4>>),
-    Pair(Box<Batch<2, 6>>),
+/// A batch of either model size behind one interface: what the Python methods need of it.
+trait AnyBatch: Send + Sync {
+    fn config(&self) -> &BatchConfig;
+    fn obs_dim(&self) -> usize;
+    fn obs_names(&self) -> Vec<String>;
+    fn obs_bounds(&self) -> (Vec<f64>, Vec<f64>);
+    fn reset(
+        &mut self,
+        mask: Option<&[bool]>,
+        seed: Option<u64>,
+        fixed: Option<&ModelConfig>,
+    ) -> Result<(), ModelError>;
+    fn step(&mut self, actions: &[f64]);
+    fn stats(&self) -> StepStats;
+    /// (obs, reward, terminated, truncated, info) of the last call.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<StepOutputs<'py>>;
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+        muscles: Vec<&'static str>,
+    ) -> PyResult<Bound<'py, PyDict>>;
+    fn params<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>>;
+    /// One row per env: its true state, its reference state or its reference excitation.
+    fn rows<'py>(&self, py: Python<'py>, what: Rows) -> Bound<'py, PyArray2<f64>>;
+    fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()>;
 }
 
-macro_rules! dispatch {
-    ($self:expr, $b:ident => $body:expr) => {
-        match &mut $self.inner {
-            AnyBatch::Single($b) => $body,
-            AnyBatch::Pair($b) => $body,
+/// Which per-env vector `AnyBatch::rows` gives.
+#[derive(Clone, Copy)]
+enum Rows {
+    State,
+    ReferenceState,
+    ReferenceExcitation,
+}
+
+impl<const M: usize, const N: usize> AnyBatch for Batch<M, N>
+where
+    Model<M, N>: ModelSize<M, N>,
+{
+    fn config(&self) -> &BatchConfig {
+        Batch::config(self)
+    }
+    fn obs_dim(&self) -> usize {
+        Batch::obs_dim(self)
+    }
+    fn obs_names(&self) -> Vec<String> {
+        Batch::obs_names(self)
+    }
+    fn obs_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        Batch::obs_bounds(self)
+    }
+    fn reset(
+        &mut self,
+        mask: Option<&[bool]>,
+        seed: Option<u64>,
+        fixed: Option<&ModelConfig>,
+    ) -> Result<(), ModelError> {
+        Batch::reset(self, mask, seed, fixed)
+    }
+    fn step(&mut self, actions: &[f64]) {
+        Batch::step(self, actions)
+    }
+    fn stats(&self) -> StepStats {
+        Batch::stats(self)
+    }
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<StepOutputs<'py>> {
+        outputs(py, self)
+    }
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        index: usize,
+        muscles: Vec<&'static str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        render_dict(py, &self.envs()[index], muscles)
+    }
+    fn params<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.envs()[index].subject();
+        let d = PyDict::new(py);
+        for (name, value) in s.config.tuned().map_err(to_py)?.params() {
+            d.set_item(name, value)?;
         }
-    };
+        d.set_item("force_length", super::force_length::report(py, &s.config)?)?;
+        d.set_item("obs_delay", s.obs_delay)?;
+        d.set_item("disturbance_std", s.disturbance_std)?;
+        d.set_item("reference_state", s.reference.state.as_slice().to_vec())?;
+        d.set_item(
+            "reference_excitation",
+            s.reference.excitation.as_slice().to_vec(),
+        )?;
+        Ok(d)
+    }
+    fn rows<'py>(&self, py: Python<'py>, what: Rows) -> Bound<'py, PyArray2<f64>> {
+        let envs = self.envs();
+        rows(py, envs.len(), |i| match what {
+            Rows::State => envs[i].state().as_slice().to_vec(),
+            Rows::ReferenceState => envs[i].subject().reference.state.as_slice().to_vec(),
+            Rows::ReferenceExcitation => envs[i].subject().reference.excitation.as_slice().to_vec(),
+        })
+    }
+    fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()> {
+        let y = arrays::svector_unchecked("state", state)?;
+        self.set_state_for_test(index, y);
+        Ok(())
+    }
 }
 
 /// N environments of one task stepped in Rust (see `swaygym.vector` and `swaygym.sb3`).
 #[pyclass(name = "Batch", module = "swaygym._core")]
 pub struct PyBatch {
-    inner: AnyBatch,
+    inner: Box<dyn AnyBatch>,
     init_kwargs: Py<PyDict>,
     muscles: Vec<&'static str>,
 }
@@ -152,21 +247,20 @@ fn outputs<'py, const M: usize, const N: usize>(
     b: &Batch<M, N>,
 ) -> PyResult<StepOutputs<'py>>
 where
-    Model<M, N>: BuildModel<M, N>,
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
-    let n = b.cfg.num_envs;
-    let dim = b.obs_dim();
-    let obs = Array2::from_shape_fn((n, dim), |(i, j)| b.out[i].obs[j]).into_pyarray(py);
-    let rew = Array1::from_iter(b.out.iter().map(|o| o.reward)).into_pyarray(py);
-    let term = Array1::from_iter(b.out.iter().map(|o| o.terminated)).into_pyarray(py);
-    let trunc = Array1::from_iter(b.out.iter().map(|o| o.truncated)).into_pyarray(py);
-    let infos: Vec<&EnvInfo<M>> = b.out.iter().map(|o| &o.info).collect();
+    let outs: Vec<&EnvOut<M>> = b.envs().iter().map(Env::out).collect();
+    let (n, dim) = (outs.len(), b.obs_dim());
+    let obs = Array2::from_shape_fn((n, dim), |(i, j)| outs[i].obs[j]).into_pyarray(py);
+    let rew = Array1::from_iter(outs.iter().map(|o| o.reward)).into_pyarray(py);
+    let term = Array1::from_iter(outs.iter().map(|o| o.terminated)).into_pyarray(py);
+    let trunc = Array1::from_iter(outs.iter().map(|o| o.truncated)).into_pyarray(py);
+    let infos: Vec<&EnvInfo<M>> = outs.iter().map(|o| &o.info).collect();
     let info = info_dict(py, &infos)?;
-    if b.cfg.autoreset == Autoreset::SameStep {
-        let mask = Array1::from_iter(b.out.iter().map(|o| o.ended)).into_pyarray(py);
-        let fobs = Array2::from_shape_fn((n, dim), |(i, j)| b.out[i].final_obs[j]).into_pyarray(py);
-        let finals: Vec<&EnvInfo<M>> = b.out.iter().map(|o| &o.final_info).collect();
+    if b.config().autoreset == Autoreset::SameStep {
+        let mask = Array1::from_iter(outs.iter().map(|o| o.ended)).into_pyarray(py);
+        let fobs = Array2::from_shape_fn((n, dim), |(i, j)| outs[i].final_obs[j]).into_pyarray(py);
+        let finals: Vec<&EnvInfo<M>> = outs.iter().map(|o| &o.final_info).collect();
         info.set_item("final_obs", fobs)?;
         info.set_item("_final_obs", mask.clone())?;
         info.set_item("final_info", info_dict(py, &finals)?)?;
@@ -179,6 +273,29 @@ where
         trunc.into_any(),
         info,
     ))
+}
+
+/// What a renderer needs of `env`: the state by name, the muscles, the target angle and the
+/// body's centre-of-mass distance and foot height (m).
+fn render_dict<'py, const M: usize, const N: usize>(
+    py: Python<'py>,
+    env: &Env<M, N>,
+    muscles: Vec<&'static str>,
+) -> PyResult<Bound<'py, PyDict>>
+where
+    Model<M, N>: ModelSize<M, N>,
+{
+    let (y, s) = (env.state(), env.subject());
+    let d = PyDict::new(py);
+    d.set_item("theta", y[THETA])?;
+    d.set_item("omega", y[OMEGA])?;
+    d.set_item("l", (0..M).map(|i| y[fiber::<M>(i)]).collect::<Vec<_>>())?;
+    d.set_item("a", (0..M).map(|i| y[act::<M>(i)]).collect::<Vec<_>>())?;
+    d.set_item("muscles", muscles)?;
+    d.set_item("theta_ref", s.theta_ref())?;
+    d.set_item("com_distance", s.model.body.com_distance)?;
+    d.set_item("foot_height", s.config.body.foot_height)?;
+    Ok(d)
 }
 
 /// An `(n, len)` float64 array whose row i is `row(i)` (every row the same length).
@@ -214,7 +331,50 @@ fn check_actions(actions: &In<'_>, n: usize, m: usize) -> PyResult<Vec<f64>> {
     Ok(flat)
 }
 
+/// The base subject's config of `task`: the force-length curve (None: the core's default; every
+/// subject's equilibria are then found on the selected curve), then `params`.
+fn model_config(
+    task: Task,
+    force_length: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<ModelConfig> {
+    let mut model = ModelConfig::new(task.variant());
+    if let Some(value) = force_length {
+        let names = super::force_length::names(value)?;
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        model.set_force_length(&names).map_err(to_py)?;
+    }
+    apply_params(&mut model, params)?;
+    Ok(model)
+}
+
+/// `obs_noise` as one std per observation component: None is the default for each, a number is
+/// every component's, an array gives each (its length is checked by the core).
+fn parse_obs_noise(obs_noise: Option<&Bound<'_, PyAny>>, obs_dim: usize) -> PyResult<Vec<f64>> {
+    Ok(match obs_noise {
+        None => vec![DEFAULT_OBS_NOISE; obs_dim],
+        Some(v) if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() => {
+            vec![v.extract::<f64>()?; obs_dim]
+        }
+        Some(v) => {
+            let arr: In<'_> = v.extract()?;
+            arrays::vec1("obs_noise", &arr)?
+        }
+    })
+}
+
 impl PyBatch {
+    /// `index` as an env's index, checked.
+    fn env_index(&self, index: i64) -> PyResult<usize> {
+        let n = self.inner.config().num_envs;
+        if index < 0 || index as usize >= n {
+            return Err(PyValueError::new_err(format!(
+                "index = {index} is not an env (num_envs = {n})"
+            )));
+        }
+        Ok(index as usize)
+    }
+
     /// The batch's model config with `params` (a dict of `Model` keywords, or None) applied, for
     /// a reset that fixes the subject; errors name `what`.
     fn fixed_config(
@@ -227,7 +387,7 @@ impl PyBatch {
                 let d = p
                     .cast::<PyDict>()
                     .map_err(|_| PyValueError::new_err(format!("{what} must be a dict")))?;
-                let mut c = dispatch!(self, b => b.cfg.model.clone());
+                let mut c = self.inner.config().model.clone();
                 apply_params(&mut c, Some(d))?;
                 Ok(Some(c))
             }
@@ -288,71 +448,33 @@ impl PyBatch {
         kw.set_item("params", params)?;
 
         let task = Task::by_name(task).map_err(to_py)?;
-        if num_envs < 1 {
-            return Err(PyValueError::new_err(format!(
-                "num_envs = {num_envs} must be >= 1"
-            )));
-        }
-        if max_steps < 1 {
-            return Err(PyValueError::new_err(format!(
-                "max_steps = {max_steps} must be >= 1"
-            )));
-        }
-        let num_threads = match num_threads {
-            None => std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1),
-            Some(t) if t >= 1 => t as usize,
-            Some(t) => {
-                return Err(PyValueError::new_err(format!(
-                    "num_threads = {t} must be >= 1"
-                )))
-            }
-        };
-        let mut model = ModelConfig::new(task.variant());
-        // None is the core's default curve; the reference equilibrium of every subject is then
-        // found on the selected curve (`Batch::new` builds each subject from this config).
-        if let Some(value) = force_length {
-            let names = super::force_length::names(value)?;
-            let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            model.set_force_length(&names).map_err(to_py)?;
-        }
+        let (num_envs, max_steps, num_threads) =
+            batch_counts(num_envs, max_steps, num_threads).map_err(to_py)?;
+        let model = model_config(task, force_length, params)?;
         kw.set_item("force_length", super::force_length::report(py, &model)?)?;
         kw.set_item("method", method)?;
         kw.set_item("max_step", max_step)?;
-        apply_params(&mut model, params)?;
         let integrator = integrator_options(method, max_step)?;
-        let obs_dim = task.obs_names().len();
-        let noise = match obs_noise {
-            None => vec![DEFAULT_OBS_NOISE; obs_dim],
-            Some(v) if v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>() => {
-                vec![v.extract::<f64>()?; obs_dim]
-            }
-            Some(v) => {
-                let arr: In<'_> = v.extract()?;
-                arrays::vec1("obs_noise", &arr)?
-            }
-        };
         let cfg = BatchConfig {
             task,
-            num_envs: num_envs as usize,
+            num_envs,
             num_threads,
             dt,
-            max_steps: max_steps.min(u32::MAX as i64) as u32,
+            max_steps,
             obs_delay,
-            obs_noise: noise,
+            obs_noise: parse_obs_noise(obs_noise, task.obs_names().len())?,
             disturbance_std,
             symmetric,
             autoreset: Autoreset::by_name(autoreset).map_err(to_py)?,
             randomize: parse_ranges(randomize)?,
-            model,
             integrator,
+            model,
         };
         let muscles = task.variant().muscles().to_vec();
-        let inner = if muscles.len() == 1 {
-            AnyBatch::Single(Box::new(Batch::new(cfg).map_err(to_py)?))
+        let inner: Box<dyn AnyBatch> = if muscles.len() == 1 {
+            Box::new(Batch::<1, 4>::new(cfg).map_err(to_py)?)
         } else {
-            AnyBatch::Pair(Box::new(Batch::new(cfg).map_err(to_py)?))
+            Box::new(Batch::<2, 6>::new(cfg).map_err(to_py)?)
         };
         Ok(PyBatch {
             inner,
@@ -369,11 +491,11 @@ impl PyBatch {
 
     #[getter]
     fn num_envs(&mut self) -> usize {
-        dispatch!(self, b => b.cfg.num_envs)
+        self.inner.config().num_envs
     }
     #[getter]
     fn obs_dim(&mut self) -> usize {
-        dispatch!(self, b => b.obs_dim())
+        self.inner.obs_dim()
     }
     #[getter]
     fn act_dim(&self) -> usize {
@@ -385,42 +507,42 @@ impl PyBatch {
     }
     #[getter]
     fn task(&mut self) -> &'static str {
-        dispatch!(self, b => b.cfg.task.name())
+        self.inner.config().task.name()
     }
     #[getter]
     fn dt(&mut self) -> f64 {
-        dispatch!(self, b => b.cfg.dt)
+        self.inner.config().dt
     }
     #[getter]
     fn max_steps(&mut self) -> u32 {
-        dispatch!(self, b => b.cfg.max_steps)
+        self.inner.config().max_steps
     }
     #[getter]
     fn autoreset(&mut self) -> &'static str {
-        dispatch!(self, b => b.cfg.autoreset.name())
+        self.inner.config().autoreset.name()
     }
     #[getter]
     fn num_threads(&mut self) -> usize {
-        dispatch!(self, b => b.cfg.num_threads)
+        self.inner.config().num_threads
     }
     /// Names of the observation components.
     #[getter]
     fn obs_names(&mut self) -> Vec<String> {
-        dispatch!(self, b => b.obs_names())
+        self.inner.obs_names()
     }
     #[getter]
     fn obs_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let lo = dispatch!(self, b => b.obs_bounds().0);
+        let lo = self.inner.obs_bounds().0;
         Array1::from_iter(lo.iter().map(|v| *v as f32)).into_pyarray(py)
     }
     #[getter]
     fn obs_high<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let hi = dispatch!(self, b => b.obs_bounds().1);
+        let hi = self.inner.obs_bounds().1;
         Array1::from_iter(hi.iter().map(|v| *v as f32)).into_pyarray(py)
     }
     #[getter]
     fn act_low<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        let lo = if dispatch!(self, b => b.cfg.symmetric) {
+        let lo = if self.inner.config().symmetric {
             -1.0
         } else {
             0.0
@@ -444,12 +566,12 @@ impl PyBatch {
         let seed = parse_seed(seed)?;
         let params = options.and_then(|o| o.get_item("params").ok().flatten());
         let fixed = self.fixed_config(params.as_ref(), "options[\"params\"]")?;
-        dispatch!(self, b => {
-            // The core checks everything first: a bad option raises and changes nothing.
-            py.detach(|| b.reset(None, seed, fixed.as_ref())).map_err(to_py)?;
-            let (obs, _, _, _, info) = outputs(py, b)?;
-            Ok((obs, info))
-        })
+        let b = &mut self.inner;
+        // The core checks everything first: a bad option raises and changes nothing.
+        py.detach(|| b.reset(None, seed, fixed.as_ref()))
+            .map_err(to_py)?;
+        let (obs, _, _, _, info) = b.outputs(py)?;
+        Ok((obs, info))
     }
 
     /// Reset only the envs where `mask` is true (optionally reseeding just those, from seed + i).
@@ -469,80 +591,48 @@ impl PyBatch {
             .map(|v| *v != 0.0)
             .collect();
         let fixed = self.fixed_config(params, "params")?;
-        dispatch!(self, b => {
-            b.reset(Some(&m), seed, fixed.as_ref()).map_err(to_py)?;
-            let (obs, _, _, _, info) = outputs(py, b)?;
-            Ok((obs, info))
-        })
+        let b = &mut self.inner;
+        b.reset(Some(&m), seed, fixed.as_ref()).map_err(to_py)?;
+        let (obs, _, _, _, info) = b.outputs(py)?;
+        Ok((obs, info))
     }
 
     /// Step every env; returns (obs, reward, terminated, truncated, info).
     fn step<'py>(&mut self, py: Python<'py>, actions: In<'py>) -> PyResult<StepOutputs<'py>> {
         let m = self.muscles.len();
-        dispatch!(self, b => {
-            let a = check_actions(&actions, b.cfg.num_envs, m)?;
-            py.detach(|| b.step(&a));
-            outputs(py, b)
-        })
+        let b = &mut self.inner;
+        let a = check_actions(&actions, b.config().num_envs, m)?;
+        py.detach(|| b.step(&a));
+        b.outputs(py)
     }
 
     /// What a renderer needs for env `index`.
     fn render_state<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
         let muscles = self.muscles.clone();
-        dispatch!(self, b => {
-            if index < 0 || index as usize >= b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
-            }
-            let index = index as usize;
-            let y = b.z[index].y;
-            let m = muscles.len();
-            let d = PyDict::new(py);
-            d.set_item("theta", y[0])?;
-            d.set_item("omega", y[1])?;
-            d.set_item("l", (0..m).map(|i| y[2 + i]).collect::<Vec<_>>())?;
-            d.set_item("a", (0..m).map(|i| y[2 + m + i]).collect::<Vec<_>>())?;
-            d.set_item("muscles", muscles)?;
-            d.set_item("theta_ref", b.subjects[index].reference.state[0])?;
-            d.set_item("com_distance", b.subjects[index].model.body.com_distance)?;
-            d.set_item("foot_height", b.subjects[index].config.body.foot_height)?;
-            Ok(d)
-        })
+        let index = self.env_index(index)?;
+        self.inner.render(py, index, muscles)
     }
 
     /// Model parameters of env `index` (its current subject).
     fn params<'py>(&mut self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
-        dispatch!(self, b => {
-            if index < 0 || index as usize >= b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
-            }
-            let s = &b.subjects[index as usize];
-            let d = PyDict::new(py);
-            for (name, value) in s.config.tuned().map_err(to_py)?.params() {
-                d.set_item(name, value)?;
-            }
-            d.set_item("force_length", super::force_length::report(py, &s.config)?)?;
-            d.set_item("obs_delay", s.obs_delay)?;
-            d.set_item("disturbance_std", s.disturbance_std)?;
-            d.set_item("reference_state", s.reference.state.as_slice().to_vec())?;
-            d.set_item("reference_excitation", s.reference.excitation.as_slice().to_vec())?;
-            Ok(d)
-        })
+        let index = self.env_index(index)?;
+        self.inner.params(py, index)
     }
 
     /// The true (undelayed, noiseless) state of every env, `(num_envs, n_states)` float64: what
     /// `render_state` gives for one env, for all of them in one call.
     fn state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.z[i].y.as_slice().to_vec()))
+        self.inner.rows(py, Rows::State)
     }
 
     /// Each env's reference equilibrium state (its current subject's), `(num_envs, n_states)`.
     fn reference_state<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.state.as_slice().to_vec()))
+        self.inner.rows(py, Rows::ReferenceState)
     }
 
     /// Each env's reference excitation (its current subject's), `(num_envs, n_muscles)`.
     fn reference_excitation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        dispatch!(self, b => rows(py, b.cfg.num_envs, |i| b.subjects[i].reference.excitation.as_slice().to_vec()))
+        self.inner.rows(py, Rows::ReferenceExcitation)
     }
 
     /// Test hook, not part of the env API: overwrite env `index`'s true state with `state`
@@ -550,29 +640,13 @@ impl PyBatch {
     /// episode are left as they are. It puts an env where no episode would go, so that a test can
     /// watch the next step handle it.
     fn _set_state(&mut self, index: i64, state: In<'_>) -> PyResult<()> {
-        dispatch!(self, b => {
-            if index < 0 || index as usize >= b.cfg.num_envs {
-                return Err(PyValueError::new_err(format!("index = {index} is not an env (num_envs = {})", b.cfg.num_envs)));
-            }
-            let y = arrays::svector_unchecked("state", &state)?;
-            b.set_state_for_test(index as usize, y);
-            Ok(())
-        })
+        let index = self.env_index(index)?;
+        self.inner.set_state(index, &state)
     }
 
     /// Integrator work counters summed over envs since construction.
     fn stats<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        dispatch!(self, b => {
-            let d = PyDict::new(py);
-            let sum = |f: &dyn Fn(&crate::integrator::StepStats) -> u64| b.stats.iter().map(f).sum::<u64>();
-            d.set_item("steps", sum(&|s| s.steps))?;
-            d.set_item("residuals", sum(&|s| s.residuals))?;
-            d.set_item("jacobians", sum(&|s| s.jacobians))?;
-            d.set_item("splits", sum(&|s| s.splits))?;
-            d.set_item("failures", sum(&|s| s.failures))?;
-            d.set_item("projections", sum(&|s| s.projections))?;
-            Ok(d)
-        })
+        super::model::stats_dict(py, &self.inner.stats())
     }
 
     /// Default per-env parameter ranges for `randomize=True`.
@@ -620,8 +694,11 @@ pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// Each task's facts from `src/task.rs`: model variant, muscles, reference and start
-/// activations (the MG's for two muscles), whether the target is observed, observation names.
+/// Each task's facts from the core's task table (`env::Task`): model variant, muscles, reference
+/// and start activations (the MG's for two muscles), whether the target is observed, observation
+/// names; the fall band (rad), the reward weights (`upright`, `sway`, `effort`, and `sway_scale`
+/// in rad), the score range (return / steps) and the state layout's slices (`theta`, `omega`,
+/// `fiber`, `activation`: (start, stop) into the state).
 #[pyfunction]
 pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
@@ -633,7 +710,29 @@ pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         d.set_item("start_activation", task.start_activation())?;
         d.set_item("observes_target", task.observes_target())?;
         d.set_item("obs_names", task.obs_names())?;
+        d.set_item("fall_band", (FALL_MIN, FALL_MAX))?;
+        d.set_item("reward_weights", reward_weights(py)?)?;
+        d.set_item("score_range", SCORE_RANGE)?;
+        let slices = match task.variant().muscles().len() {
+            1 => state_slices::<1>(),
+            _ => state_slices::<2>(),
+        };
+        let sd = PyDict::new(py);
+        for (name, start, stop) in slices {
+            sd.set_item(name, (start, stop))?;
+        }
+        d.set_item("state_slices", sd)?;
         out.set_item(task.name(), d)?;
     }
     Ok(out)
+}
+
+/// The reward's weights and sway scale (`env::task`).
+fn reward_weights(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("upright", W_UPRIGHT)?;
+    d.set_item("sway", W_SWAY)?;
+    d.set_item("effort", W_EFFORT)?;
+    d.set_item("sway_scale", SWAY_SCALE)?;
+    Ok(d)
 }

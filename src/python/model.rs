@@ -1,6 +1,6 @@
 //! `swaygym.Model`: the three variants behind one class.
 
-use nalgebra::{Const, DimMin, SVector};
+use nalgebra::SVector;
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -9,12 +9,12 @@ use pyo3::types::PyDict;
 use super::arrays::{self, from_smatrix, from_svector, rows, svector, In, Mat};
 use super::controllers::PyController;
 use super::{integrator_options, set_params, to_py};
-use crate::activation::Branch;
-use crate::config::{ModelConfig, Variant};
-use crate::equilibrium::Equilibrium;
-use crate::integrator::{IntegratorOptions, StepStats};
-use crate::model::Model;
-use crate::simulate::SimConfig;
+use crate::control::SimConfig;
+use crate::model::Equilibrium;
+use crate::model::{fiber, Model, ModelSize, THETA};
+use crate::model::{ModelConfig, Variant};
+use crate::muscle::Branch;
+use crate::solve::{IntegratorOptions, StepStats};
 
 enum Any {
     Single(Box<Model<1, 4>>),
@@ -78,7 +78,7 @@ impl PyEquilibrium {
     fn __repr__(&self) -> String {
         format!(
             "Equilibrium(theta={:.4} deg, excitation={:?}, torque={:.3} N m)",
-            self.state[0].to_degrees(),
+            self.state[THETA].to_degrees(),
             self.excitation,
             self.torque
         )
@@ -104,7 +104,8 @@ fn check_excitation<const M: usize>(u: &SVector<f64, M>) -> PyResult<()> {
     Ok(())
 }
 
-fn stats_dict<'py>(py: Python<'py>, s: &StepStats) -> PyResult<Bound<'py, PyDict>> {
+/// The work counters as a dict (`Model.simulate`'s `stats`, `Batch.stats()`).
+pub(super) fn stats_dict<'py>(py: Python<'py>, s: &StepStats) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("steps", s.steps)?;
     d.set_item("residuals", s.residuals)?;
@@ -123,7 +124,7 @@ fn simulate_with<'py, const M: usize, const N: usize>(
     cfg: &SimConfig,
 ) -> PyResult<Bound<'py, PyDict>>
 where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    Model<M, N>: ModelSize<M, N>,
 {
     let c = controller.to_core::<M, N>()?;
     let y0 = svector::<N>("y0", y0)?;
@@ -357,7 +358,7 @@ impl PyModel {
         dispatch!(self, m, M, N => {
             let y = svector::<N>("y", &y)?;
             let d = PyDict::new(py);
-            let ev: Vec<_> = (0..M).map(|i| m.units[i].eval(y[0], y[2 + i], 0.0, 0.0)).collect();
+            let ev: Vec<_> = (0..M).map(|i| m.units[i].eval(y[THETA], y[fiber::<M>(i)], 0.0, 0.0)).collect();
             d.set_item("tendon_force", ev.iter().map(|e| e.tendon_force).collect::<Vec<_>>())?;
             d.set_item("moment_arm", ev.iter().map(|e| e.moment_arm).collect::<Vec<_>>())?;
             d.set_item("tendon_length", ev.iter().map(|e| e.tendon_length).collect::<Vec<_>>())?;

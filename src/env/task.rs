@@ -32,8 +32,8 @@
 //! analysis CLI (`swaygym.analysis.forward_sway`) keeps the thesis's activations instead (0.12 to
 //! Table 5.2 row 7's a_MG = 0.47, 6.50° here), to run the thesis's controller as it was designed.
 
-use crate::config::Variant;
 use crate::error::ModelError;
+use crate::model::Variant;
 use crate::model::THETA;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,6 +62,11 @@ pub const PUSH_OMEGA: (f64, f64) = (-0.05, 0.25);
 /// recovery limit, 14.9°).
 pub const FALL_MIN: f64 = -0.035;
 pub const FALL_MAX: f64 = 0.26;
+
+/// The range of the score, an episode's return divided by its length in steps (also the range of
+/// one step's reward): at most W_UPRIGHT (upright, on target, no effort), at least
+/// −(W_SWAY + W_EFFORT) (fallen, the full sway penalty, every muscle at full excitation).
+pub const SCORE_RANGE: (f64, f64) = (-(W_SWAY + W_EFFORT), W_UPRIGHT);
 
 /// Why an episode ended, or that it has not; `info["end_reason"]` holds the code (`as u8`) and
 /// [`END_REASONS`] the names by code.
