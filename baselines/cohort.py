@@ -290,7 +290,7 @@ def evaluate_job(
     """Run ``controller`` (an agent's ``work/model.zip``, or a model-based law) for ``episodes``
     episodes on each subject of ``cohort``, all in one batch (env j is subject j // episodes,
     seed j); writes ``episodes.csv`` (subject, seed and :data:`EPISODE_METRICS`)."""
-    from swaygym.frame import load_sb3
+    from swaygym.agents import load_sb3
 
     from baselines.evaluate import metrics, rollout
 

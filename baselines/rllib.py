@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import os
 import statistics
@@ -400,6 +399,7 @@ def main(argv: list[str] | None = None) -> int:
         print(text, end="")
         return 0
 
+    from swaygym.agents import read_run
     from swaygym.rllib import load_agent
 
     from baselines.compare import EPISODE_STEPS
@@ -424,7 +424,7 @@ def main(argv: list[str] | None = None) -> int:
             ray.shutdown()
     else:
         path = Path(args.load)
-        summary = json.loads((path / "run.json").read_text())
+        summary = read_run(path)
     agent = load_agent(path)
     agents: dict[str, Any] = {NAME: agent}
     if args.sb3 is not None:

@@ -15,7 +15,7 @@ threshold). It writes to the run's directory ``out``:
 
 - ``model.zip``: the SB3 model;
 - ``run.json``: algo, task, env_id, timesteps, seed, n_envs, and the env's obs_delay, symmetric
-  and reference_frame: what ``swaygym.frame.load_sb3`` needs to load the model and rebuild its
+  and reference_frame: what ``swaygym.agents.load_sb3`` needs to load the model and rebuild its
   env with the package alone;
 - ``frame.json``: the frame's observation names, scales and clip (``ReferenceFrame.to_json``),
   which ``load_sb3`` checks against the installed package's;
@@ -46,7 +46,6 @@ start PPO fell on every seed of both).
 from __future__ import annotations
 
 import csv
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -61,7 +60,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecMonitor
-from swaygym.frame import ReferenceFrame, load_sb3
+from swaygym.agents import FramedPolicy, load_sb3, write_frame, write_run
 from tqdm.auto import tqdm
 
 __all__ = [
@@ -233,52 +232,23 @@ def train(
     model.logger.close()  # flushes and closes progress.csv
     path = out / "model.zip"
     model.save(path)
-    frame = env.unwrapped.reference_frame
-    (out / "frame.json").write_text(json.dumps(frame.to_json(), indent=1) + "\n")
+    write_frame(out, env.unwrapped.reference_frame)
     run = {"algo": algo, "task": task, "env_id": env_id(task)}
     run |= {"timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n_envs}
     run |= {"obs_delay": float(obs_delay), **ENV_KWARGS, "randomize": bool(randomize)}
-    (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
+    write_run(out, run)
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()
     return path
 
 
-class LoadedModel:
-    """A saved model with ``predict`` on raw env observations, returning the env's symmetric
-    actions, through the package's :class:`swaygym.frame.ReferenceFrame` of the task's default
-    subject (the subject of the evaluation's envs; an env with ``randomize`` needs the frame of
-    each env's own subject: run the model on ``gym.make(..., reference_frame=True)`` instead)."""
-
-    #: Actions are in [−1, 1] (the env's ``symmetric=True``).
-    symmetric = True
-
-    def __init__(self, model: Any, frame: ReferenceFrame):
-        if not frame.symmetric:
-            raise ValueError("LoadedModel needs the frame of a symmetric env (actions 2u - 1)")
-        self.model = model
-        self.frame = frame
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Symmetric env actions 2u − 1 for raw observations ``(n_envs, D)`` or ``(D,)``."""
-        action, state = self.model.predict(
-            self.frame.observation(observation), state, episode_start, deterministic=deterministic
-        )
-        return self.frame.action(action), state
+#: A saved model with ``predict`` on raw env observations, returning the env's symmetric actions,
+#: through the frame of the task's default subject (:class:`swaygym.agents.FramedPolicy`).
+LoadedModel = FramedPolicy
 
 
 def load(path: str | Path) -> LoadedModel:
-    """Load ``model.zip`` with the ``run.json`` beside it (``swaygym.frame.load_sb3``), in the
-    frame of its task's default subject."""
+    """Load ``model.zip`` with the ``run.json`` beside it (:func:`swaygym.agents.load_sb3`), in
+    the frame of its task's default subject."""
     torch.set_num_threads(1)
-    agent = load_sb3(path, device="cpu")
-    if not agent.env_kwargs["reference_frame"]:
-        raise ValueError(f"{path} was not trained in the reference frame")
-    env = agent.make()  # its frame: the default subject's reference, with the run's settings
-    return LoadedModel(agent.model, env.unwrapped.reference_frame)
+    return load_sb3(path, device="cpu").framed()

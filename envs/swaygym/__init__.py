@@ -79,3 +79,16 @@ from swaygym.controllers import (  # noqa: E402 (after the core, which the contr
 )
 
 __all__ += ["ConstantController", "LQRController", "SwitchingController"]
+
+# The wrappers and the saved agents were first written in swaygym.frame, whose names users import
+# (``from swaygym.frame import load_sb3``). The frame module now holds the frame's equations alone
+# and imports neither (they depend on it), so their old names are bound here, where the package
+# has imported all three.
+from swaygym import agents as _agents  # noqa: E402
+from swaygym import frame as _frame  # noqa: E402
+from swaygym import wrappers as _wrappers  # noqa: E402
+
+_frame.ReferenceFrameWrapper = _wrappers.ReferenceFrameWrapper  # type: ignore[attr-defined]
+_frame.ReferenceFrameVectorWrapper = _wrappers.ReferenceFrameVectorWrapper  # type: ignore[attr-defined]
+_frame.SavedAgent = _agents.SavedAgent  # type: ignore[attr-defined]
+_frame.load_sb3 = _agents.load_sb3  # type: ignore[attr-defined]

@@ -17,16 +17,22 @@ task in its docstring.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar, cast
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-import numpy.typing as npt
-from gymnasium import spaces
 
-from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch, task_facts
+from swaygym._core import Batch
 from swaygym.frame import ReferenceFrame
+from swaygym.options import DEFAULT_TASK as DEFAULT_TASK  # re-exported: read from the core
+from swaygym.options import ENV_IDS as ENV_IDS
+from swaygym.options import RENDER_FPS as RENDER_FPS
+from swaygym.options import TASKS as TASKS
+from swaygym.options import ActArray, EnvOptions, ObsArray, takes_env_options
+from swaygym.options import BatchView as BatchView
+from swaygym.options import action_space as action_space
+from swaygym.options import observation_space as observation_space
 from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
 __all__ = [
@@ -40,80 +46,6 @@ __all__ = [
     "SwayEnv",
     "register_envs",
 ]
-
-ObsArray = npt.NDArray[np.float32]
-ActArray = npt.NDArray[np.floating[Any]]
-
-#: The tasks of the Rust batch (``src/task.rs``, read through :func:`swaygym._core.task_facts`).
-TASKS: tuple[str, ...] = tuple(task_facts())
-#: Registered Gymnasium id of each task.
-ENV_IDS: dict[str, str] = {task: f"swaygym/{task}-v0" for task in TASKS}
-DEFAULT_TASK = "QuietStanding"
-#: Frames per second of ``render_mode="human"`` (half the default control rate of 100 Hz).
-RENDER_FPS = 50
-
-
-def observation_space(batch: Batch) -> spaces.Box[np.float32]:
-    """The observation space of one env of ``batch``: its bounds, float32."""
-    box = spaces.Box(batch.obs_low, batch.obs_high, dtype=np.float32)
-    return cast("spaces.Box[np.float32]", box)
-
-
-def action_space(batch: Batch) -> spaces.Box[np.float32]:
-    """The action space of one env of ``batch``: [0, 1] (or [-1, 1] when symmetric) per muscle."""
-    box = spaces.Box(batch.act_low, batch.act_high, shape=(batch.act_dim,), dtype=np.float32)
-    return cast("spaces.Box[np.float32]", box)
-
-
-def batch_kwargs(
-    *,
-    dt: float,
-    max_steps: int,
-    obs_delay: float,
-    obs_noise: float | Sequence[float],
-    disturbance_std: float,
-    symmetric: bool,
-    randomize: bool | Mapping[str, tuple[float, float]] | None,
-    params: Mapping[str, float] | None,
-    force_length: str | Sequence[str] = "asymmetric_gaussian",
-    **extra: Any,
-) -> dict[str, Any]:
-    """The :class:`Batch` keywords shared by the single, vector and SB3 environments."""
-    return {
-        "dt": dt,
-        "max_steps": max_steps,
-        "obs_delay": obs_delay,
-        "obs_noise": obs_noise,
-        "disturbance_std": disturbance_std,
-        "symmetric": symmetric,
-        "randomize": dict(randomize) if isinstance(randomize, Mapping) else randomize,
-        "params": dict(params) if params is not None else None,
-        "force_length": tuple(force_length) if isinstance(force_length, list) else force_length,
-        **extra,
-    }
-
-
-class BatchView:
-    """The task, observation and muscle names of the :class:`Batch` an env steps (``self.batch``),
-    shared by :class:`SwayEnv`, :class:`swaygym.vector.SwayVectorEnv` and
-    :class:`swaygym.sb3.SwayVecEnv`."""
-
-    batch: Batch
-
-    @property
-    def task(self) -> str:
-        """The task name."""
-        return self.batch.task
-
-    @property
-    def obs_names(self) -> list[str]:
-        """Names of the observation components, in order."""
-        return self.batch.obs_names
-
-    @property
-    def muscles(self) -> list[str]:
-        """Names of the muscles the action excites, in order."""
-        return self.batch.muscles
 
 
 class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
@@ -220,53 +152,22 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
             cls = _TASK_CLASSES.get(task if task is not None else DEFAULT_TASK, cls)
         return super().__new__(cls)
 
-    def __init__(
-        self,
-        task: str | None = None,
-        *,
-        render_mode: str | None = None,
-        dt: float = 0.01,
-        max_steps: int = 1000,
-        obs_delay: float = 0.0,
-        obs_noise: float | Sequence[float] = 0.0,
-        disturbance_std: float = DEFAULT_DISTURBANCE_STD,
-        symmetric: bool = False,
-        randomize: bool | Mapping[str, tuple[float, float]] | None = None,
-        params: Mapping[str, float] | None = None,
-        force_length: str | Sequence[str] = "asymmetric_gaussian",
-        reference_frame: bool = False,
-        **batch_kwargs_: Any,
-    ) -> None:
+    @takes_env_options
+    def __init__(self, task: str | None = None, **options: Any) -> None:
         fixed = type(self).task_name
         if task is None:
             task = fixed or DEFAULT_TASK
         elif fixed is not None and task != fixed:
             raise ValueError(f"task = {task!r}, but {type(self).__name__} is the {fixed} task")
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode = {render_mode!r} is not None or one of {RENDER_MODES}")
-        kwargs = batch_kwargs(
-            dt=dt,
-            max_steps=max_steps,
-            obs_delay=obs_delay,
-            obs_noise=obs_noise,
-            disturbance_std=disturbance_std,
-            symmetric=symmetric,
-            randomize=randomize,
-            params=params,
-            force_length=force_length,
-            **batch_kwargs_,
-        )
+        opts = EnvOptions.of(options)
         #: The constructor arguments (what pickling rebuilds the env from).
-        self.init_kwargs: dict[str, Any] = {"task": task, "render_mode": render_mode, **kwargs}
-        self.init_kwargs["reference_frame"] = bool(reference_frame)
+        self.init_kwargs: dict[str, Any] = opts.init_kwargs(task=task)
         #: The Rust batch of one env behind this env.
-        self.batch = Batch(task, 1, num_threads=1, autoreset="disabled", **kwargs)
+        self.batch = Batch(task, 1, num_threads=1, autoreset="disabled", **opts.batch_kwargs())
         #: The agents' frame of ``reference_frame=True`` (:mod:`swaygym.frame`), else ``None``.
-        self.reference_frame = ReferenceFrame(self.batch) if reference_frame else None
-        frame = self.reference_frame
-        self.observation_space = frame.observation_space if frame else observation_space(self.batch)
-        self.action_space = frame.action_space if frame else action_space(self.batch)
-        self.render_mode = render_mode
+        self.reference_frame = ReferenceFrame(self.batch) if opts.reference_frame else None
+        self.observation_space, self.action_space = opts.spaces(self.batch, self.reference_frame)
+        self.render_mode = opts.render_mode
         self._action_shape = (self.batch.act_dim,)
         self._has_reset = False
         self._renderer: SwayRenderer | None = None

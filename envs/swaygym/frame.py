@@ -18,14 +18,17 @@ episode it ends. :class:`ReferenceFrame` holds these equations once; everything 
 
 - the env option, ``gym.make(id, reference_frame=True)``, ``gym.make_vec(id, n,
   reference_frame=True)``, ``swaygym.sb3.make_vec_env(id, n, reference_frame=True)``;
-- the wrappers :class:`ReferenceFrameWrapper` (single env), :class:`ReferenceFrameVectorWrapper`
-  (``gymnasium.vector``) and :class:`swaygym.sb3.ReferenceFrameVecEnv` (an SB3
-  ``VecEnvWrapper``; ``swaygym.frame.ReferenceFrameVecEnv`` imports it, and SB3, on first use).
+- the wrappers :class:`swaygym.wrappers.ReferenceFrameWrapper` (single env),
+  :class:`swaygym.wrappers.ReferenceFrameVectorWrapper` (``gymnasium.vector``), both also
+  importable from here, and :class:`swaygym.sb3.ReferenceFrameVecEnv` (an SB3 ``VecEnvWrapper``).
 
 The option is for libraries that build their envs from an id and keywords (RLlib's
 ``env_config``, rl-zoo3's ``env_kwargs``); it and the wrappers give the same observations and
-rewards. A model saved by the harness (``baselines.train``: ``model.zip`` with ``run.json`` and
-``frame.json`` beside it) loads with :func:`load_sb3`.
+rewards. A saved agent (``model.zip`` with ``run.json`` and ``frame.json`` beside it) loads with
+:func:`swaygym.agents.load_sb3` (also importable from here as ``swaygym.frame.load_sb3``).
+
+This module holds the frame's equations alone and depends only on the core; the wrappers and the
+saved agents that use it live in :mod:`swaygym.wrappers` and :mod:`swaygym.agents`.
 
 Why: the raw state mixes radians, metres and activations whose informative variations are 0.1°
 and 0.1 mm, and its running statistics (``VecNormalize``) are dominated by falls; and the
@@ -49,19 +52,13 @@ True
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
-from gymnasium.vector import VectorEnv, VectorWrapper
-from gymnasium.vector.utils import batch_space
 
 from swaygym._core import Batch
 
@@ -70,10 +67,7 @@ __all__ = [
     "OBS_SCALE",
     "TARGET",
     "ReferenceFrame",
-    "ReferenceFrameVectorWrapper",
-    "ReferenceFrameWrapper",
-    "SavedAgent",
-    "load_sb3",
+    "frame_for",
     "scale_of",
 ]
 
@@ -238,8 +232,10 @@ def _fit(value: np.ndarray, ref: np.ndarray, what: str) -> tuple[int, ...]:
     return value.shape
 
 
-def _frame_for(env: Any, raw_space: Any, base_space: Any, wrapper: str) -> ReferenceFrame:
-    """The frame of swaygym env ``env`` (``env.unwrapped``), checked for ``wrapper``."""
+def frame_for(env: Any, raw_space: Any, base_space: Any, wrapper: str) -> ReferenceFrame:
+    """The frame of swaygym env ``env`` (``env.unwrapped``) for ``wrapper``, checked: ``env`` is
+    a swaygym env not yet in the frame, and its wrappers left its observations alone
+    (``raw_space`` is ``base_space``)."""
     batch = getattr(env, "batch", None)
     if not isinstance(batch, Batch):
         raise TypeError(
@@ -254,205 +250,3 @@ def _frame_for(env: Any, raw_space: Any, base_space: Any, wrapper: str) -> Refer
             "swaygym env itself (or under wrappers that leave observations alone)"
         )
     return ReferenceFrame(batch)
-
-
-class ReferenceFrameWrapper(
-    gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray], gym.utils.RecordConstructorArgs
-):
-    """A :class:`swaygym.envs.SwayEnv` (e.g. ``gym.make(id)``) seen in the reference frame.
-
-    Same as ``gym.make(id, reference_frame=True)``. Wrap the env directly or over wrappers that
-    leave observations and actions alone (``gym.make``'s, ``RecordEpisodeStatistics``).
-    """
-
-    def __init__(self, env: gym.Env[Any, Any]) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self)
-        gym.Wrapper.__init__(self, env)
-        base = env.unwrapped
-        _reject_normalizer(env, gym.wrappers.NormalizeObservation, "ReferenceFrameWrapper")
-        #: The frame's equations and each episode's reference.
-        self.reference_frame = _frame_for(
-            base, env.observation_space, base.observation_space, "ReferenceFrameWrapper"
-        )
-        self.observation_space = self.reference_frame.observation_space
-        self.action_space = self.reference_frame.action_space
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset the env; the observation in the new episode's frame."""
-        obs, info = self.env.reset(seed=seed, options=options)
-        return self.reference_frame.reset(obs), info
-
-    def step(self, action: Any) -> tuple[np.ndarray, Any, bool, bool, dict[str, Any]]:
-        """Step with the excitation offsets ``action``."""
-        obs, reward, terminated, truncated, info = self.env.step(self.action(action))
-        return self.observation(obs), reward, terminated, truncated, info
-
-    def observation(self, observation: Any) -> np.ndarray:
-        """The frame's observation of a raw one."""
-        return self.reference_frame.observation(observation)
-
-    def action(self, action: Any) -> np.ndarray:
-        """The env's action for an excitation offset."""
-        return self.reference_frame.action(action)
-
-
-class ReferenceFrameVectorWrapper(VectorWrapper, gym.utils.RecordConstructorArgs):
-    """A :class:`swaygym.vector.SwayVectorEnv` (``gym.make_vec(id, n)``) in the reference frame,
-    each env in its own; ``infos["final_obs"]`` (``SAME_STEP``) in the frame of the episode it
-    ends. Same as ``gym.make_vec(id, n, reference_frame=True)``.
-
-    A ``SyncVectorEnv`` of single envs has no batch: pass ``reference_frame=True`` to
-    ``gym.make_vec`` instead, which frames each env.
-    """
-
-    def __init__(self, env: VectorEnv) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self)
-        VectorWrapper.__init__(self, env)
-        base = env.unwrapped
-        _reject_normalizer(
-            env, gym.wrappers.vector.NormalizeObservation, "ReferenceFrameVectorWrapper"
-        )
-        #: The frame's equations and every env's reference.
-        self.reference_frame = _frame_for(
-            base,
-            env.single_observation_space,
-            getattr(base, "single_observation_space", None),
-            "ReferenceFrameVectorWrapper",
-        )
-        self.single_observation_space = self.reference_frame.observation_space
-        self.single_action_space = self.reference_frame.action_space
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-
-    def reset(
-        self, *, seed: Any = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset the envs (all, or ``options["reset_mask"]``); observations in their frames."""
-        obs, infos = self.env.reset(seed=seed, options=options)
-        return self.reference_frame.reset(obs), infos
-
-    def step(self, actions: Any) -> tuple[np.ndarray, Any, Any, Any, dict[str, Any]]:
-        """Step with excitation offsets ``actions`` ``(num_envs, M)``."""
-        frame = self.reference_frame
-        obs, rewards, terminated, truncated, infos = self.env.step(frame.action(actions))
-        previous = frame.refresh()
-        if "final_obs" in infos:
-            final = np.asarray(infos["final_obs"], dtype=object).copy()
-            for i in np.flatnonzero(infos["_final_obs"]):
-                final[i] = frame.observation(final[i], previous[i])
-            infos["final_obs"] = final
-        return frame.observation(obs), rewards, terminated, truncated, infos
-
-
-def _reject_normalizer(env: Any, normalizer: type, wrapper: str) -> None:
-    """Refuse a wrapped env whose observations a ``normalizer`` already changed (its space is
-    unchanged, so the space check cannot tell)."""
-    while env is not None:
-        if isinstance(env, normalizer):
-            raise ValueError(f"{wrapper} must be inside {normalizer.__name__}, not over it")
-        env = getattr(env, "env", None)
-
-
-def __getattr__(name: str) -> Any:
-    """:class:`swaygym.sb3.ReferenceFrameVecEnv`, imported on first use (it needs SB3)."""
-    if name == "ReferenceFrameVecEnv":
-        from swaygym.sb3 import ReferenceFrameVecEnv
-
-        return ReferenceFrameVecEnv
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-# --- saved agents ------------------------------------------------------------------------------
-
-
-@dataclass
-class SavedAgent:
-    """An SB3 model saved with its ``run.json`` (by ``baselines.train``), and the env it was
-    trained in: ``make()`` / ``make_vec(n)`` / ``make_sb3(n)`` build that env in the frame,
-    ``predict`` is the model's (on frame observations, returning frame actions)."""
-
-    #: The stable-baselines3 model.
-    model: Any
-    #: The registered id of its task (``"swaygym/QuietStanding-v0"``).
-    env_id: str
-    #: The env keywords it was trained with (``obs_delay``, ``symmetric``,
-    #: ``reference_frame``).
-    env_kwargs: dict[str, Any]
-    #: The whole ``run.json``.
-    run: dict[str, Any] = field(default_factory=dict)
-
-    def make(self, **kwargs: Any) -> gym.Env[Any, Any]:
-        """``gym.make(env_id, **env_kwargs, **kwargs)``."""
-        return gym.make(self.env_id, **{**self.env_kwargs, **kwargs})
-
-    def make_vec(self, num_envs: int, **kwargs: Any) -> VectorEnv:
-        """``gym.make_vec(env_id, num_envs, **env_kwargs, **kwargs)`` (one Rust batch)."""
-        return gym.make_vec(self.env_id, num_envs, **{**self.env_kwargs, **kwargs})
-
-    def make_sb3(self, n_envs: int, seed: int | None = None, **kwargs: Any) -> Any:
-        """``swaygym.sb3.make_vec_env(env_id, n_envs, seed, **env_kwargs, **kwargs)``."""
-        from swaygym.sb3 import make_vec_env
-
-        return make_vec_env(self.env_id, n_envs, seed, **{**self.env_kwargs, **kwargs})
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """The model's actions for observations of an env from :meth:`make` (deterministic by
-        default)."""
-        return cast(
-            "tuple[np.ndarray, Any]",
-            self.model.predict(observation, state, episode_start, deterministic=deterministic),
-        )
-
-
-def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
-    """Load a stable-baselines3 ``model.zip`` saved with a ``run.json`` beside it.
-
-    ``run.json`` names the ``algo`` (``"ppo"``, ``"sac"``, or another SB3 class), the ``task``
-    (or ``env_id``), ``obs_delay``, ``symmetric`` and ``reference_frame`` (absent: true where a
-    ``frame.json`` lies beside the model, as the first saved models have). A ``frame.json`` is
-    checked against this package's frame (:meth:`ReferenceFrame.check_json`).
-
-    Args:
-        path: The ``model.zip`` (or its directory).
-        device: The torch device to load onto.
-
-    Raises:
-        FileNotFoundError: The model or its ``run.json`` is missing.
-        ValueError: ``run.json`` names an unknown algorithm or task, or the frame differs.
-    """
-    import stable_baselines3
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "model.zip"
-    if not path.exists():
-        raise FileNotFoundError(f"{path} does not exist")
-    run_path, frame_path = path.parent / "run.json", path.parent / "frame.json"
-    if not run_path.exists():
-        raise FileNotFoundError(f"{run_path} is missing: {path} was not saved with its run.json")
-    run = json.loads(run_path.read_text())
-    algo = str(run.get("algo", ""))
-    cls = getattr(stable_baselines3, algo.upper(), None)
-    if not algo or cls is None:
-        raise ValueError(f"{run_path}: algo = {algo!r} is not a stable-baselines3 algorithm")
-    env_id = run.get("env_id") or f"swaygym/{run.get('task')}-v0"
-    spec = gym.spec(env_id)  # raises NameNotFound for an unknown task
-    framed = bool(run.get("reference_frame", frame_path.exists()))
-    env_kwargs = {
-        "obs_delay": float(run.get("obs_delay", 0.0)),
-        "symmetric": bool(run.get("symmetric", True)),
-        "reference_frame": framed,
-    }
-    if framed and frame_path.exists():
-        frame = ReferenceFrame(Batch(spec.kwargs["task"], 1))
-        frame.check_json(json.loads(frame_path.read_text()))
-    model = cls.load(path, device=device)
-    return SavedAgent(model, env_id, env_kwargs, run)

@@ -29,9 +29,19 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
-__all__ = ["RENDER_MODES", "Geometry", "SwayRenderer"]
+__all__ = ["RENDER_MODES", "Geometry", "SwayRenderer", "check_render_mode"]
 
 RENDER_MODES = ("human", "rgb_array")
+
+
+def check_render_mode(render_mode: str | None, allow_none: bool = False) -> None:
+    """Refuse a ``render_mode`` that is not one of :data:`RENDER_MODES` (or ``None`` where an env
+    may be built without rendering), naming it."""
+    if render_mode is None and allow_none:
+        return
+    if render_mode not in RENDER_MODES:
+        allowed = "None or one of " if allow_none else "one of "
+        raise ValueError(f"render_mode = {render_mode!r} is not {allowed}{RENDER_MODES}")
 
 #: Drawn extent (m): x forward from the ankle, y up from the floor.
 X_LIMITS = (-0.5, 0.7)
@@ -131,8 +141,7 @@ class SwayRenderer:
     def __init__(
         self, render_mode: str, fps: float = 50.0, size: tuple[int, int] = (400, 400)
     ) -> None:
-        if render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode = {render_mode!r} is not one of {RENDER_MODES}")
+        check_render_mode(render_mode)
         self.render_mode = render_mode
         self.fps = fps
         dpi = 100

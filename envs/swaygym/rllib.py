@@ -43,17 +43,16 @@ Needs ``pip install "swaygym[rllib]"`` (``ray[rllib]``, which pins its own Gymna
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-from swaygym.envs import ENV_IDS
+from swaygym.agents import env_id_of, frame_of, read_run, write_run
 from swaygym.frame import ReferenceFrame
+from swaygym.options import ENV_IDS
 
 try:
     import torch
@@ -261,9 +260,7 @@ class RLlibAgent:
     def __init__(self, module: RLModule, env_id: str, obs_delay: float = 0.0) -> None:
         self.module = module
         self.env_id = env_name(env_id).removeprefix("swaygym:")
-        env = gym.make(self.env_id, symmetric=True, reference_frame=True, obs_delay=obs_delay)
-        self.frame: ReferenceFrame = env.unwrapped.reference_frame  # type: ignore[attr-defined]
-        env.close()
+        self.frame: ReferenceFrame = frame_of(self.env_id, obs_delay)
         self.dist_cls = module.get_inference_action_dist_cls()
 
     def predict(
@@ -293,18 +290,14 @@ def save_agent(algo: Any, path: str | Path, env_id: str, **run: Any) -> Path:
     path.mkdir(parents=True, exist_ok=True)
     module = algo.get_module()
     module.save_to_path(path / "module")
-    info = {"env_id": env_name(env_id).removeprefix("swaygym:"), **run}
-    (path / "run.json").write_text(json.dumps(info, indent=1) + "\n")
+    write_run(path, {"env_id": env_name(env_id).removeprefix("swaygym:"), **run})
     return path
 
 
 def load_agent(path: str | Path) -> RLlibAgent:
     """The :class:`RLlibAgent` saved by :func:`save_agent` at ``path``."""
     path = Path(path).absolute()
-    run_path = path / "run.json"
-    if not run_path.exists():
-        raise FileNotFoundError(f"{run_path} is missing: {path} was not saved by save_agent")
+    run = read_run(path)
     torch.set_num_threads(1)
-    run = json.loads(run_path.read_text())
     module = RLModule.from_checkpoint(path / "module")
-    return RLlibAgent(module, run["env_id"], float(run.get("obs_delay", 0.0)))
+    return RLlibAgent(module, env_id_of(run), float(run.get("obs_delay", 0.0)))

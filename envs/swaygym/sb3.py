@@ -43,22 +43,22 @@ except ModuleNotFoundError as error:  # pragma: no cover - only without SB3
         "swaygym.sb3 needs Stable-Baselines3: pip install stable-baselines3", name=error.name
     ) from error
 
-from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch
-from swaygym.envs import (
+from swaygym._core import Batch
+from swaygym.envs import SwayEnv
+from swaygym.frame import ReferenceFrame, frame_for
+from swaygym.options import (
     DEFAULT_TASK,
+    FINAL_KEYS,
     RENDER_FPS,
-    SwayEnv,
-    action_space,
-    batch_kwargs,
-    observation_space,
+    EnvOptions,
+    batch_seed,
+    takes_env_options,
 )
-from swaygym.frame import ReferenceFrame, _frame_for
-from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
+from swaygym.render import Geometry, SwayRenderer
 
 __all__ = ["ReferenceFrameVecEnv", "SwayVecEnv", "make_vec_env"]
 
 #: Attributes fixed when the batch is built: ``set_attr`` refuses them.
-_FINAL_KEYS = frozenset({"final_obs", "_final_obs", "final_info", "_final_info"})
 _FIXED_ATTRS = frozenset(
     {"render_mode", "observation_space", "action_space", "metadata", "spec", "num_envs"}
 )
@@ -101,68 +101,36 @@ class SwayVecEnv(VecEnv):
             ``max_step``).
     """
 
+    @takes_env_options
     def __init__(
         self,
         num_envs: int,
         task: str = DEFAULT_TASK,
         *,
-        render_mode: str | None = None,
         num_threads: int | None = None,
-        dt: float = 0.01,
-        max_steps: int = 1000,
-        obs_delay: float = 0.0,
-        obs_noise: float | Sequence[float] = 0.0,
-        disturbance_std: float = DEFAULT_DISTURBANCE_STD,
-        symmetric: bool = False,
-        randomize: bool | Mapping[str, tuple[float, float]] | None = None,
-        params: Mapping[str, float] | None = None,
-        force_length: str | Sequence[str] = "asymmetric_gaussian",
         info_keys: Sequence[str] | None = None,
-        reference_frame: bool = False,
-        **batch_kwargs_: Any,
+        **options: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode = {render_mode!r} is not None or one of {RENDER_MODES}")
-        kwargs = batch_kwargs(
-            dt=dt,
-            max_steps=max_steps,
-            obs_delay=obs_delay,
-            obs_noise=obs_noise,
-            disturbance_std=disturbance_std,
-            symmetric=symmetric,
-            randomize=randomize,
-            params=params,
-            force_length=force_length,
-            **batch_kwargs_,
-        )
+        opts = EnvOptions.of(options)
         #: The constructor arguments (what pickling rebuilds the env from).
-        self.init_kwargs: dict[str, Any] = {
-            "num_envs": num_envs,
-            "task": task,
-            "render_mode": render_mode,
-            "num_threads": num_threads,
-            "info_keys": info_keys,
-            **kwargs,
-        }
-        self.init_kwargs["reference_frame"] = bool(reference_frame)
+        self.init_kwargs: dict[str, Any] = opts.init_kwargs(
+            num_envs=num_envs, task=task, num_threads=num_threads, info_keys=info_keys
+        )
         #: The Rust batch of all envs, in same-step autoreset mode.
-        self.batch = Batch(task, num_envs, num_threads=num_threads, autoreset="same_step", **kwargs)
+        self.batch = Batch(
+            task, num_envs, num_threads=num_threads, autoreset="same_step", **opts.batch_kwargs()
+        )
         #: The agents' frame of ``reference_frame=True`` (:mod:`swaygym.frame`), else ``None``.
-        self.reference_frame = ReferenceFrame(self.batch) if reference_frame else None
+        self.reference_frame = ReferenceFrame(self.batch) if opts.reference_frame else None
         #: The registered spec when built by :func:`make_vec_env` (``VecMonitor`` logs its id).
         self.spec: gym.envs.registration.EnvSpec | None = None
         # Read by VecEnv.__init__ through get_attr("render_mode").
-        self.render_mode = render_mode
+        self.render_mode = opts.render_mode
         self._user_attrs: list[dict[str, Any]] = [{} for _ in range(num_envs)]
         self._actions: np.ndarray | None = None
         self._info_keys = tuple(info_keys) if info_keys is not None else None
         self._renderer: SwayRenderer | None = None
-        frame = self.reference_frame
-        super().__init__(
-            num_envs,
-            frame.observation_space if frame else observation_space(self.batch),
-            frame.action_space if frame else action_space(self.batch),
-        )
+        super().__init__(num_envs, *opts.spaces(self.batch, self.reference_frame))
         self.metadata["render_fps"] = RENDER_FPS  # type: ignore[assignment]  # SB3 types lists
 
     # --- reset and step ----------------------------------------------------------------------
@@ -171,7 +139,7 @@ class SwayVecEnv(VecEnv):
         """Reset every env with the seeds of :meth:`seed` and the options of
         :meth:`set_options` (then forget both, as ``DummyVecEnv``); the infos go to
         :attr:`reset_infos`."""
-        seed = _batch_seed(self._seeds)
+        seed = batch_seed(self._seeds, self.num_envs)
         options = _common_options(self._options)
         obs, info = self.batch.reset(seed=seed, options=options)
         if self.reference_frame is not None:
@@ -334,10 +302,10 @@ class SwayVecEnv(VecEnv):
     def _select(self, info: dict[str, Any]) -> dict[str, Any]:
         """The batch info entries of ``info_keys`` (all but the same-step ``final_*`` ones)."""
         if self._info_keys is None:
-            return {k: v for k, v in info.items() if k not in _FINAL_KEYS}
+            return {k: v for k, v in info.items() if k not in FINAL_KEYS}
         missing = [k for k in self._info_keys if k not in info]
         if missing:
-            known = sorted(k for k in info if k not in _FINAL_KEYS)
+            known = sorted(k for k in info if k not in FINAL_KEYS)
             raise KeyError(f"info_keys {missing} are not batch info keys ({known})")
         return {k: info[k] for k in self._info_keys}
 
@@ -366,21 +334,6 @@ def _split(info: Mapping[str, np.ndarray], n: int) -> list[dict[str, Any]]:
     if not keys:
         return [{} for _ in range(n)]
     return [dict(zip(keys, row, strict=True)) for row in zip(*columns, strict=True)]
-
-
-def _batch_seed(seeds: Sequence[int | None]) -> int | None:
-    """The batch seed ``s`` of SB3's per-env seeds ``[s, s + 1, ...]`` (``None`` if unset)."""
-    if all(s is None for s in seeds):
-        return None
-    if any(s is None for s in seeds) or any(
-        int(s) != int(seeds[0]) + i  # type: ignore[arg-type]
-        for i, s in enumerate(seeds)
-    ):
-        raise ValueError(
-            f"seeds {list(seeds)}: the batch seeds env i from s + i, so the per-env seeds must be "
-            "[s, s + 1, ...]; set them with seed(s)"
-        )
-    return int(seeds[0])  # type: ignore[arg-type]
 
 
 def _common_options(options: Iterable[Mapping[str, Any]]) -> dict[str, Any] | None:
@@ -451,7 +404,7 @@ class ReferenceFrameVecEnv(VecEnvWrapper):
         base = venv.unwrapped
         if is_vecenv_wrapped(venv, VecNormalize):
             raise ValueError("ReferenceFrameVecEnv must be inside VecNormalize, not over it")
-        frame = _frame_for(
+        frame = frame_for(
             base, venv.observation_space, base.observation_space, "ReferenceFrameVecEnv"
         )
         super().__init__(venv, frame.observation_space, frame.action_space)

@@ -17,7 +17,7 @@ array holding the last observation of the envs that ended, ``None`` elsewhere) a
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -25,18 +25,19 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from swaygym._core import DEFAULT_DISTURBANCE_STD, Batch
-from swaygym.envs import (
+from swaygym._core import Batch
+from swaygym.frame import ReferenceFrame
+from swaygym.options import (
     DEFAULT_TASK,
+    FINAL_KEYS,
     RENDER_FPS,
     ActArray,
     BatchView,
+    EnvOptions,
     ObsArray,
-    action_space,
-    batch_kwargs,
-    observation_space,
+    batch_seed,
+    takes_env_options,
 )
-from swaygym.frame import ReferenceFrame
 from swaygym.render import RENDER_MODES, Geometry, SwayRenderer
 
 __all__ = ["SwayVectorEnv", "parse_autoreset_mode", "vector_entry_point"]
@@ -47,8 +48,6 @@ _BATCH_AUTORESET = {
     AutoresetMode.SAME_STEP: "same_step",
     AutoresetMode.DISABLED: "disabled",
 }
-#: Keys the batch adds in same-step mode; they are rebuilt in Gymnasium's layout.
-_FINAL_KEYS = ("final_obs", "_final_obs", "final_info", "_final_info")
 
 
 def parse_autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
@@ -94,64 +93,37 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             ``max_step``).
     """
 
+    @takes_env_options
     def __init__(
         self,
         num_envs: int,
         task: str = DEFAULT_TASK,
         *,
-        render_mode: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         num_threads: int | None = None,
-        dt: float = 0.01,
-        max_steps: int = 1000,
-        obs_delay: float = 0.0,
-        obs_noise: float | Sequence[float] = 0.0,
-        disturbance_std: float = DEFAULT_DISTURBANCE_STD,
-        symmetric: bool = False,
-        randomize: bool | Mapping[str, tuple[float, float]] | None = None,
-        params: Mapping[str, float] | None = None,
-        force_length: str | Sequence[str] = "asymmetric_gaussian",
-        reference_frame: bool = False,
-        **batch_kwargs_: Any,
+        **options: Any,
     ) -> None:
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode = {render_mode!r} is not None or one of {RENDER_MODES}")
+        opts = EnvOptions.of(options)
         mode = parse_autoreset_mode(autoreset_mode)
-        kwargs = batch_kwargs(
-            dt=dt,
-            max_steps=max_steps,
-            obs_delay=obs_delay,
-            obs_noise=obs_noise,
-            disturbance_std=disturbance_std,
-            symmetric=symmetric,
-            randomize=randomize,
-            params=params,
-            force_length=force_length,
-            **batch_kwargs_,
-        )
         #: The constructor arguments (what pickling rebuilds the env from).
-        self.init_kwargs: dict[str, Any] = {
-            "num_envs": num_envs,
-            "task": task,
-            "render_mode": render_mode,
-            "autoreset_mode": mode,
-            "num_threads": num_threads,
-            **kwargs,
-        }
-        self.init_kwargs["reference_frame"] = bool(reference_frame)
+        self.init_kwargs: dict[str, Any] = opts.init_kwargs(
+            num_envs=num_envs, task=task, autoreset_mode=mode, num_threads=num_threads
+        )
         #: The Rust batch of all envs.
         self.batch = Batch(
-            task, num_envs, num_threads=num_threads, autoreset=_BATCH_AUTORESET[mode], **kwargs
+            task,
+            num_envs,
+            num_threads=num_threads,
+            autoreset=_BATCH_AUTORESET[mode],
+            **opts.batch_kwargs(),
         )
         self.num_envs = self.batch.num_envs
         self.autoreset_mode = mode
         #: The agents' frame of ``reference_frame=True`` (:mod:`swaygym.frame`), else ``None``.
-        self.reference_frame = ReferenceFrame(self.batch) if reference_frame else None
-        frame = self.reference_frame
-        self.single_observation_space = (
-            frame.observation_space if frame else observation_space(self.batch)
+        self.reference_frame = ReferenceFrame(self.batch) if opts.reference_frame else None
+        self.single_observation_space, self.single_action_space = opts.spaces(
+            self.batch, self.reference_frame
         )
-        self.single_action_space = frame.action_space if frame else action_space(self.batch)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.metadata = {
@@ -159,7 +131,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             "render_fps": RENDER_FPS,
             "autoreset_mode": mode,
         }
-        self.render_mode = render_mode
+        self.render_mode = opts.render_mode
         self._has_reset = False
         # DISABLED: envs whose episode ended and that were not reset since.
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)
@@ -198,7 +170,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
                     f"options {sorted(set(options) - {'params'})} cannot be combined with "
                     "'reset_mask' (only 'params' can)"
                 )
-        seed0 = self._batch_seed(seed, mask)
+        seed0 = batch_seed(seed, self.num_envs, mask)
         super().reset(seed=seed0)
         if mask is None:
             obs, info = self.batch.reset(seed=seed0, options=options or None)
@@ -312,34 +284,6 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
             )
         return mask
 
-    def _batch_seed(
-        self, seed: int | Sequence[int | None] | None, mask: np.ndarray | None
-    ) -> int | None:
-        """The batch seed ``s`` for which env i is seeded from ``s + i``."""
-        if seed is None:
-            return None
-        if isinstance(seed, bool):
-            raise TypeError(f"seed = {seed!r} must be an int, a list of ints or None")
-        if isinstance(seed, (int, np.integer)):
-            return int(seed)
-        seeds = list(seed)
-        if len(seeds) != self.num_envs:
-            raise ValueError(
-                f"If seeds are passed as a list the length must match num_envs={self.num_envs} "
-                f"but got length={len(seeds)}."
-            )
-        relevant = [(i, s) for i, s in enumerate(seeds) if mask is None or mask[i]]
-        if all(s is None for _, s in relevant):
-            return None
-        offsets = {int(s) - i if s is not None else -1 for i, s in relevant}
-        if len(offsets) != 1 or min(offsets) < 0:
-            raise ValueError(
-                f"seed = {seeds}: SwayVectorEnv seeds env i from s + i, so a list of seeds must "
-                "be consecutive, [s, s + 1, ..., s + num_envs - 1] with s >= 0 (or all None); "
-                "pass the int s instead"
-            )
-        return offsets.pop()
-
     def __getstate__(self) -> dict[str, Any]:
         """Pickle the constructor arguments (and the spec); the episodes are not kept."""
         return {"init_kwargs": self.init_kwargs, "spec": self.spec}
@@ -352,7 +296,7 @@ class SwayVectorEnv(BatchView, VectorEnv[ObsArray, ActArray, np.ndarray]):
 
 def _drop_final(info: dict[str, Any]) -> None:
     """Remove the same-step keys the batch also returns on reset (nothing ended there)."""
-    for key in _FINAL_KEYS:
+    for key in FINAL_KEYS:
         info.pop(key, None)
 
 

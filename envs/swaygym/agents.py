@@ -1,0 +1,241 @@
+"""Saved agents: one ``run.json`` schema, one writer and one reader, for every library.
+
+A trained agent is a directory: the library's own files (SB3's ``model.zip``, RLlib's
+``module/``), a ``run.json`` saying what it was trained on, and, where it acts in the agents'
+frame, a ``frame.json`` (:meth:`swaygym.frame.ReferenceFrame.to_json`). The harness
+(``baselines.train``), :mod:`swaygym.rllib` and anyone else write them with :func:`write_run`
+and :func:`write_frame`, and read them back with :func:`read_run` and :func:`load_sb3`.
+
+``run.json`` holds:
+
+- ``env_id`` (``"swaygym/QuietStanding-v0"``; older files may give only ``task``) and ``algo``;
+- the env keywords it was trained with: ``obs_delay`` (s, default 0), ``symmetric`` (default
+  true) and ``reference_frame`` (default: whether a ``frame.json`` lies beside it);
+- anything else the writer records (``timesteps``, ``seed``, ``n_envs``, ``randomize``, timings),
+  which the reader keeps in :attr:`SavedAgent.run`.
+
+Stable-Baselines3 is imported only by :func:`load_sb3`, so this module loads without it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, cast
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import VectorEnv
+
+from swaygym._core import Batch
+from swaygym.frame import ReferenceFrame
+
+__all__ = [
+    "FRAME_FILE",
+    "RUN_FILE",
+    "FramedPolicy",
+    "SavedAgent",
+    "env_id_of",
+    "env_kwargs_of",
+    "frame_of",
+    "load_sb3",
+    "read_run",
+    "write_frame",
+    "write_run",
+]
+
+#: The file beside a saved agent that says what it was trained on.
+RUN_FILE = "run.json"
+#: The file beside a saved agent that records the frame it acts in.
+FRAME_FILE = "frame.json"
+
+
+def write_run(directory: str | Path, run: Mapping[str, Any]) -> Path:
+    """Write ``run`` as ``directory/run.json`` (indented, one key a line); returns its path."""
+    path = Path(directory) / RUN_FILE
+    path.write_text(json.dumps(dict(run), indent=1) + "\n")
+    return path
+
+
+def read_run(directory: str | Path, what: str | None = None) -> dict[str, Any]:
+    """The ``run.json`` of the agent saved in ``directory``.
+
+    Raises:
+        FileNotFoundError: There is no ``run.json`` (the message names ``what`` was saved
+            without one; default: ``directory``).
+    """
+    directory = Path(directory)
+    path = directory / RUN_FILE
+    if not path.exists():
+        what = what or str(directory)
+        raise FileNotFoundError(f"{path} is missing: {what} was not saved with its {RUN_FILE}")
+    return cast("dict[str, Any]", json.loads(path.read_text()))
+
+
+def write_frame(directory: str | Path, frame: ReferenceFrame) -> Path:
+    """Write ``frame``'s settings as ``directory/frame.json``; returns its path."""
+    path = Path(directory) / FRAME_FILE
+    path.write_text(json.dumps(frame.to_json(), indent=1) + "\n")
+    return path
+
+
+def env_id_of(run: Mapping[str, Any]) -> str:
+    """The registered id of a ``run.json``'s task (``env_id``, else ``swaygym/<task>-v0``),
+    without Gymnasium's ``module:`` prefix."""
+    env_id = str(run.get("env_id") or f"swaygym/{run.get('task')}-v0")
+    return env_id.removeprefix("swaygym:")
+
+
+def env_kwargs_of(run: Mapping[str, Any], framed_default: bool) -> dict[str, Any]:
+    """The env keywords a ``run.json`` records (``reference_frame`` defaults to
+    ``framed_default``: whether a ``frame.json`` lies beside it)."""
+    return {
+        "obs_delay": float(run.get("obs_delay", 0.0)),
+        "symmetric": bool(run.get("symmetric", True)),
+        "reference_frame": bool(run.get("reference_frame", framed_default)),
+    }
+
+
+def frame_of(env_id: str, obs_delay: float = 0.0) -> ReferenceFrame:
+    """The agents' frame of ``env_id``'s default subject, with symmetric actions: the frame an
+    evaluation of raw envs of that subject runs a saved agent in."""
+    env = gym.make(env_id, symmetric=True, reference_frame=True, obs_delay=obs_delay)
+    frame = cast("ReferenceFrame", env.unwrapped.reference_frame)  # type: ignore[attr-defined]
+    env.close()
+    return frame
+
+
+class FramedPolicy:
+    """A policy of the agents' frame run on raw env observations, returning the env's symmetric
+    actions 2u − 1, through ``frame`` (the frame of the task's default subject: the subject of
+    the evaluation's envs; an env with ``randomize`` needs the frame of each env's own subject:
+    run the policy on ``gym.make(..., reference_frame=True)`` instead).
+
+    Args:
+        model: Anything with SB3's ``predict(obs, state, episode_start, deterministic=...)`` on
+            frame observations, returning frame actions.
+        frame: The frame (of a symmetric env).
+    """
+
+    #: Actions are in [−1, 1] (the env's ``symmetric=True``).
+    symmetric = True
+
+    def __init__(self, model: Any, frame: ReferenceFrame):
+        if not frame.symmetric:
+            raise ValueError(f"{type(self).__name__} needs the frame of a symmetric env (2u - 1)")
+        self.model = model
+        self.frame = frame
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Symmetric env actions 2u − 1 for raw observations ``(n_envs, D)`` or ``(D,)``."""
+        action, state = self.model.predict(
+            self.frame.observation(observation), state, episode_start, deterministic=deterministic
+        )
+        return self.frame.action(action), state
+
+
+@dataclass
+class SavedAgent:
+    """An SB3 model saved with its ``run.json``, and the env it was trained in: ``make()`` /
+    ``make_vec(n)`` / ``make_sb3(n)`` build that env in the frame, ``predict`` is the model's (on
+    frame observations, returning frame actions)."""
+
+    #: The stable-baselines3 model.
+    model: Any
+    #: The registered id of its task (``"swaygym/QuietStanding-v0"``).
+    env_id: str
+    #: The env keywords it was trained with (``obs_delay``, ``symmetric``,
+    #: ``reference_frame``).
+    env_kwargs: dict[str, Any]
+    #: The whole ``run.json``.
+    run: dict[str, Any] = field(default_factory=dict)
+
+    def make(self, **kwargs: Any) -> gym.Env[Any, Any]:
+        """``gym.make(env_id, **env_kwargs, **kwargs)``."""
+        return gym.make(self.env_id, **{**self.env_kwargs, **kwargs})
+
+    def make_vec(self, num_envs: int, **kwargs: Any) -> VectorEnv:
+        """``gym.make_vec(env_id, num_envs, **env_kwargs, **kwargs)`` (one Rust batch)."""
+        return gym.make_vec(self.env_id, num_envs, **{**self.env_kwargs, **kwargs})
+
+    def make_sb3(self, n_envs: int, seed: int | None = None, **kwargs: Any) -> Any:
+        """``swaygym.sb3.make_vec_env(env_id, n_envs, seed, **env_kwargs, **kwargs)``."""
+        from swaygym.sb3 import make_vec_env
+
+        return make_vec_env(self.env_id, n_envs, seed, **{**self.env_kwargs, **kwargs})
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """The model's actions for observations of an env from :meth:`make` (deterministic by
+        default)."""
+        return cast(
+            "tuple[np.ndarray, Any]",
+            self.model.predict(observation, state, episode_start, deterministic=deterministic),
+        )
+
+    def framed(self) -> FramedPolicy:
+        """This agent on raw observations of its task's default subject (:class:`FramedPolicy`).
+
+        Raises:
+            ValueError: It was not trained in the reference frame.
+        """
+        if not self.env_kwargs["reference_frame"]:
+            raise ValueError(f"{self.env_id} agent was not trained in the reference frame")
+        env = self.make()  # its frame: the default subject's reference, with the run's settings
+        frame = cast("ReferenceFrame", env.unwrapped.reference_frame)  # type: ignore[attr-defined]
+        env.close()
+        return FramedPolicy(self.model, frame)
+
+
+def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
+    """Load a stable-baselines3 ``model.zip`` saved with a ``run.json`` beside it.
+
+    ``run.json`` names the ``algo`` (``"ppo"``, ``"sac"``, or another SB3 class), the ``task``
+    (or ``env_id``), ``obs_delay``, ``symmetric`` and ``reference_frame`` (absent: true where a
+    ``frame.json`` lies beside the model, as the first saved models have). A ``frame.json`` is
+    checked against this package's frame (:meth:`ReferenceFrame.check_json`).
+
+    Args:
+        path: The ``model.zip`` (or its directory).
+        device: The torch device to load onto.
+
+    Raises:
+        FileNotFoundError: The model or its ``run.json`` is missing.
+        ValueError: ``run.json`` names an unknown algorithm or task, or the frame differs.
+    """
+    import stable_baselines3
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "model.zip"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist")
+    frame_path = path.parent / FRAME_FILE
+    run = read_run(path.parent, what=str(path))
+    algo = str(run.get("algo", ""))
+    cls = getattr(stable_baselines3, algo.upper(), None)
+    if not algo or cls is None:
+        raise ValueError(
+            f"{path.parent / RUN_FILE}: algo = {algo!r} is not a stable-baselines3 algorithm"
+        )
+    env_id = env_id_of(run)
+    spec = gym.spec(env_id)  # raises NameNotFound for an unknown task
+    env_kwargs = env_kwargs_of(run, framed_default=frame_path.exists())
+    if env_kwargs["reference_frame"] and frame_path.exists():
+        frame = ReferenceFrame(Batch(spec.kwargs["task"], 1))
+        frame.check_json(json.loads(frame_path.read_text()))
+    model = cls.load(path, device=device)
+    return SavedAgent(model, env_id, env_kwargs, run)
