@@ -1,5 +1,6 @@
-"""``python -m baselines`` runs the benchmark (:mod:`baselines.compare`)."""
+"""``python -m baselines`` runs the benchmark, ``python -m baselines.compare`` (a command, which
+no module imports: it is run as ``__main__``)."""
 
-from baselines.compare import main
+import runpy
 
-raise SystemExit(main())
+runpy.run_module("baselines.compare", run_name="__main__", alter_sys=True)

@@ -50,7 +50,7 @@ import numpy as np
 from swaygym.cohort import theta_max_deg
 
 from baselines.schedule import DONE, Job, job_seed, run_jobs
-from baselines.study import (
+from baselines.multiseed import (
     DEFAULT_TIMESTEPS,
     MODEL_FILES,
     QUICK_TIMESTEPS,
@@ -59,7 +59,7 @@ from baselines.study import (
     job_seconds,
     train_job,
 )
-from baselines.study import write_csv as study_write_csv
+from baselines.multiseed import write_csv as study_write_csv
 
 #: The task of the protocol.
 TASK = "QuietStanding"

@@ -204,7 +204,7 @@ def evaluate(
 ) -> dict[str, dict[str, tuple[float, float, float, int]]]:
     """``controller -> metric -> (mean, lo, hi, n)`` of ``agents`` and the model-based
     controllers on ``seeds`` (:func:`baselines.evaluate.rollout`, as :mod:`baselines.compare`)."""
-    from baselines.compare import EPISODE_STEPS, controllers, summarize_metrics
+    from baselines.arms import EPISODE_STEPS, controllers, summarize_metrics
     from baselines.evaluate import metrics, rollout
 
     table = {}
@@ -221,7 +221,7 @@ def write_results(
 ) -> str:
     """``results.csv`` and ``results.md`` (:mod:`baselines.compare`'s formats); returns the
     Markdown."""
-    from baselines.compare import markdown
+    from baselines.arms import markdown
 
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "results.csv", "w", newline="") as fh:
@@ -402,7 +402,7 @@ def main(argv: list[str] | None = None) -> int:
     from swaygym.agents import read_run
     from swaygym.rllib import load_agent
 
-    from baselines.compare import EPISODE_STEPS
+    from baselines.arms import EPISODE_STEPS
 
     n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else 20)
     summary: dict[str, Any] | None = None

@@ -43,6 +43,7 @@ def check_render_mode(render_mode: str | None, allow_none: bool = False) -> None
         allowed = "None or one of " if allow_none else "one of "
         raise ValueError(f"render_mode = {render_mode!r} is not {allowed}{RENDER_MODES}")
 
+
 #: Drawn extent (m): x forward from the ankle, y up from the floor.
 X_LIMITS = (-0.5, 0.7)
 Y_LIMITS = (-0.06, 1.14)

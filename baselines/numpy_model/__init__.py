@@ -560,8 +560,3 @@ def _check_task(u_e: FloatArray, say: Say) -> dict[str, float]:
         "task_same_end": float(same_end),
         "task_flags_equal": float(flags_equal),
     }
-
-
-if __name__ == "__main__":
-    r = validate()
-    raise SystemExit(0 if r["ok"] else 1)

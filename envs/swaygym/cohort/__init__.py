@@ -31,15 +31,12 @@ sway.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
@@ -245,35 +242,6 @@ def load(name: str) -> list[Subject]:
     """The shipped cohort ``name`` (``"test"`` or ``"aged"``)."""
     text = resources.files("swaygym").joinpath("data", filename(name)).read_text()
     return from_csv(text)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m swaygym.cohort [--check] [--out DIR]``: regenerate the cohort files."""
-    ap = argparse.ArgumentParser(
-        prog="python -m swaygym.cohort", description=__doc__.split("\n")[0]
-    )
-    ap.add_argument("--check", action="store_true", help="compare with the shipped files")
-    ap.add_argument("--out", type=Path, default=None, help="directory (default: swaygym/data)")
-    args = ap.parse_args(argv)
-    data = Path(str(resources.files("swaygym").joinpath("data")))
-    out = data if args.out is None else args.out
-    status = 0
-    for name in COHORTS:
-        text = to_csv(generate(name, progress=sys.stderr.isatty()))
-        path = out / filename(name)
-        if args.check:
-            same = (data / filename(name)).read_text() == text
-            print(f"{filename(name)}: {'identical' if same else 'DIFFERS'}")
-            status |= not same
-        else:
-            out.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
-            print(f"wrote {path}")
-    return status
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
 
 
 __all__ = [
