@@ -49,7 +49,6 @@ from typing import Any
 import numpy as np
 from swaygym.cohort import theta_max_deg
 
-from baselines.schedule import DONE, Job, job_seed, run_jobs
 from baselines.multiseed import (
     DEFAULT_TIMESTEPS,
     MODEL_FILES,
@@ -60,6 +59,7 @@ from baselines.multiseed import (
     train_job,
 )
 from baselines.multiseed import write_csv as study_write_csv
+from baselines.schedule import DONE, Job, job_seed, run_jobs
 
 #: The task of the protocol.
 TASK = "QuietStanding"
@@ -793,16 +793,32 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
     first = plan.cohorts[0]
     plot_sensitivity(root / "sensitivity.png", results, cohorts[first], first)
     plot_tendon(root / "tendon.png", cohorts, results)
+    lines = [_summary_line(plan, root, cohorts, wall_s), ""]
+    lines += _falls_table(table)
+    lines += _gap_table(plan, results)
+    lines += _sensitivity_table(sens, first)
+    lines += _tendon_tables(claim, tendon)
+    md = "\n".join(lines) + "\n"
+    (root / "results.md").write_text(md)
+    return md
 
+
+def _summary_line(plan: Plan, root: Path, cohorts: dict[str, Sequence[Any]], wall_s: float) -> str:
+    """The report's opening paragraph: the protocol, the intervals and the time taken."""
     k = len(plan.train_seeds)
-    lines = [
+    return (
         f"QuietStanding, {plan.episode_steps}-step episodes; {plan.episodes} episodes per subject "
         f"of each cohort ({', '.join(f'{c}: {len(v)} subjects' for c, v in cohorts.items())}) "
         f"and {plan.nominal_episodes} on the nominal subject, on the same seeds for every "
         f"controller; agents: {k} training seeds of {plan.timesteps:,} steps. Intervals: 95% "
         "percentile bootstrap over training seeds and subjects. This invocation's wall time "
-        f"{wall_s:.0f} s; job time (one CPU each): {_job_seconds(plan, root)}.",
-        "",
+        f"{wall_s:.0f} s; job time (one CPU each): {_job_seconds(plan, root)}."
+    )
+
+
+def _falls_table(table: list[dict[str, Any]]) -> list[str]:
+    """Falls and sway of every controller on every cohort (:func:`cohort_table`'s rows)."""
+    lines = [
         "### Falls and sway across the cohorts",
         "",
         "| cohort | controller | runs | fall rate | subjects falling | RMS sway, standing (°) "
@@ -818,7 +834,12 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
             f"| {r['cohort']} | {r['controller']} | {r['runs']} | {c3('fall_rate')} | "
             f"{c3('subjects_falling', '{:.2f}')} | {c3('rms_sway_deg')} | {c3('score')} |"
         )
-    lines += ["", "### Degradation and the domain-randomisation gap", ""]
+    return lines
+
+
+def _gap_table(plan: Plan, results: dict[tuple[str, str], Result]) -> list[str]:
+    """PPO's degradation against LQR's, and the share of the gap domain randomisation closes."""
+    lines = ["", "### Degradation and the domain-randomisation gap", ""]
     lines += ["| cohort | quantity | value |", "|---|---|---|"]
     for c in plan.cohorts:
         ppo, lqr = results[(c, "ppo")], results[(c, "lqr_nominal")]
@@ -835,7 +856,12 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
         )
         dr = difference(results[(c, "ppo_dr")], results[(c, "lqr_oracle")])
         lines.append(f"| {c} | fall rate of PPO-DR minus the LQR oracle | {cell(*dr)} |")
-    lines += ["", f"### What makes a subject fall ({first} cohort)", ""]
+    return lines
+
+
+def _sensitivity_table(sens: list[dict[str, Any]], first: str) -> list[str]:
+    """The three parameters whose coefficient most predicts a fall, per controller."""
+    lines = ["", f"### What makes a subject fall ({first} cohort)", ""]
     lines += [
         "Logistic regression of each episode's fall on the standardised drawn parameters "
         "(coefficient per standard deviation of the cohort; 95% bootstrap over subjects); the "
@@ -852,7 +878,12 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
             for r in top
         ]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    lines += ["", "### The tendon claim (§5.1.4)", ""]
+    return lines
+
+
+def _tendon_tables(claim: list[dict[str, Any]], tendon: list[dict[str, Any]]) -> list[str]:
+    """The thesis's tendon claim (§5.1.4) against this model, and across the cohorts."""
+    lines = ["", "### The tendon claim (§5.1.4)", ""]
     lines += ["| ε0 (both tendons) | θ_max, this model (°) | thesis (°) |", "|---|---|---|"]
     lines += [f"| {r['eps0']} | {r['theta_max_deg']:.2f} | {r['thesis_deg']:.2f} |" for r in claim]
     lines += [
@@ -868,9 +899,7 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
             f"{r['slope_mg_eps0_deg_per_pct']:.2f} {r['slope_mg_eps0_ci']} | "
             f"{r['slope_sol_eps0_deg_per_pct']:.2f} {r['slope_sol_eps0_ci']} |"
         )
-    md = "\n".join(lines) + "\n"
-    (root / "results.md").write_text(md)
-    return md
+    return lines
 
 
 # --- the command -------------------------------------------------------------------------------

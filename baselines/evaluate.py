@@ -235,9 +235,19 @@ def _run(
     steps: int,
     subjects: Sequence[Mapping[str, Any]] | None = None,
 ) -> Rollout:
-    n = len(seeds)
     muscles = list(envs.muscles)
-    m = len(muscles)
+    obs = _reset_subjects(envs, seeds, subjects)
+    params = [envs.params(i) for i in range(len(seeds))]
+    rec, fell, length = _record(policy, envs, obs, steps, len(muscles))
+    return _rollout_of(rec, fell, length, policy, envs, name, seeds, muscles, params)
+
+
+def _reset_subjects(
+    envs: Any, seeds: list[int], subjects: Sequence[Mapping[str, Any]] | None
+) -> np.ndarray:
+    """Reset every env from ``seeds[0]`` (env i from ``seeds[0] + i``), each with its subject
+    if ``subjects`` are given; returns the first observations."""
+    n = len(seeds)
     obs, _ = envs.reset(seed=seeds[0])
     if subjects is not None:
         groups: dict[str, list[int]] = {}  # envs with equal subjects share one masked reset
@@ -248,26 +258,37 @@ def _run(
             mask[idx] = True
             options = {"reset_mask": mask, "params": dict(subjects[idx[0]])}
             obs, _ = envs.reset(seed=seeds[0], options=options)
-    params = [envs.params(i) for i in range(n)]
-    d = obs.shape[1]
+    return np.asarray(obs)
+
+
+#: The per-step series of a rollout, one value per env and step.
+_SERIES = (
+    "theta",
+    "omega",
+    "ankle_torque",
+    "toppling_torque",
+    "disturbance",
+    "theta_ref",
+    "reward",
+    "switch",
+)
+#: The series read from the envs' infos.
+_INFO_SERIES = ("ankle_torque", "toppling_torque", "disturbance", "theta_ref")
+
+
+def _record(
+    policy: Any, envs: Any, obs: np.ndarray, steps: int, m: int
+) -> tuple[dict[str, FloatArray], np.ndarray, np.ndarray]:
+    """Step the envs (autoreset disabled) with ``policy`` until every env's first episode has
+    ended or ``steps`` steps: each env's series (NaN after its episode), whether it fell and its
+    episode's length."""
+    n, d = obs.shape
 
     def nan(*shape: int) -> FloatArray:
         return np.full((n, steps, *shape), np.nan)
 
-    rec = {
-        key: nan()
-        for key in (
-            "theta",
-            "omega",
-            "ankle_torque",
-            "toppling_torque",
-            "disturbance",
-            "theta_ref",
-            "reward",
-            "switch",
-        )
-    }
-    activation, excitation, observations = nan(m), nan(m), nan(d)
+    rec = {key: nan() for key in _SERIES}
+    rec |= {"activation": nan(m), "excitation": nan(m), "obs": nan(d)}
     has_switch = callable(getattr(policy, "switch", None))
     active = np.ones(n, dtype=np.bool_)
     fell = np.zeros(n, dtype=np.bool_)
@@ -277,16 +298,16 @@ def _run(
         actions, _ = policy.predict(obs, deterministic=True)
         if has_switch:
             rec["switch"][idx, k] = np.asarray(policy.switch(obs), dtype=np.float64)[idx]
-        observations[idx, k] = obs[idx]
+        rec["obs"][idx, k] = obs[idx]
         obs, reward, terminated, truncated, info = envs.step(np.asarray(actions))
-        for key in ("ankle_torque", "toppling_torque", "disturbance", "theta_ref"):
+        for key in _INFO_SERIES:
             rec[key][idx, k] = info[key][idx]
         rec["reward"][idx, k] = reward[idx]
-        excitation[idx, k] = info["excitation"][idx]
+        rec["excitation"][idx, k] = info["excitation"][idx]
         state = envs.batch.state()[idx]  # [θ, θ̇, l..., a...] of every env, in one call
         rec["theta"][idx, k] = state[:, 0]
         rec["omega"][idx, k] = state[:, 1]
-        activation[idx, k] = state[:, 2 + m : 2 + 2 * m]
+        rec["activation"][idx, k] = state[:, 2 + m : 2 + 2 * m]
         ended = active & (terminated | truncated)
         fell |= active & terminated
         length[idx] = k + 1
@@ -298,14 +319,35 @@ def _run(
         just_ended = np.asarray(terminated | truncated, dtype=np.bool_)
         if just_ended.any():
             obs, _ = envs.reset(options={"reset_mask": just_ended})
+    return rec, fell, length
+
+
+def _rollout_of(
+    rec: dict[str, FloatArray],
+    fell: np.ndarray,
+    length: np.ndarray,
+    policy: Any,
+    envs: Any,
+    name: str,
+    seeds: list[int],
+    muscles: list[str],
+    params: list[dict[str, Any]],
+) -> Rollout:
+    """The :class:`Rollout` of :func:`_record`'s series, cut to the longest episode; the MG
+    switch of a policy without a gate of its own is the excitation's (:func:`_threshold_switch`)."""
+    n = len(seeds)
     t_max = int(length.max())
     cut = {key: value[:, :t_max] for key, value in rec.items()}
-    excitation = excitation[:, :t_max]
     switch = cut.pop("switch")
+    excitation, activation, observations = (
+        cut.pop("excitation"),
+        cut.pop("activation"),
+        cut.pop("obs"),
+    )
     mg = muscles.index("mg") if "mg" in muscles else None
     if mg is None:
         switch[:] = np.nan
-    elif not has_switch:
+    elif not callable(getattr(policy, "switch", None)):
         u_ref = [p["reference_excitation"][mg] for p in params]
         switch = _threshold_switch(excitation[..., mg], u_ref)
     time = (np.arange(1, t_max + 1) * float(envs.batch.dt))[None, :].repeat(n, axis=0)
@@ -317,10 +359,10 @@ def _run(
         muscles=muscles,
         obs_names=list(envs.obs_names),
         time=time,
-        activation=activation[:, :t_max],
+        activation=activation,
         excitation=excitation,
         switch=switch,
-        obs=observations[:, :t_max],
+        obs=observations,
         fell=fell,
         length=length,
         params=params,
@@ -417,41 +459,53 @@ def metrics(
         out["overshoot_deg"] = np.full(n, np.nan)
     mg, sol = ro.muscle("mg"), ro.muscle("sol")
     for i in range(n):
-        length = int(ro.length[i])
-        if length == 0:
-            continue
-        u = ro.excitation[i, :length]
-        u2 = u**2
-        out["effort"][i] = float(np.mean(np.sum(u2, axis=1)))
-        if mg is not None:
-            out["effort_mg"][i] = float(np.mean(u2[:, mg]))
-            on = ro.switch[i, :length]
-            out["mg_duty"][i] = float(np.nanmean(on))
-            out["mg_switch_rate"][i] = float(np.sum(on[1:] != on[:-1]) / (length * ro.dt))
-        if sol is not None:
-            out["effort_sol"][i] = float(np.mean(u2[:, sol]))
-        out["return"][i] = float(np.sum(ro.reward[i, :length]))
-        theta = ro.theta[i, :length]
-        ref = ro.theta_ref[i, :length]
-        if target and not ro.fell[i]:
-            err = np.abs(np.rad2deg(theta - ref))
-            outside = np.flatnonzero(err > SETTLING_BAND_DEG)
-            if outside.size == 0:
-                out["settling_time_s"][i] = 0.0
-            elif outside[-1] < length - 1:
-                out["settling_time_s"][i] = float(ro.time[i, outside[-1] + 1])
-            out["overshoot_deg"][i] = max(0.0, float(np.rad2deg(np.max(theta - ref))))
-        if ro.fell[i]:
-            continue
-        half = slice(length // 2, length)
-        dev = np.rad2deg(theta[half] - ref[half])
-        out["rms_sway_deg"][i] = float(np.sqrt(np.mean(dev**2)))
-        out["p2p_sway_deg"][i] = float(np.rad2deg(np.ptp(theta[half])))
-        x = cop(ro.ankle_torque[i, :length][half], bodies[i]) * 1e3
-        out["cop_rms_mm"][i] = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
-        if x.size > 1:
-            out["cop_mean_velocity_mm_s"][i] = float(np.mean(np.abs(np.diff(x))) / ro.dt)
+        if int(ro.length[i]) > 0:
+            _episode_metrics(out, ro, i, bodies[i], mg, sol, target)
     return out
+
+
+def _episode_metrics(
+    out: dict[str, np.ndarray],
+    ro: Rollout,
+    i: int,
+    body: Mapping[str, Any],
+    mg: int | None,
+    sol: int | None,
+    target: bool,
+) -> None:
+    """Fill episode ``i``'s entries of :func:`metrics`' ``out``."""
+    length = int(ro.length[i])
+    u = ro.excitation[i, :length]
+    u2 = u**2
+    out["effort"][i] = float(np.mean(np.sum(u2, axis=1)))
+    if mg is not None:
+        out["effort_mg"][i] = float(np.mean(u2[:, mg]))
+        on = ro.switch[i, :length]
+        out["mg_duty"][i] = float(np.nanmean(on))
+        out["mg_switch_rate"][i] = float(np.sum(on[1:] != on[:-1]) / (length * ro.dt))
+    if sol is not None:
+        out["effort_sol"][i] = float(np.mean(u2[:, sol]))
+    out["return"][i] = float(np.sum(ro.reward[i, :length]))
+    theta = ro.theta[i, :length]
+    ref = ro.theta_ref[i, :length]
+    if target and not ro.fell[i]:
+        err = np.abs(np.rad2deg(theta - ref))
+        outside = np.flatnonzero(err > SETTLING_BAND_DEG)
+        if outside.size == 0:
+            out["settling_time_s"][i] = 0.0
+        elif outside[-1] < length - 1:
+            out["settling_time_s"][i] = float(ro.time[i, outside[-1] + 1])
+        out["overshoot_deg"][i] = max(0.0, float(np.rad2deg(np.max(theta - ref))))
+    if ro.fell[i]:
+        return
+    half = slice(length // 2, length)
+    dev = np.rad2deg(theta[half] - ref[half])
+    out["rms_sway_deg"][i] = float(np.sqrt(np.mean(dev**2)))
+    out["p2p_sway_deg"][i] = float(np.rad2deg(np.ptp(theta[half])))
+    x = cop(ro.ankle_torque[i, :length][half], body) * 1e3
+    out["cop_rms_mm"][i] = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+    if x.size > 1:
+        out["cop_mean_velocity_mm_s"][i] = float(np.mean(np.abs(np.diff(x))) / ro.dt)
 
 
 #: Per-step reward weights of ``src/task.rs`` (``W_UPRIGHT``, ``W_SWAY``, ``W_EFFORT``): a step

@@ -64,27 +64,7 @@ def fit_switching_law(
         equals ``mg_on``, the number of samples used, and ``slope`` = −k_p/k_d (the boundary's
         dθ̇/dθ).
     """
-    theta = np.asarray(theta, dtype=np.float64)
-    omega = np.asarray(omega, dtype=np.float64)
-    on = np.asarray(mg_on, dtype=np.float64)
-    if not (theta.shape == omega.shape == on.shape):
-        raise ValueError(
-            f"theta {theta.shape}, omega {omega.shape} and mg_on {on.shape} must have the same "
-            "shape"
-        )
-    try:
-        ref = np.broadcast_to(np.asarray(theta_ref, dtype=np.float64), theta.shape)
-    except ValueError:
-        raise ValueError(
-            f"theta_ref of shape {np.shape(theta_ref)} does not broadcast to theta's {theta.shape}"
-        ) from None
-    theta, omega, on, ref = theta.ravel(), omega.ravel(), on.ravel(), ref.ravel()
-    ok = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(on) & np.isfinite(ref)
-    theta, omega, on, ref = theta[ok], omega[ok], on[ok], ref[ok]
-    if theta.size == 0:
-        raise ValueError("no finite samples to fit")
-    if np.any((on != 0.0) & (on != 1.0)):
-        raise ValueError("mg_on must be binary (bool or 0/1): threshold the excitation first")
+    theta, omega, on, ref = _samples(theta, omega, mg_on, theta_ref)
     target = on.astype(np.bool_)
     dtheta = theta - ref
 
@@ -122,3 +102,32 @@ def fit_switching_law(
         "slope": -kp / kd if kd > 0.0 else math.nan,
         "mismatch": 1.0 - agreement,
     }
+
+
+def _samples(
+    theta: npt.ArrayLike, omega: npt.ArrayLike, mg_on: npt.ArrayLike, theta_ref: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The finite samples of :func:`fit_switching_law`'s series, flattened and checked (same
+    shapes, ``theta_ref`` broadcasting, ``mg_on`` binary)."""
+    theta = np.asarray(theta, dtype=np.float64)
+    omega = np.asarray(omega, dtype=np.float64)
+    on = np.asarray(mg_on, dtype=np.float64)
+    if not (theta.shape == omega.shape == on.shape):
+        raise ValueError(
+            f"theta {theta.shape}, omega {omega.shape} and mg_on {on.shape} must have the same "
+            "shape"
+        )
+    try:
+        ref = np.broadcast_to(np.asarray(theta_ref, dtype=np.float64), theta.shape)
+    except ValueError:
+        raise ValueError(
+            f"theta_ref of shape {np.shape(theta_ref)} does not broadcast to theta's {theta.shape}"
+        ) from None
+    theta, omega, on, ref = theta.ravel(), omega.ravel(), on.ravel(), ref.ravel()
+    ok = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(on) & np.isfinite(ref)
+    theta, omega, on, ref = theta[ok], omega[ok], on[ok], ref[ok]
+    if theta.size == 0:
+        raise ValueError("no finite samples to fit")
+    if np.any((on != 0.0) & (on != 1.0)):
+        raise ValueError("mg_on must be binary (bool or 0/1): threshold the excitation first")
+    return theta, omega, on, ref
