@@ -64,6 +64,7 @@ import numpy as np
 import numpy.typing as npt
 import swaygym
 from gymnasium import spaces
+from swaygym.options import FALL_BAND
 
 __all__ = [
     "MIN_ACTIVE_FORCE",
@@ -79,8 +80,10 @@ FloatArray = npt.NDArray[np.float64]
 MIN_ACTIVE_FORCE = 0.01
 #: Shortest admissible fibre, as a fraction of l_m0 (as the Rust integrator's projection).
 MIN_FIBER_RATIO = 0.4
-#: Fall band (rad) and reward constants, as src/batch.rs and src/task.rs.
-FALL_MIN, FALL_MAX = -0.035, 0.26
+#: Fall band (rad): a task fact, read from the core (:data:`swaygym.options.FALL_BAND`); the
+#: physics below stays this module's own, an independent re-implementation.
+FALL_MIN, FALL_MAX = FALL_BAND
+#: Reward constants, as src/task.rs.
 W_UPRIGHT, W_SWAY, W_EFFORT = 1.0, 0.5, 0.2
 SWAY_SCALE = math.radians(2.0)
 START_THETA_STD = math.radians(0.2)

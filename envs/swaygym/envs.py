@@ -17,6 +17,7 @@ task in its docstring.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -25,11 +26,19 @@ import numpy as np
 
 from swaygym._core import Batch
 from swaygym.frame import ReferenceFrame
+from swaygym.options import (
+    CORE_DEFAULTS,
+    FACTS,
+    FALL_BAND,
+    ActArray,
+    EnvOptions,
+    ObsArray,
+    takes_env_options,
+)
 from swaygym.options import DEFAULT_TASK as DEFAULT_TASK  # re-exported: read from the core
 from swaygym.options import ENV_IDS as ENV_IDS
 from swaygym.options import RENDER_FPS as RENDER_FPS
 from swaygym.options import TASKS as TASKS
-from swaygym.options import ActArray, EnvOptions, ObsArray, takes_env_options
 from swaygym.options import BatchView as BatchView
 from swaygym.options import action_space as action_space
 from swaygym.options import observation_space as observation_space
@@ -90,9 +99,9 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
 
     ## Episode End
 
-    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+    1. Termination: θ leaves [{LO}, {HI}] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
        static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
-    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+    2. Truncation: `max_steps` control steps (default {STEPS}, {SECS}) without a fall. The batch
        truncates by itself, so the ids are registered with `max_episode_steps=None` and
        `gymnasium.make` adds no `TimeLimit` wrapper.
 
@@ -101,21 +110,7 @@ class SwayEnv(BatchView, gym.Env[ObsArray, ActArray]):
 
     ## Arguments
 
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `task` | str | `"QuietStanding"` | Task name (fixed by each task class and registered id). |
-    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
-    | `dt` | float | `0.01` | Control step (s). |
-    | `max_steps` | int | `1000` | Control steps before truncation. |
-    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
-    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
-    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
-    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
-    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
-    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
-    | `force_length` | str or pair | `"asymmetric_gaussian"` | Force-length curve(s) (below). |
-    | `reference_frame` | bool | `False` | Obs and actions about the reference (`swaygym.frame`). |
-    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+    {ARGUMENTS_TASK}
 
     `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
     (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
@@ -271,30 +266,17 @@ def _first(info: Mapping[str, Any]) -> dict[str, Any]:
 # in; each starts where its ``{NAME}`` token stands, indented as the docstring).
 _SHARED_DOC = {
     "    {EPISODE_END}": """\
-    1. Termination: θ leaves [−0.035, 0.26] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
+    1. Termination: θ leaves [{LO}, {HI}] rad (−2°: there is no dorsiflexor, §5.1; ≈ 15°: the
        static recovery limit of Robinovitch et al. 2002), or the state is no longer finite.
-    2. Truncation: `max_steps` control steps (default 1000, 10 s) without a fall. The batch
+    2. Truncation: `max_steps` control steps (default {STEPS}, {SECS}) without a fall. The batch
        truncates by itself, so the id is registered with `max_episode_steps=None` and
        `gymnasium.make` adds no `TimeLimit` wrapper.
 
     `info["end_reason"]` gives the reason as a code, decoded by `swaygym._core.END_REASONS`:
-    0 running, 1 fell backward (θ < −0.035 rad), 2 fell forward (θ > 0.26 rad), 3 non-finite
+    0 running, 1 fell backward (θ < {LO} rad), 2 fell forward (θ > {HI} rad), 3 non-finite
     state, 4 time limit.""",
     "    {PARAMETERS}": """\
-    | Parameter | Type | Default | Description |
-    |---|---|---|---|
-    | `render_mode` | str or None | `None` | `"human"` (matplotlib window) or `"rgb_array"`. |
-    | `dt` | float | `0.01` | Control step (s). |
-    | `max_steps` | int | `1000` | Control steps before truncation. |
-    | `obs_delay` | float | `0.0` | Observation delay (s); the thesis's feedback delay is 0.058. |
-    | `obs_noise` | float or sequence | `0.0` | Sensor-noise std, per component or for all (SI). |
-    | `disturbance_std` | float | `0.64` | Stationary std of the disturbance torque (N m). |
-    | `symmetric` | bool | `False` | Actions in [−1, 1], mapped onto [0, 1]. |
-    | `randomize` | None, bool or dict | `None` | Subject drawn at each reset (see below). |
-    | `params` | dict or None | `None` | Fixed `swaygym.Model` keywords (`parameter_table()`). |
-    | `force_length` | str or pair | `"asymmetric_gaussian"` | Force-length curve(s) (below). |
-    | `reference_frame` | bool | `False` | Obs and actions about the reference (`swaygym.frame`). |
-    | `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |
+    {ARGUMENTS}
 
     `randomize=True` draws each episode's subject from `swaygym._core.Batch.default_ranges()`
     (the thesis's anatomical survey, App. C; ε_0 over 2-9%; body mass and stature of
@@ -315,19 +297,12 @@ _SHARED_DOC = {
 
     ## Observation Space
 
-    A `ndarray` of shape `(6,)`, float32: the model state, delayed by `obs_delay`, with Gaussian
+    A `ndarray` of shape `{N}`, float32: the model state, delayed by `obs_delay`, with Gaussian
     noise of standard deviation `obs_noise`, clipped into these bounds (the state is not):
 
-    | Num | Observation                         | Min   | Max  | Unit  |
-    |-----|-------------------------------------|-------|------|-------|
-    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
-    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
-    | 2   | MG fibre length l_MG                | 0     | 0.25 | m     |
-    | 3   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
-    | 4   | MG activation a_MG                  | 0     | 1    | -     |
-    | 5   | SOL activation a_SOL                | 0     | 1    | -     |
+    {OBS_TABLE}
 
-    `env.unwrapped.obs_names` lists them: theta, omega, l_mg, l_sol, a_mg, a_sol.
+    `env.unwrapped.obs_names` lists them: {OBS_NAMES}.
 
     ## Rewards
 
@@ -344,13 +319,110 @@ _SHARED_DOC = {
 }
 
 
+#: How each observation component reads in the Observation Space tables: (label, unit).
+_OBS_DOC = {
+    "theta": ("Ankle angle θ (positive forward)", "rad"),
+    "omega": ("Angular velocity θ̇", "rad/s"),
+    "l_mg": ("MG fibre length l_MG", "m"),
+    "l_sol": ("SOL fibre length l_SOL", "m"),
+    "a_mg": ("MG activation a_MG", "-"),
+    "a_sol": ("SOL activation a_SOL", "-"),
+    "theta_target": ("Target angle θ_ref", "rad"),
+}
+
+
+def _number(value: float) -> str:
+    """A fact as the docstrings print it: shortest form, a typographic minus."""
+    return f"{float(value):g}".replace("-", "−")
+
+
+def _default(value: Any) -> str:
+    """A default as the Arguments tables print it (a Python literal in backticks)."""
+    return f'`"{value}"`' if isinstance(value, str) else f"`{value!r}`"
+
+
+def _obs_table(task: str) -> str:
+    """The Observation Space table of ``task``: the core's names and bounds (a batch of one)."""
+    batch = Batch(task, 1, num_threads=1)
+    rows = [
+        "| Num | Observation                         | Min   | Max  | Unit  |",
+        "|-----|-------------------------------------|-------|------|-------|",
+    ]
+    for i, name in enumerate(batch.obs_names):
+        label, unit = _OBS_DOC[name]
+        low, high = (f"{float(b[i]):g}" for b in (batch.obs_low, batch.obs_high))
+        pad = " " * (35 - len(label) + label.count("\u0307"))  # a combining dot takes no column
+        rows.append(f"| {i:<3} | {label}{pad} | {low:<5} | {high:<4} | {unit:<5} |")
+    return "\n    ".join(rows)
+
+
+#: The Arguments table's rows: (keyword, type, description); the defaults are
+#: :class:`swaygym.options.EnvOptions`'s, which are the core's.
+_ARGUMENTS = (
+    ("render_mode", "str or None", '`"human"` (matplotlib window) or `"rgb_array"`.'),
+    ("dt", "float", "Control step (s)."),
+    ("max_steps", "int", "Control steps before truncation."),
+    ("obs_delay", "float", "Observation delay (s); the thesis's feedback delay is 0.058."),
+    ("obs_noise", "float or sequence", "Sensor-noise std, per component or for all (SI)."),
+    ("disturbance_std", "float", "Stationary std of the disturbance torque (N m)."),
+    ("symmetric", "bool", "Actions in [−1, 1], mapped onto [0, 1]."),
+    ("randomize", "None, bool or dict", "Subject drawn at each reset (see below)."),
+    ("params", "dict or None", "Fixed `swaygym.Model` keywords (`parameter_table()`)."),
+    ("force_length", "str or pair", "Force-length curve(s) (below)."),
+    ("reference_frame", "bool", "Obs and actions about the reference (`swaygym.frame`)."),
+)
+
+
+def _arguments_table(with_task: bool) -> str:
+    """The Arguments table (with the ``task`` row for :class:`SwayEnv` itself)."""
+    defaults = {f.name: f.default for f in dataclasses.fields(EnvOptions)}
+    rows = ["| Parameter | Type | Default | Description |", "|---|---|---|---|"]
+    if with_task:
+        task = _default(DEFAULT_TASK)
+        rows.append(
+            f"| `task` | str | {task} | Task name (fixed by each task class and registered id). |"
+        )
+    for name, kind, text in _ARGUMENTS:
+        rows.append(f"| `{name}` | {kind} | {_default(defaults[name])} | {text} |")
+    rows.append(
+        "| `**batch_kwargs` | | | To `swaygym._core.Batch`: `method`, `max_step` (integrator). |"
+    )
+    return "\n    ".join(rows)
+
+
+def _facts(task: str | None) -> dict[str, str]:
+    """The docstring tokens of the core's facts and defaults (and of ``task``'s spaces)."""
+    out = {
+        "{LO}": _number(FALL_BAND[0]),
+        "{HI}": _number(FALL_BAND[1]),
+        "{STEPS}": str(CORE_DEFAULTS["max_steps"]),
+        "{SECS}": f"{CORE_DEFAULTS['max_steps'] * CORE_DEFAULTS['dt']:g} s",
+        "{ARGUMENTS_TASK}": _arguments_table(with_task=True),
+        "{ARGUMENTS}": _arguments_table(with_task=False),
+    }
+    if task is not None:
+        names = FACTS[task]["obs_names"]
+        out |= {
+            "{OBS_TABLE}": _obs_table(task),
+            "{N}": f"({len(names)},)",
+            "{OBS_NAMES}": ", ".join(names),
+        }
+    return out
+
+
 def _document(cls: type[SwayEnv]) -> type[SwayEnv]:
-    """Fill :data:`_SHARED_DOC` into a task class's docstring."""
+    """Fill :data:`_SHARED_DOC` into a class's docstring, then the facts of the core and of the
+    class's task (:func:`_facts`): the docstring tables are generated, not typed."""
     doc = cls.__doc__ or ""
     for token, text in _SHARED_DOC.items():
         doc = doc.replace(token, text)
+    for token, text in _facts(cls.task_name).items():
+        doc = doc.replace(token, text)
     cls.__doc__ = doc
     return cls
+
+
+_document(SwayEnv)
 
 
 @_document
@@ -438,17 +510,12 @@ class QuietStandingSoleusEnv(SwayEnv):
 
     ## Observation Space
 
-    A `ndarray` of shape `(4,)`, float32: the model state, delayed by `obs_delay`, with Gaussian
+    A `ndarray` of shape `{N}`, float32: the model state, delayed by `obs_delay`, with Gaussian
     noise of standard deviation `obs_noise`, clipped into these bounds (the state is not):
 
-    | Num | Observation                         | Min   | Max  | Unit  |
-    |-----|-------------------------------------|-------|------|-------|
-    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
-    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
-    | 2   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
-    | 3   | SOL activation a_SOL                | 0     | 1    | -     |
+    {OBS_TABLE}
 
-    `env.unwrapped.obs_names` lists them: theta, omega, l_sol, a_sol.
+    `env.unwrapped.obs_names` lists them: {OBS_NAMES}.
 
     ## Rewards
 
@@ -527,21 +594,13 @@ class ForwardSwayEnv(SwayEnv):
 
     ## Observation Space
 
-    A `ndarray` of shape `(7,)`, float32: the model state, delayed by `obs_delay`, and the target,
+    A `ndarray` of shape `{N}`, float32: the model state, delayed by `obs_delay`, and the target,
     with Gaussian noise of standard deviation `obs_noise`, clipped into these bounds (the state is
     not):
 
-    | Num | Observation                         | Min   | Max  | Unit  |
-    |-----|-------------------------------------|-------|------|-------|
-    | 0   | Ankle angle θ (positive forward)    | -0.5  | 0.5  | rad   |
-    | 1   | Angular velocity θ̇                  | -10   | 10   | rad/s |
-    | 2   | MG fibre length l_MG                | 0     | 0.25 | m     |
-    | 3   | SOL fibre length l_SOL              | 0     | 0.25 | m     |
-    | 4   | MG activation a_MG                  | 0     | 1    | -     |
-    | 5   | SOL activation a_SOL                | 0     | 1    | -     |
-    | 6   | Target angle θ_ref                  | -0.5  | 0.5  | rad   |
+    {OBS_TABLE}
 
-    `env.unwrapped.obs_names` lists them: theta, omega, l_mg, l_sol, a_mg, a_sol, theta_target.
+    `env.unwrapped.obs_names` lists them: {OBS_NAMES}.
 
     ## Rewards
 

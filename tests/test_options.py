@@ -1,0 +1,64 @@
+"""swaygym.options: the envs' keywords declared once, with the core's defaults, and the task facts.
+
+The expected values are written out here from the thesis and docs/environments.md, not read back
+from the module.
+"""
+
+import inspect
+
+import numpy as np
+import pytest
+import swaygym
+from gymnasium.vector import AutoresetMode
+from swaygym import options
+from swaygym._core import batch_defaults
+from swaygym.sb3 import SwayVecEnv
+
+
+def test_env_options_defaults_are_the_cores():
+    core = batch_defaults()
+    opts = options.EnvOptions()
+    for name in ("dt", "max_steps", "obs_delay", "obs_noise", "disturbance_std", "symmetric"):
+        assert getattr(opts, name) == core[name] and type(getattr(opts, name)) is type(core[name])
+    assert (opts.render_mode, opts.reference_frame, dict(opts.extra)) == (None, False, {})
+
+
+def test_every_env_constructor_shows_the_same_keywords():
+    names = [f for f in options.EnvOptions.__dataclass_fields__ if f != "extra"]
+    for cls in (swaygym.SwayEnv, swaygym.QuietStandingEnv, swaygym.SwayVectorEnv, SwayVecEnv):
+        params = inspect.signature(cls.__init__).parameters
+        assert all(params[n].kind is inspect.Parameter.KEYWORD_ONLY for n in names), cls
+        assert list(params)[-1] == "batch_kwargs"
+    vector = inspect.signature(swaygym.SwayVectorEnv.__init__).parameters
+    assert vector["autoreset_mode"].default is AutoresetMode.NEXT_STEP
+
+
+def test_unknown_keywords_go_to_the_batch_which_names_them():
+    opts = options.EnvOptions.of({"dt": 0.02, "method": "rodas3"})
+    assert opts.dt == 0.02 and opts.batch_kwargs()["method"] == "rodas3"
+    with pytest.raises(TypeError, match="no_such_keyword"):
+        swaygym.SwayEnv(no_such_keyword=1)
+    with pytest.raises(ValueError, match="render_mode = 'window'"):
+        options.EnvOptions(render_mode="window")
+
+
+def test_fall_band_is_the_documented_one():
+    # −2° (no dorsiflexor, thesis §5.1) rounded to −0.035 rad; ≈ 15° (Robinovitch et al. 2002)
+    # rounded to 0.26 rad (docs/environments.md)
+    low, high = options.FALL_BAND
+    assert (low, high) == (-0.035, 0.26)
+    assert np.rad2deg(low) == pytest.approx(-2.0, abs=0.01)
+    assert np.rad2deg(high) == pytest.approx(14.9, abs=0.1)
+
+
+def test_batch_seed_reads_ints_and_consecutive_lists():
+    assert options.batch_seed(7, 3) == 7
+    assert options.batch_seed([7, 8, 9], 3) == 7
+    assert options.batch_seed([None, None], 2) is None
+    assert options.batch_seed([5, 0, 7], 3, mask=np.array([True, False, True])) == 5
+    with pytest.raises(ValueError, match="consecutive"):
+        options.batch_seed([1, 3], 2)
+    with pytest.raises(ValueError, match="num_envs=3"):
+        options.batch_seed([1, 2], 3)
+    with pytest.raises(TypeError):
+        options.batch_seed(True, 1)
