@@ -158,68 +158,6 @@ class Plan:
 # --- the controllers ----------------------------------------------------------------------------
 
 
-class SubjectLQR:
-    """Linear feedback per env, u_i = clip(u_e,i − K_i (x_i − x_e,i), 0, 1) (eq. 7.1 with
-    k_f = −K), each env about its own subject's reference; actions 2u − 1 (``symmetric``).
-
-    Args:
-        x_e: Reference states, (n_envs, n_states).
-        u_e: Reference excitations, (n_envs, n_muscles).
-        k: Gains, (n_envs, n_muscles, n_states).
-    """
-
-    symmetric = True
-
-    def __init__(self, x_e: np.ndarray, u_e: np.ndarray, k: np.ndarray) -> None:
-        self.x_e, self.u_e, self.k = (np.asarray(v, dtype=np.float64) for v in (x_e, u_e, k))
-        n, s = self.x_e.shape
-        if self.u_e.shape[0] != n or self.k.shape != (n, self.u_e.shape[1], s):
-            raise ValueError(
-                f"x_e {self.x_e.shape}, u_e {self.u_e.shape} and K {self.k.shape} do not "
-                "describe the same envs"
-            )
-
-    def _states(self, observation: Any) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.ndim != 2 or obs.shape[0] != self.x_e.shape[0]:
-            raise ValueError(f"observation of shape {obs.shape}: expected ({self.x_e.shape[0]}, d)")
-        return obs[:, : self.x_e.shape[1]]
-
-    def excitation(self, observation: Any) -> np.ndarray:
-        """Excitations u ∈ [0, 1], (n_envs, n_muscles)."""
-        x = self._states(observation)
-        return np.clip(self.u_e - np.einsum("nms,ns->nm", self.k, x - self.x_e), 0.0, 1.0)
-
-    def predict(
-        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic=True
-    ) -> tuple[np.ndarray, Any]:
-        """SB3's ``predict``: symmetric actions 2u − 1 (float32)."""
-        return (2.0 * self.excitation(observation) - 1.0).astype(np.float32), state
-
-
-class SubjectSwitching(SubjectLQR):
-    """:class:`SubjectLQR` with the MG (muscle 0) gated by eq. 6.1 about each env's reference
-    angle, as :class:`swaygym.controllers.SwitchingController` does for one subject."""
-
-    def __init__(self, x_e: np.ndarray, u_e: np.ndarray, k: np.ndarray, law: Any) -> None:
-        super().__init__(x_e, u_e, k)
-        self.law = law
-
-    def switch(self, observation: Any) -> np.ndarray:
-        """The MG switch s ∈ {0, 1} per env."""
-        from swaygym.controllers import switching_law
-
-        x = self._states(observation)
-        law = self.law
-        on = switching_law(x[:, 0], x[:, 1], law.kp, law.kd, law.theta0, self.x_e[:, 0])
-        return on.astype(np.float64)
-
-    def excitation(self, observation: Any) -> np.ndarray:
-        u = super().excitation(observation)
-        u[:, 0] *= self.switch(observation)
-        return u
-
-
 def subjects_of(cohort: str, n: int | None = None) -> list[Any]:
     """The first ``n`` subjects of ``cohort`` (all for ``None``); the nominal cohort is one
     subject, the default one, with its reference from the env."""
@@ -244,8 +182,10 @@ def subjects_of(cohort: str, n: int | None = None) -> list[Any]:
     ]
 
 
-def model_based(name: str, subjects: Sequence[Any], episodes: int) -> SubjectLQR:
-    """Controller ``name`` for each env: subject ``j // episodes`` of ``subjects``."""
+def model_based(name: str, subjects: Sequence[Any], episodes: int) -> Any:
+    """Controller ``name`` for each env: subject ``j // episodes`` of ``subjects``, each env
+    regulated about its own subject's reference (a package controller with per-env references
+    and gains: the nominal gain, or each subject's own for the oracle)."""
     from swaygym.controllers import LQRController, SwitchingController
 
     nominal = LQRController.for_task(TASK, symmetric=True)
@@ -267,9 +207,9 @@ def model_based(name: str, subjects: Sequence[Any], episodes: int) -> SubjectLQR
     k = np.array(gains)[rep]
     if name == "switching":
         law = SwitchingController.for_task(TASK, symmetric=True).law
-        return SubjectSwitching(x_e, u_e, k, law)
+        return SwitchingController(x_e, u_e, k, law, symmetric=True)
     if name in ("lqr_nominal", "lqr_oracle"):
-        return SubjectLQR(x_e, u_e, k)
+        return LQRController(x_e, u_e, k, symmetric=True)
     raise ValueError(f"controller = {name!r} is not one of {list(CONTROLLERS)}")
 
 

@@ -241,3 +241,26 @@ def test_drop_in_for_evaluate_policy():
     mean, std = evaluate_policy(ctrl, venv, n_eval_episodes=4)
     assert mean > 0.98 * STEPS
     venv.close()
+
+
+def test_per_env_references_and_gains_act_as_one_controller_per_env():
+    # two envs, each with its own reference and gain: row j is env j's own law, worked by hand
+    x_e = np.array([[0.1, 0.0], [0.2, 0.0]])
+    u_e = np.array([[0.5], [0.3]])
+    k = np.array([[[10.0, 1.0]], [[5.0, 0.0]]])
+    ctrl = swaygym.LQRController(x_e, u_e, k)
+    u = ctrl.excitation(np.array([[0.11, 0.0], [0.1, -0.2]]))
+    np.testing.assert_allclose(u[:, 0], [0.5 - 10.0 * 0.01, 0.3 - 5.0 * (-0.1)], atol=1e-12)
+    shared = swaygym.LQRController(x_e, u_e, [[10.0, 1.0]])  # one gain, repeated
+    np.testing.assert_allclose(shared.k[1], [[10.0, 1.0]])
+    with pytest.raises(ValueError, match="2 envs"):
+        ctrl.predict(np.zeros((3, 2), dtype=np.float32))
+    with pytest.raises(ValueError, match="n_envs"):
+        swaygym.LQRController(x_e, u_e[:1], k)
+    gated = swaygym.SwitchingController(x_e, u_e, k, "ga_fit")
+    np.testing.assert_allclose(gated.theta_ref, [0.1, 0.2])
+    law = swaygym.SwitchingLaw.ga_fit()
+    obs = np.array([[0.1, -1.0], [0.2, 1.0]])  # θ at each reference: the sign of θ̇ decides
+    s = gated.switch(obs)
+    want = [float(law.kp * -law.theta0 + law.kd * w >= 0.0) for w in (-1.0, 1.0)]
+    np.testing.assert_array_equal(s, want)

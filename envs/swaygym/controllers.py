@@ -137,6 +137,36 @@ def _vector(name: str, value: npt.ArrayLike, size: int | None = None) -> FloatAr
     return arr
 
 
+def _per_env(
+    x_e: npt.ArrayLike, u_e: npt.ArrayLike, k: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, int | None]:
+    """A linear law's reference state, excitation and gain, checked: one for all envs
+    (``(S,)``, ``(M,)``, ``(M, S)``) or, where any of them has a leading env axis, one per env
+    (``(n, S)``, ``(n, M)``, ``(n, M, S)``; the others are repeated); and the number of envs
+    (``None`` for one law for all)."""
+    x = np.array(x_e, dtype=np.float64, copy=True)
+    u = np.array(u_e, dtype=np.float64, copy=True)
+    gain = np.array(k, dtype=np.float64, copy=True)
+    batched = [a.shape[0] for a, one in ((x, 1), (u, 1), (gain, 2)) if a.ndim == one + 1]
+    if x.ndim not in (1, 2) or u.ndim not in (1, 2) or gain.ndim not in (2, 3):
+        raise ValueError(f"x_e {x.shape}, u_e {u.shape} and K {gain.shape} are not a linear law")
+    if len(set(batched)) > 1:
+        raise ValueError(f"x_e {x.shape}, u_e {u.shape} and K {gain.shape} differ in n_envs")
+    n = batched[0] if batched else None
+    if n is not None:
+        x, u = (a if a.ndim == 2 else np.tile(a, (n, 1)) for a in (x, u))
+        gain = gain if gain.ndim == 3 else np.tile(gain, (n, 1, 1))
+    for name, value in (("x_e", x), ("u_e", u), ("K", gain)):
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"{name} = {value} is not finite")
+    if gain.shape[-2:] != (u.shape[-1], x.shape[-1]):
+        raise ValueError(
+            f"K has shape {gain.shape}, expected (n_muscles, n_states) = "
+            f"({u.shape[-1]}, {x.shape[-1]})"
+        )
+    return x, u, gain, n
+
+
 class _Controller:
     """The ``predict`` machinery shared by the controllers: batching, checks, action mapping."""
 
@@ -245,31 +275,24 @@ class LQRController(_Controller):
         action_space: Any = None,
         obs_dim: int | None = None,
     ) -> None:
-        x_e = _vector("x_e", x_e)
-        u_e = _vector("u_e", u_e)
-        k = np.array(k, dtype=np.float64, copy=True)
-        if k.shape != (u_e.shape[0], x_e.shape[0]):
-            raise ValueError(
-                f"K has shape {k.shape}, expected (n_muscles, n_states) = "
-                f"({u_e.shape[0]}, {x_e.shape[0]})"
-            )
-        if not np.all(np.isfinite(k)):
-            raise ValueError(f"K = {k} is not finite")
+        x_e, u_e, k, n_envs = _per_env(x_e, u_e, k)
         if np.any((u_e < 0.0) | (u_e > 1.0)):
             raise ValueError(f"u_e = {u_e} is outside [0, 1]")
         super().__init__(
-            x_e.shape[0],
-            u_e.shape[0],
+            x_e.shape[-1],
+            u_e.shape[-1],
             symmetric=symmetric,
             action_space=action_space,
             obs_dim=obs_dim,
         )
-        #: Reference state x_e.
+        #: Reference state x_e, ``(n_states,)`` or one per env ``(n_envs, n_states)``.
         self.x_e = x_e
-        #: Reference excitation u_e.
+        #: Reference excitation u_e, ``(n_muscles,)`` or ``(n_envs, n_muscles)``.
         self.u_e = u_e
-        #: Gain K (after ``drop``).
+        #: Gain K (after ``drop``), ``(n_muscles, n_states)`` or ``(n_envs, n_muscles, n_states)``.
         self.k = k
+        #: Number of envs with references and gains of their own (``None``: one for all).
+        self.n_envs = n_envs
         #: Q = q I and R = r I of the LQR design (``None`` for an explicit K).
         self.q: float | None = None
         self.r: float | None = None
@@ -323,8 +346,19 @@ class LQRController(_Controller):
         ctrl.task, ctrl.q, ctrl.r, ctrl.drop = name, float(q), float(r), drop
         return ctrl
 
+    def _states(self, observation: npt.ArrayLike) -> tuple[FloatArray, bool]:
+        x, single = super()._states(observation)
+        if self.n_envs is not None and x.shape[0] != self.n_envs:
+            raise ValueError(
+                f"observation of shape {np.shape(observation)}: this controller has references "
+                f"for {self.n_envs} envs"
+            )
+        return x, single
+
     def _excitation(self, x: FloatArray) -> FloatArray:
-        return np.clip(self.u_e - (x - self.x_e) @ self.k.T, 0.0, 1.0)
+        if self.n_envs is None:
+            return np.clip(self.u_e - (x - self.x_e) @ self.k.T, 0.0, 1.0)
+        return np.clip(self.u_e - np.einsum("nms,ns->nm", self.k, x - self.x_e), 0.0, 1.0)
 
 
 class SwitchingController(LQRController):
@@ -372,9 +406,16 @@ class SwitchingController(LQRController):
         self.law = law
         #: Index of the gated muscle.
         self.gated = int(gated)
-        #: Reference angle θ_ref (rad) about which the law switches.
-        self.theta_ref = float(self.x_e[0] if theta_ref is None else theta_ref)
-        if not np.isfinite(self.theta_ref):
+        #: Reference angle θ_ref (rad) about which the law switches (one per env where the
+        #: references are).
+        self.theta_ref: float | FloatArray = (
+            float(self.x_e[0])
+            if theta_ref is None and self.n_envs is None
+            else self.x_e[:, 0].copy()
+            if theta_ref is None
+            else float(theta_ref)
+        )
+        if not np.all(np.isfinite(self.theta_ref)):
             raise ValueError(f"theta_ref = {theta_ref} is not finite")
 
     @classmethod
