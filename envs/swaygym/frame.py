@@ -20,7 +20,8 @@ episode it ends. :class:`ReferenceFrame` holds these equations once; everything 
   reference_frame=True)``, ``swaygym.sb3.make_vec_env(id, n, reference_frame=True)``;
 - the wrappers :class:`swaygym.wrappers.ReferenceFrameWrapper` (single env),
   :class:`swaygym.wrappers.ReferenceFrameVectorWrapper` (``gymnasium.vector``), both also
-  importable from here, and :class:`swaygym.sb3.ReferenceFrameVecEnv` (an SB3 ``VecEnvWrapper``).
+  importable from here, and :class:`swaygym.sb3.ReferenceFrameVecEnv` (an SB3 ``VecEnvWrapper``;
+  ``swaygym.frame.ReferenceFrameVecEnv`` once ``swaygym.sb3`` is imported).
 
 The option is for libraries that build their envs from an id and keywords (RLlib's
 ``env_config``, rl-zoo3's ``env_kwargs``); it and the wrappers give the same observations and

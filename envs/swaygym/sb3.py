@@ -43,6 +43,7 @@ except ModuleNotFoundError as error:  # pragma: no cover - only without SB3
         "swaygym.sb3 needs Stable-Baselines3: pip install stable-baselines3", name=error.name
     ) from error
 
+from swaygym import frame as _frame_module
 from swaygym._core import Batch
 from swaygym.envs import SwayEnv
 from swaygym.frame import ReferenceFrame, frame_for
@@ -430,3 +431,8 @@ class ReferenceFrameVecEnv(VecEnvWrapper):
                     info["terminal_observation"], previous[i]
                 )
         return self.reference_frame.observation(obs), rewards, dones, infos
+
+
+# ``swaygym.frame.ReferenceFrameVecEnv``, its first name, once SB3 is imported here (the frame
+# module holds the equations alone and imports neither SB3 nor this module).
+_frame_module.ReferenceFrameVecEnv = ReferenceFrameVecEnv  # type: ignore[attr-defined]
