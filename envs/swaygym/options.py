@@ -161,10 +161,15 @@ class EnvOptions:
             "reference_frame": bool(self.reference_frame),
         }
 
-    def spaces(self, batch: Batch, frame: Any) -> tuple[spaces.Box, spaces.Box]:
+    def spaces(
+        self, batch: Batch, frame: Any
+    ) -> tuple[spaces.Box[np.float32], spaces.Box[np.float32]]:
         """One env's observation and action spaces: the frame's if any, else the batch's."""
         if frame is not None:
-            return frame.observation_space, frame.action_space
+            return (
+                cast("spaces.Box[np.float32]", frame.observation_space),
+                cast("spaces.Box[np.float32]", frame.action_space),
+            )
         return observation_space(batch), action_space(batch)
 
 
