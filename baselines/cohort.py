@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 from swaygym.cohort import theta_max_deg
+from swaygym.options import SCORE_RANGE
 
 from baselines.multiseed import (
     DEFAULT_TIMESTEPS,
@@ -72,7 +73,7 @@ AGENTS = {"ppo": False, "ppo_dr": True}  # name -> trained with randomised subje
 #: Episode length (control steps: 10 s).
 EPISODE_STEPS = 1000
 #: Score = return / T lies in [-0.7, 1] (as the study's).
-SCORE_MIN = -0.7
+SCORE_MIN = SCORE_RANGE[0]
 #: Bootstrap resamples.
 REPS = 2000
 #: Where finished training runs are copied from by default (the study's and this protocol's).

@@ -43,6 +43,7 @@ import numpy.typing as npt
 import swaygym  # noqa: F401 (registers the envs)
 from scipy import stats
 from swaygym._core import task_facts
+from swaygym.options import SCORE_RANGE
 
 __all__ = [
     "BOOTSTRAP_RESAMPLES",
@@ -508,9 +509,10 @@ def _episode_metrics(
         out["cop_mean_velocity_mm_s"][i] = float(np.mean(np.abs(np.diff(x))) / ro.dt)
 
 
-#: Per-step reward weights of ``src/task.rs`` (``W_UPRIGHT``, ``W_SWAY``, ``W_EFFORT``): a step
-#: pays r = upright + sway + effort with upright ∈ {0, 1}, sway ∈ [−0.5, 0], effort ∈ [−0.2, 0].
-_REWARD_STEP_RANGE = (-0.5 - 0.2, 1.0)
+#: The range of one step's reward (:data:`swaygym.options.SCORE_RANGE`, from the core's reward
+#: weights): r = upright + sway + effort with upright ∈ {0, 1}, sway ∈ [−0.5, 0], effort ∈
+#: [−0.2, 0].
+_REWARD_STEP_RANGE = SCORE_RANGE
 
 
 def metric_ranges(steps: int, dt: float, n_muscles: int) -> dict[str, tuple[float, float]]:

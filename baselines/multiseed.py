@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from swaygym.options import SCORE_RANGE
 
 from baselines.schedule import DONE, Job, job_seed, run_jobs
 
@@ -42,7 +43,7 @@ TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
 EPISODE_STEPS = 1000
 #: Score = return / T lies in [SCORE_MIN, 1]: a step pays at most 1 (upright) and costs at most
 #: 0.5 + 0.2 (sway and effort terms, ``src/task.rs``).
-SCORE_MIN = -0.7
+SCORE_MIN = SCORE_RANGE[0]
 
 
 def delay_tag(obs_delay: float) -> str:

@@ -62,3 +62,17 @@ def test_batch_seed_reads_ints_and_consecutive_lists():
         options.batch_seed([1, 2], 3)
     with pytest.raises(TypeError):
         options.batch_seed(True, 1)
+
+
+def test_reward_weights_and_score_range_are_the_documented_ones_and_the_batchs():
+    # docs/environments.md: upright 1, sway −0.5 (1 − exp(...)), effort −0.2 mean u²
+    assert options.REWARD_WEIGHTS == {"upright": 1.0, "sway": 0.5, "effort": 0.2}
+    assert options.SCORE_RANGE == (-0.7, 1.0)
+    batch = swaygym.Batch("QuietStanding", 1, num_threads=1)
+    batch.reset(seed=0)
+    u = np.array([[0.3, 0.6]])
+    _, reward, _, _, info = batch.step(u)
+    w = options.REWARD_WEIGHTS
+    assert info["reward_effort"][0] == pytest.approx(-w["effort"] * np.mean(u**2), rel=1e-12)
+    assert info["reward_upright"][0] == w["upright"]
+    assert options.SCORE_RANGE[0] <= reward[0] <= options.SCORE_RANGE[1]

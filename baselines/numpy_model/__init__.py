@@ -64,7 +64,7 @@ import numpy as np
 import numpy.typing as npt
 import swaygym
 from gymnasium import spaces
-from swaygym.options import FALL_BAND
+from swaygym.options import FALL_BAND, REWARD_WEIGHTS
 
 __all__ = [
     "MIN_ACTIVE_FORCE",
@@ -83,8 +83,8 @@ MIN_FIBER_RATIO = 0.4
 #: Fall band (rad): a task fact, read from the core (:data:`swaygym.options.FALL_BAND`); the
 #: physics below stays this module's own, an independent re-implementation.
 FALL_MIN, FALL_MAX = FALL_BAND
-#: Reward constants, as src/task.rs.
-W_UPRIGHT, W_SWAY, W_EFFORT = 1.0, 0.5, 0.2
+#: Reward weights: task facts too (:data:`swaygym.options.REWARD_WEIGHTS`).
+W_UPRIGHT, W_SWAY, W_EFFORT = (REWARD_WEIGHTS[k] for k in ("upright", "sway", "effort"))
 SWAY_SCALE = math.radians(2.0)
 START_THETA_STD = math.radians(0.2)
 DISTURBANCE_TAU = 0.2

@@ -39,6 +39,8 @@ __all__ = [
     "FALL_BAND",
     "FINAL_KEYS",
     "RENDER_FPS",
+    "REWARD_WEIGHTS",
+    "SCORE_RANGE",
     "TASKS",
     "BatchView",
     "EnvOptions",
@@ -89,6 +91,27 @@ def _fall_band(facts: Mapping[str, Any]) -> tuple[float, float]:
 
 #: θ band (rad) of a standing body: leaving it terminates the episode (the same for every task).
 FALL_BAND: tuple[float, float] = _fall_band(next(iter(FACTS.values())))
+
+
+def _reward_weights(facts: Mapping[str, Any]) -> dict[str, float]:
+    """The per-step reward's weights: r = w_upright·upright − w_sway·(1 − exp(−((θ − θ_ref) /
+    2°)²)) − w_effort·mean u², from the core's task facts (``reward_weights``) once ``src/``'s
+    task table exports them; until then the core's constants ``W_UPRIGHT`` = 1, ``W_SWAY`` = 0.5
+    and ``W_EFFORT`` = 0.2, which the tests hold to the batch's rewards."""
+    weights = facts.get("reward_weights")
+    if isinstance(weights, Mapping):
+        return {k: float(weights[k]) for k in ("upright", "sway", "effort")}
+    return {"upright": 1.0, "sway": 0.5, "effort": 0.2}
+
+
+#: The reward terms' weights (dimensionless): ``upright``, ``sway``, ``effort``.
+REWARD_WEIGHTS: dict[str, float] = _reward_weights(next(iter(FACTS.values())))
+#: The range of one step's reward, and so of the score return / T: [−(w_sway + w_effort),
+#: w_upright] = [−0.7, 1].
+SCORE_RANGE: tuple[float, float] = (
+    -REWARD_WEIGHTS["sway"] - REWARD_WEIGHTS["effort"],
+    REWARD_WEIGHTS["upright"],
+)
 
 
 @dataclass(frozen=True)
