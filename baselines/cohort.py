@@ -48,9 +48,9 @@ from typing import Any
 
 import numpy as np
 from swaygym.cohort import theta_max_deg
+from swaygym.options import SCORE_RANGE
 
-from baselines.schedule import DONE, Job, job_seed, run_jobs
-from baselines.study import (
+from baselines.multiseed import (
     DEFAULT_TIMESTEPS,
     MODEL_FILES,
     QUICK_TIMESTEPS,
@@ -59,7 +59,8 @@ from baselines.study import (
     job_seconds,
     train_job,
 )
-from baselines.study import write_csv as study_write_csv
+from baselines.multiseed import write_csv as study_write_csv
+from baselines.schedule import DONE, Job, job_seed, run_jobs
 
 #: The task of the protocol.
 TASK = "QuietStanding"
@@ -72,7 +73,7 @@ AGENTS = {"ppo": False, "ppo_dr": True}  # name -> trained with randomised subje
 #: Episode length (control steps: 10 s).
 EPISODE_STEPS = 1000
 #: Score = return / T lies in [-0.7, 1] (as the study's).
-SCORE_MIN = -0.7
+SCORE_MIN = SCORE_RANGE[0]
 #: Bootstrap resamples.
 REPS = 2000
 #: Where finished training runs are copied from by default (the study's and this protocol's).
@@ -158,68 +159,6 @@ class Plan:
 # --- the controllers ----------------------------------------------------------------------------
 
 
-class SubjectLQR:
-    """Linear feedback per env, u_i = clip(u_e,i − K_i (x_i − x_e,i), 0, 1) (eq. 7.1 with
-    k_f = −K), each env about its own subject's reference; actions 2u − 1 (``symmetric``).
-
-    Args:
-        x_e: Reference states, (n_envs, n_states).
-        u_e: Reference excitations, (n_envs, n_muscles).
-        k: Gains, (n_envs, n_muscles, n_states).
-    """
-
-    symmetric = True
-
-    def __init__(self, x_e: np.ndarray, u_e: np.ndarray, k: np.ndarray) -> None:
-        self.x_e, self.u_e, self.k = (np.asarray(v, dtype=np.float64) for v in (x_e, u_e, k))
-        n, s = self.x_e.shape
-        if self.u_e.shape[0] != n or self.k.shape != (n, self.u_e.shape[1], s):
-            raise ValueError(
-                f"x_e {self.x_e.shape}, u_e {self.u_e.shape} and K {self.k.shape} do not "
-                "describe the same envs"
-            )
-
-    def _states(self, observation: Any) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.ndim != 2 or obs.shape[0] != self.x_e.shape[0]:
-            raise ValueError(f"observation of shape {obs.shape}: expected ({self.x_e.shape[0]}, d)")
-        return obs[:, : self.x_e.shape[1]]
-
-    def excitation(self, observation: Any) -> np.ndarray:
-        """Excitations u ∈ [0, 1], (n_envs, n_muscles)."""
-        x = self._states(observation)
-        return np.clip(self.u_e - np.einsum("nms,ns->nm", self.k, x - self.x_e), 0.0, 1.0)
-
-    def predict(
-        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic=True
-    ) -> tuple[np.ndarray, Any]:
-        """SB3's ``predict``: symmetric actions 2u − 1 (float32)."""
-        return (2.0 * self.excitation(observation) - 1.0).astype(np.float32), state
-
-
-class SubjectSwitching(SubjectLQR):
-    """:class:`SubjectLQR` with the MG (muscle 0) gated by eq. 6.1 about each env's reference
-    angle, as :class:`swaygym.controllers.SwitchingController` does for one subject."""
-
-    def __init__(self, x_e: np.ndarray, u_e: np.ndarray, k: np.ndarray, law: Any) -> None:
-        super().__init__(x_e, u_e, k)
-        self.law = law
-
-    def switch(self, observation: Any) -> np.ndarray:
-        """The MG switch s ∈ {0, 1} per env."""
-        from swaygym.controllers import switching_law
-
-        x = self._states(observation)
-        law = self.law
-        on = switching_law(x[:, 0], x[:, 1], law.kp, law.kd, law.theta0, self.x_e[:, 0])
-        return on.astype(np.float64)
-
-    def excitation(self, observation: Any) -> np.ndarray:
-        u = super().excitation(observation)
-        u[:, 0] *= self.switch(observation)
-        return u
-
-
 def subjects_of(cohort: str, n: int | None = None) -> list[Any]:
     """The first ``n`` subjects of ``cohort`` (all for ``None``); the nominal cohort is one
     subject, the default one, with its reference from the env."""
@@ -244,8 +183,10 @@ def subjects_of(cohort: str, n: int | None = None) -> list[Any]:
     ]
 
 
-def model_based(name: str, subjects: Sequence[Any], episodes: int) -> SubjectLQR:
-    """Controller ``name`` for each env: subject ``j // episodes`` of ``subjects``."""
+def model_based(name: str, subjects: Sequence[Any], episodes: int) -> Any:
+    """Controller ``name`` for each env: subject ``j // episodes`` of ``subjects``, each env
+    regulated about its own subject's reference (a package controller with per-env references
+    and gains: the nominal gain, or each subject's own for the oracle)."""
     from swaygym.controllers import LQRController, SwitchingController
 
     nominal = LQRController.for_task(TASK, symmetric=True)
@@ -267,9 +208,9 @@ def model_based(name: str, subjects: Sequence[Any], episodes: int) -> SubjectLQR
     k = np.array(gains)[rep]
     if name == "switching":
         law = SwitchingController.for_task(TASK, symmetric=True).law
-        return SubjectSwitching(x_e, u_e, k, law)
+        return SwitchingController(x_e, u_e, k, law, symmetric=True)
     if name in ("lqr_nominal", "lqr_oracle"):
-        return SubjectLQR(x_e, u_e, k)
+        return LQRController(x_e, u_e, k, symmetric=True)
     raise ValueError(f"controller = {name!r} is not one of {list(CONTROLLERS)}")
 
 
@@ -290,7 +231,7 @@ def evaluate_job(
     """Run ``controller`` (an agent's ``work/model.zip``, or a model-based law) for ``episodes``
     episodes on each subject of ``cohort``, all in one batch (env j is subject j // episodes,
     seed j); writes ``episodes.csv`` (subject, seed and :data:`EPISODE_METRICS`)."""
-    from swaygym.frame import load_sb3
+    from swaygym.agents import load_sb3
 
     from baselines.evaluate import metrics, rollout
 
@@ -793,16 +734,32 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
     first = plan.cohorts[0]
     plot_sensitivity(root / "sensitivity.png", results, cohorts[first], first)
     plot_tendon(root / "tendon.png", cohorts, results)
+    lines = [_summary_line(plan, root, cohorts, wall_s), ""]
+    lines += _falls_table(table)
+    lines += _gap_table(plan, results)
+    lines += _sensitivity_table(sens, first)
+    lines += _tendon_tables(claim, tendon)
+    md = "\n".join(lines) + "\n"
+    (root / "results.md").write_text(md)
+    return md
 
+
+def _summary_line(plan: Plan, root: Path, cohorts: dict[str, Sequence[Any]], wall_s: float) -> str:
+    """The report's opening paragraph: the protocol, the intervals and the time taken."""
     k = len(plan.train_seeds)
-    lines = [
+    return (
         f"QuietStanding, {plan.episode_steps}-step episodes; {plan.episodes} episodes per subject "
         f"of each cohort ({', '.join(f'{c}: {len(v)} subjects' for c, v in cohorts.items())}) "
         f"and {plan.nominal_episodes} on the nominal subject, on the same seeds for every "
         f"controller; agents: {k} training seeds of {plan.timesteps:,} steps. Intervals: 95% "
         "percentile bootstrap over training seeds and subjects. This invocation's wall time "
-        f"{wall_s:.0f} s; job time (one CPU each): {_job_seconds(plan, root)}.",
-        "",
+        f"{wall_s:.0f} s; job time (one CPU each): {_job_seconds(plan, root)}."
+    )
+
+
+def _falls_table(table: list[dict[str, Any]]) -> list[str]:
+    """Falls and sway of every controller on every cohort (:func:`cohort_table`'s rows)."""
+    lines = [
         "### Falls and sway across the cohorts",
         "",
         "| cohort | controller | runs | fall rate | subjects falling | RMS sway, standing (°) "
@@ -818,7 +775,12 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
             f"| {r['cohort']} | {r['controller']} | {r['runs']} | {c3('fall_rate')} | "
             f"{c3('subjects_falling', '{:.2f}')} | {c3('rms_sway_deg')} | {c3('score')} |"
         )
-    lines += ["", "### Degradation and the domain-randomisation gap", ""]
+    return lines
+
+
+def _gap_table(plan: Plan, results: dict[tuple[str, str], Result]) -> list[str]:
+    """PPO's degradation against LQR's, and the share of the gap domain randomisation closes."""
+    lines = ["", "### Degradation and the domain-randomisation gap", ""]
     lines += ["| cohort | quantity | value |", "|---|---|---|"]
     for c in plan.cohorts:
         ppo, lqr = results[(c, "ppo")], results[(c, "lqr_nominal")]
@@ -835,7 +797,12 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
         )
         dr = difference(results[(c, "ppo_dr")], results[(c, "lqr_oracle")])
         lines.append(f"| {c} | fall rate of PPO-DR minus the LQR oracle | {cell(*dr)} |")
-    lines += ["", f"### What makes a subject fall ({first} cohort)", ""]
+    return lines
+
+
+def _sensitivity_table(sens: list[dict[str, Any]], first: str) -> list[str]:
+    """The three parameters whose coefficient most predicts a fall, per controller."""
+    lines = ["", f"### What makes a subject fall ({first} cohort)", ""]
     lines += [
         "Logistic regression of each episode's fall on the standardised drawn parameters "
         "(coefficient per standard deviation of the cohort; 95% bootstrap over subjects); the "
@@ -852,7 +819,12 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
             for r in top
         ]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    lines += ["", "### The tendon claim (§5.1.4)", ""]
+    return lines
+
+
+def _tendon_tables(claim: list[dict[str, Any]], tendon: list[dict[str, Any]]) -> list[str]:
+    """The thesis's tendon claim (§5.1.4) against this model, and across the cohorts."""
+    lines = ["", "### The tendon claim (§5.1.4)", ""]
     lines += ["| ε0 (both tendons) | θ_max, this model (°) | thesis (°) |", "|---|---|---|"]
     lines += [f"| {r['eps0']} | {r['theta_max_deg']:.2f} | {r['thesis_deg']:.2f} |" for r in claim]
     lines += [
@@ -868,9 +840,7 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
             f"{r['slope_mg_eps0_deg_per_pct']:.2f} {r['slope_mg_eps0_ci']} | "
             f"{r['slope_sol_eps0_deg_per_pct']:.2f} {r['slope_sol_eps0_ci']} |"
         )
-    md = "\n".join(lines) + "\n"
-    (root / "results.md").write_text(md)
-    return md
+    return lines
 
 
 # --- the command -------------------------------------------------------------------------------
