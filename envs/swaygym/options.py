@@ -72,45 +72,23 @@ RENDER_FPS = 50
 FINAL_KEYS = frozenset({"final_obs", "_final_obs", "final_info", "_final_info"})
 
 
-def _fall_band(facts: Mapping[str, Any]) -> tuple[float, float]:
-    """The band of ankle angles (rad) outside which an episode terminates as a fall.
-
-    The core's task facts carry it (``fall_band``, or ``fall_min``/``fall_max``) once
-    ``src/``'s task table exports it; until then it is the core's ``Model.simulate`` default,
-    ``fall_min = -0.035`` (−2°: there is no dorsiflexor, thesis §5.1) and ``fall_max = 0.26``
-    (≈ 15°, the static recovery limit of Robinovitch et al. 2002), which the tests hold to the
-    batch's terminations.
-    """
-    if "fall_band" in facts:
-        low, high = facts["fall_band"]
-        return float(low), float(high)
-    if "fall_min" in facts and "fall_max" in facts:
-        return float(facts["fall_min"]), float(facts["fall_max"])
-    return -0.035, 0.26
-
-
-#: θ band (rad) of a standing body: leaving it terminates the episode (the same for every task).
-FALL_BAND: tuple[float, float] = _fall_band(next(iter(FACTS.values())))
-
-
-def _reward_weights(facts: Mapping[str, Any]) -> dict[str, float]:
-    """The per-step reward's weights: r = w_upright·upright − w_sway·(1 − exp(−((θ − θ_ref) /
-    2°)²)) − w_effort·mean u², from the core's task facts (``reward_weights``) once ``src/``'s
-    task table exports them; until then the core's constants ``W_UPRIGHT`` = 1, ``W_SWAY`` = 0.5
-    and ``W_EFFORT`` = 0.2, which the tests hold to the batch's rewards."""
-    weights = facts.get("reward_weights")
-    if isinstance(weights, Mapping):
-        return {k: float(weights[k]) for k in ("upright", "sway", "effort")}
-    return {"upright": 1.0, "sway": 0.5, "effort": 0.2}
-
-
-#: The reward terms' weights (dimensionless): ``upright``, ``sway``, ``effort``.
-REWARD_WEIGHTS: dict[str, float] = _reward_weights(next(iter(FACTS.values())))
+_TASK_FACTS = next(iter(FACTS.values()))
+#: θ band (rad) of a standing body: leaving it terminates the episode (the same for every task;
+#: the core's ``env::FALL_MIN``/``FALL_MAX``: −2°, as there is no dorsiflexor, thesis §5.1, and
+#: ≈ 15°, the static recovery limit of Robinovitch et al. 2002).
+FALL_BAND: tuple[float, float] = (
+    float(_TASK_FACTS["fall_band"][0]),
+    float(_TASK_FACTS["fall_band"][1]),
+)
+#: The reward terms' weights (dimensionless): ``upright``, ``sway``, ``effort``, and the sway
+#: term's scale ``sway_scale`` (rad): r = w_upright·upright − w_sway·(1 − exp(−((θ − θ_ref) /
+#: sway_scale)²)) − w_effort·mean u² (the core's task table).
+REWARD_WEIGHTS: dict[str, float] = {k: float(v) for k, v in _TASK_FACTS["reward_weights"].items()}
 #: The range of one step's reward, and so of the score return / T: [−(w_sway + w_effort),
-#: w_upright] = [−0.7, 1].
+#: w_upright] = [−0.7, 1] (the core's task table).
 SCORE_RANGE: tuple[float, float] = (
-    -REWARD_WEIGHTS["sway"] - REWARD_WEIGHTS["effort"],
-    REWARD_WEIGHTS["upright"],
+    float(_TASK_FACTS["score_range"][0]),
+    float(_TASK_FACTS["score_range"][1]),
 )
 
 

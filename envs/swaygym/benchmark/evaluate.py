@@ -46,6 +46,7 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
+from swaygym import options
 from swaygym.benchmark import protocol
 from swaygym.benchmark.intermittency import assess
 
@@ -264,7 +265,7 @@ def _episode_metrics(
     return out
 
 
-_FACTS = protocol.task_facts()
+_FACTS = options.FACTS
 #: Column order of :attr:`Evaluation.episodes`.
 _COLUMNS = (
     "seed", "return", "score", "normalised", "fall", "rms_sway_deg", "p2p_sway_deg", "cop_rms_mm",

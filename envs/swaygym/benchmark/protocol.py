@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from swaygym._core import batch_defaults, task_facts
+from swaygym import options
 
 __all__ = [
     "DELAYS",
@@ -64,7 +64,7 @@ __all__ = [
 #: The protocol's version, cited as "SwayGym protocol v1" (``CITATION.cff``).
 VERSION = "v1"
 
-_FACTS = task_facts()
+_FACTS = options.FACTS
 #: Scored tasks: the MG+SOL tasks (``src/task.rs``), in table order.
 TASKS: tuple[str, ...] = tuple(
     t for t in ("QuietStanding", "ForwardSway", "PushRecovery") if _FACTS[t]["variant"] == "MG+SOL"
@@ -72,31 +72,17 @@ TASKS: tuple[str, ...] = tuple(
 #: Observation delays of the protocol (s): none, and the thesis's τ_d = 58 ms (Fig. 7.1).
 DELAYS: tuple[float, ...] = (0.0, 0.058)
 
-_DEFAULTS = batch_defaults()
+_DEFAULTS = options.CORE_DEFAULTS
 #: Control steps per episode (the envs' default ``max_steps``: 10 s at 100 Hz).
 EPISODE_STEPS: int = int(_DEFAULTS["max_steps"])
 #: Control step (s; the envs' default ``dt``).
 DT: float = float(_DEFAULTS["dt"])
 
 
-def _fall_band() -> tuple[float, float]:
-    """The fall band (θ_min, θ_max) in rad: from :func:`swaygym._core.task_facts` where the core
-    exports it, otherwise ``src/task.rs``'s ``FALL_MIN``/``FALL_MAX`` (−0.035, 0.26), which a
-    test checks against the envs' terminations."""
-    facts = _FACTS["PushRecovery"]
-    for lo, hi in (("fall_min", "fall_max"), ("theta_min", "theta_max")):
-        if lo in facts and hi in facts:
-            return float(facts[lo]), float(facts[hi])
-    if "fall_band" in facts:
-        lo_v, hi_v = facts["fall_band"]
-        return float(lo_v), float(hi_v)
-    return -0.035, 0.26
-
-
 #: An episode ends in a fall (termination) when θ leaves [θ_min, θ_max] (rad).
-FALL_BAND: tuple[float, float] = _fall_band()
+FALL_BAND: tuple[float, float] = options.FALL_BAND
 #: Range of an episode's score, return / T: a step pays at most 1 and costs at most 0.7.
-SCORE_RANGE: tuple[float, float] = (-0.7, 1.0)
+SCORE_RANGE: tuple[float, float] = options.SCORE_RANGE
 
 #: The first test seed; the test seeds are TEST_SEED_START ... + N_TEST_EPISODES − 1.
 TEST_SEED_START = 10_000

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from swaygym._core import task_facts
+from swaygym import options
 from swaygym.benchmark import protocol, stats
 from swaygym.benchmark.evaluate import Evaluation, evaluate
 
@@ -143,7 +143,7 @@ def check_policy(policy: Any, agent: str, task: str) -> None:
     """Refuse (:class:`AgentError`, naming ``agent``) a policy that does not fit ``task``: its
     declared observation space has another shape, its action space is not a Box of one action
     per muscle, or its actions on the task's observations have the wrong shape or leave [−1, 1]."""
-    facts = task_facts()[protocol.task_name(task)]
+    facts = options.FACTS[protocol.task_name(task)]
     d, m = len(facts["obs_names"]), len(facts["muscles"])
     obs_space = _space_of(policy, "observation_space")
     if obs_space is not None and tuple(obs_space.shape) != (d,):
