@@ -102,6 +102,7 @@ def test_core_defaults_are_the_documented_ones():
         "symmetric": False,
         "autoreset": "next_step",
         "randomize": None,
+        "recoverable_starts": False,
         "params": None,
         "force_length": "asymmetric_gaussian",
         "method": "sdirk3",

@@ -157,6 +157,7 @@ class Batch:
         symmetric: bool = False,
         autoreset: str = "next_step",
         randomize: bool | dict[str, tuple[float, float]] | None = None,
+        recoverable_starts: bool = False,
         params: dict[str, float] | None = None,
         force_length: str | tuple[str, str] = "asymmetric_gaussian",
         method: str = "sdirk3",

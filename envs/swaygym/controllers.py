@@ -68,10 +68,11 @@ FloatArray = npt.NDArray[np.float64]
 
 def task_name(task: str) -> str:
     """The task of ``task``: a task name (``"QuietStanding"``) or a registered id
-    (``"swaygym/QuietStanding-v0"``)."""
+    (``"swaygym/QuietStanding-v0"``, ``"swaygym/PushRecovery-v1"``)."""
     name = task.split("/", 1)[-1]
-    if name.endswith("-v0"):
-        name = name[: -len("-v0")]
+    base, _, version = name.rpartition("-v")
+    if base and version.isdigit():
+        name = base
     if name not in TASK_REFERENCE:
         raise ValueError(f"task = {task!r} is not one of {list(TASK_REFERENCE)} or their ids")
     return name

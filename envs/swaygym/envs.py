@@ -10,6 +10,7 @@ the single env is reset with ``s + i``. The tasks:
 | ``swaygym/QuietStandingSoleus-v0`` | :class:`QuietStandingSoleusEnv` | SOL | hold θ ≈ 2.00° |
 | ``swaygym/ForwardSway-v0`` | :class:`ForwardSwayEnv` | MG+SOL | lean from 1.98° to 6.97° |
 | ``swaygym/PushRecovery-v0`` | :class:`PushRecoveryEnv` | MG+SOL | recover a lean up to 5.9° |
+| ``swaygym/PushRecovery-v1`` | :class:`PushRecoveryEnv` | MG+SOL | the same, recoverable starts only |
 
 ``SwayEnv(task=...)`` returns the task's class, so ``gymnasium.make(id).unwrapped`` documents its
 task in its docstring.
@@ -37,6 +38,7 @@ from swaygym.options import (
 )
 from swaygym.options import DEFAULT_TASK as DEFAULT_TASK  # re-exported: read from the core
 from swaygym.options import ENV_IDS as ENV_IDS
+from swaygym.options import REGISTERED_IDS as REGISTERED_IDS
 from swaygym.options import RENDER_FPS as RENDER_FPS
 from swaygym.options import TASKS as TASKS
 from swaygym.options import BatchView as BatchView
@@ -367,6 +369,7 @@ _ARGUMENTS = (
     ("disturbance_std", "float", "Stationary std of the disturbance torque (N m)."),
     ("symmetric", "bool", "Actions in [−1, 1], mapped onto [0, 1]."),
     ("randomize", "None, bool or dict", "Subject drawn at each reset (see below)."),
+    ("recoverable_starts", "bool", "Starts inside the physical limit only (PushRecovery-v1)."),
     ("params", "dict or None", "Fixed `swaygym.Model` keywords (`parameter_table()`)."),
     ("force_length", "str or pair", "Force-length curve(s) (below)."),
     ("reference_frame", "bool", "Obs and actions about the reference (`swaygym.frame`)."),
@@ -682,6 +685,16 @@ class PushRecoveryEnv(SwayEnv):
     θ ~ U(θ_ref, 5.9°) and the angular velocity θ̇ ~ U(−0.05, 0.25) rad/s; the disturbance torque
     starts from its stationary distribution.
 
+    In v1 (`recoverable_starts=True`) the starts are drawn inside the physical limit: a start is
+    drawn again, from the same seeded stream, while both muscles at full excitation from the first
+    step, without disturbance, cannot keep θ inside the fall band for 3 s (the core's
+    `env::full_excitation_stops`, run on the episode's own subject, so randomised subjects get
+    their own limit). Full excitation gives the largest backward torque at every muscle state, so
+    no excitation history recovers a start it cannot. After 64 rejected draws the episode starts
+    at the subject's equilibrium. v1's starts are the part of v0's box inside the limit (about
+    80% of it for the default subject, `swaygym.benchmark.region`); the same seed gives the same
+    start.
+
     ## Episode End
 
     {EPISODE_END}
@@ -691,7 +704,7 @@ class PushRecoveryEnv(SwayEnv):
     ```python
     >>> import gymnasium as gym
     >>> import swaygym
-    >>> env = gym.make("swaygym/PushRecovery-v0", randomize=True)
+    >>> env = gym.make("swaygym/PushRecovery-v1", randomize=True)
     >>> obs, info = env.reset(seed=1)
     >>> bool(obs[0] >= info["theta_ref"])
     True
@@ -703,9 +716,9 @@ class PushRecoveryEnv(SwayEnv):
     ## Vectorized environment
 
     ```python
-    >>> envs = gym.make_vec("swaygym/PushRecovery-v0", num_envs=8)
+    >>> envs = gym.make_vec("swaygym/PushRecovery-v1", num_envs=8)
     >>> envs
-    SwayVectorEnv(swaygym/PushRecovery-v0, num_envs=8)
+    SwayVectorEnv(swaygym/PushRecovery-v1, num_envs=8)
 
     ```
 
@@ -715,6 +728,11 @@ class PushRecoveryEnv(SwayEnv):
 
     ## Version History
 
+    * v1: Starts drawn inside the physical limit (`recoverable_starts=True`, see Starting
+      State). About 16-22% of v0's starts cannot be recovered by any excitation history (full
+      excitation of both muscles from the first step does not stop the forward fall;
+      `swaygym.benchmark.region`), so v0's fall rate counts impossible episodes with the
+      controller's failures. Spaces, rewards and episode ends are v0's.
     * v0: Initial release.
     """
 
@@ -729,17 +747,18 @@ _TASK_CLASSES: dict[str, type[SwayEnv]] = {
 
 
 def register_envs() -> None:
-    """Register the four ids with Gymnasium (``entry_point`` and ``vector_entry_point``).
+    """Register the ids of :data:`swaygym.options.REGISTERED_IDS` with Gymnasium
+    (``entry_point`` and ``vector_entry_point``): each task's v0 and ``PushRecovery-v1``.
 
     Ids already registered are left alone, so calling this again (or re-importing) is harmless.
     ``max_episode_steps`` is ``None``: the batch truncates after ``max_steps`` by itself.
     """
-    for task, env_id in ENV_IDS.items():
+    for env_id, kwargs in REGISTERED_IDS.items():
         if env_id in gym.registry:
             continue
         gym.register(
             id=env_id,
             entry_point="swaygym.envs:SwayEnv",
             vector_entry_point="swaygym.vector:vector_entry_point",
-            kwargs={"task": task},
+            kwargs=dict(kwargs),
         )

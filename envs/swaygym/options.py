@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from collections.abc import Callable, Mapping, Sequence
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, TypeVar, cast
 
@@ -39,6 +41,7 @@ __all__ = [
     "FALL_BAND",
     "FINAL_KEYS",
     "RENDER_FPS",
+    "REGISTERED_IDS",
     "REWARD_WEIGHTS",
     "SCORE_RANGE",
     "TASKS",
@@ -47,6 +50,7 @@ __all__ = [
     "action_space",
     "batch_seed",
     "observation_space",
+    "quiet_versions",
     "takes_env_options",
 ]
 
@@ -56,7 +60,7 @@ ActArray = npt.NDArray[np.floating[Any]]
 
 #: The core's ``Batch`` defaults (:func:`swaygym._core.batch_defaults`): ``dt`` (s),
 #: ``max_steps``, ``obs_delay`` (s), ``obs_noise``, ``disturbance_std`` (N m), ``symmetric``,
-#: ``randomize``, ``params``, ``force_length``, ``method``, ``max_step`` (s), ``autoreset``.
+#: ``randomize``, ``recoverable_starts``, ``params``, ``force_length``, ``method``, ``max_step`` (s), ``autoreset``.
 CORE_DEFAULTS: dict[str, Any] = batch_defaults()
 #: Each task's facts (:func:`swaygym._core.task_facts`, the core's task table).
 FACTS: dict[str, dict[str, Any]] = task_facts()
@@ -64,6 +68,14 @@ FACTS: dict[str, dict[str, Any]] = task_facts()
 TASKS: tuple[str, ...] = tuple(FACTS)
 #: Registered Gymnasium id of each task.
 ENV_IDS: dict[str, str] = {task: f"swaygym/{task}-v0" for task in TASKS}
+#: Every registered id with the keywords it fixes (its ``kwargs`` in Gymnasium's registry), as
+#: Gymnasium versions its envs: each task's v0 as first released, and ``PushRecovery-v1``, whose
+#: starts are drawn inside the physical limit (``recoverable_starts=True``; see
+#: :class:`swaygym.envs.PushRecoveryEnv`'s Version History).
+REGISTERED_IDS: dict[str, dict[str, Any]] = {
+    **{env_id: {"task": task} for task, env_id in ENV_IDS.items()},
+    "swaygym/PushRecovery-v1": {"task": "PushRecovery", "recoverable_starts": True},
+}
 DEFAULT_TASK = "QuietStanding"
 #: Frames per second of ``render_mode="human"`` (half the default control rate of 100 Hz).
 RENDER_FPS = 50
@@ -92,6 +104,21 @@ SCORE_RANGE: tuple[float, float] = (
 )
 
 
+#: The message Gymnasium warns with (a ``DeprecationWarning``) on ``make`` or ``make_vec`` of an
+#: id whose name is registered at a higher version: ``PushRecovery-v0`` beside ``-v1``.
+VERSION_NOTICE = r".*swaygym/\w+-v\d+ is out of date"
+
+
+@contextmanager
+def quiet_versions() -> Iterator[None]:
+    """Make ids without Gymnasium's "out of date" notice: the protocol's own runs of
+    ``PushRecovery-v0``, which stays a scored task beside ``-v1`` (only that notice is
+    silenced)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=VERSION_NOTICE, category=DeprecationWarning)
+        yield
+
+
 @dataclass(frozen=True)
 class EnvOptions:
     """The keywords every swaygym env takes (defaults: the core's, :data:`CORE_DEFAULTS`).
@@ -105,6 +132,8 @@ class EnvOptions:
         disturbance_std: Stationary std of the disturbance torque (N m, §7.2.4).
         symmetric: Actions in [−1, 1], mapped onto [0, 1].
         randomize: Subject drawn at each reset (``True``: the core's ranges; a dict of ranges).
+        recoverable_starts: Draw each start again until full excitation of every muscle, without
+            disturbance, stops its forward fall (``PushRecovery-v1``).
         params: Fixed ``swaygym.Model`` keywords.
         force_length: Force-length curve of both muscles, or ``(mg, sol)``.
         reference_frame: Observations and actions about the reference (:mod:`swaygym.frame`).
@@ -119,6 +148,7 @@ class EnvOptions:
     disturbance_std: float = CORE_DEFAULTS["disturbance_std"]
     symmetric: bool = CORE_DEFAULTS["symmetric"]
     randomize: bool | Mapping[str, tuple[float, float]] | None = CORE_DEFAULTS["randomize"]
+    recoverable_starts: bool = CORE_DEFAULTS["recoverable_starts"]
     params: Mapping[str, float] | None = CORE_DEFAULTS["params"]
     force_length: str | Sequence[str] = CORE_DEFAULTS["force_length"]
     reference_frame: bool = False
@@ -148,6 +178,7 @@ class EnvOptions:
             "disturbance_std": self.disturbance_std,
             "symmetric": self.symmetric,
             "randomize": dict(randomize) if isinstance(randomize, Mapping) else randomize,
+            "recoverable_starts": bool(self.recoverable_starts),
             "params": dict(self.params) if self.params is not None else None,
             "force_length": tuple(force_length) if isinstance(force_length, list) else force_length,
             **self.extra,

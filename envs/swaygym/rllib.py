@@ -52,7 +52,7 @@ import numpy as np
 
 from swaygym.agents import env_id_of, frame_of, read_run, write_run
 from swaygym.frame import ReferenceFrame
-from swaygym.options import ENV_IDS
+from swaygym.options import ENV_IDS, REGISTERED_IDS
 
 try:
     import torch
@@ -102,10 +102,12 @@ def env_name(env_id: str) -> str:
         ValueError: ``env_id`` names no SwayGym task.
     """
     name = env_id.removeprefix("swaygym:")
+    if name in REGISTERED_IDS:
+        return f"swaygym:{name}"
     for task, registered in ENV_IDS.items():
-        if name in (task, registered):
+        if name == task:
             return f"swaygym:{registered}"
-    raise ValueError(f"env_id = {env_id!r} is not a SwayGym id or task: {list(ENV_IDS.values())}")
+    raise ValueError(f"env_id = {env_id!r} is not a SwayGym id or task: {list(REGISTERED_IDS)}")
 
 
 class SwayPPOModule(DefaultPPOTorchRLModule):

@@ -11,7 +11,9 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 use crate::control::DEFAULT_STD;
-use crate::env::{check_ranges, obs_table, Env, Range, Subject, Task};
+use crate::env::{
+    check_ranges, obs_table, Env, Range, Subject, Task, DEFAULT_RECOVERABLE_STARTS,
+};
 use crate::error::ModelError;
 use crate::model::{Model, ModelConfig, ModelSize};
 use crate::solve::{IntegratorOptions, StepStats};
@@ -89,6 +91,9 @@ pub struct BatchConfig {
     /// Parameters sampled per env at each reset (empty, the default: every env is the base
     /// subject).
     pub randomize: Vec<Range>,
+    /// Draw each start again until full excitation, without disturbance, stops its forward fall
+    /// (`env::full_excitation_stops`; PushRecovery-v1). Default [`DEFAULT_RECOVERABLE_STARTS`].
+    pub recoverable_starts: bool,
     /// The base subject (default: the task variant's default parameters).
     pub model: ModelConfig,
     /// Default `IntegratorOptions::default()`.
@@ -110,6 +115,7 @@ impl BatchConfig {
             symmetric: DEFAULT_SYMMETRIC,
             autoreset: DEFAULT_AUTORESET,
             randomize: Vec::new(),
+            recoverable_starts: DEFAULT_RECOVERABLE_STARTS,
             model: ModelConfig::new(task.variant()),
             integrator: IntegratorOptions::default(),
         }

@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::control::{standard_normal, DelayLine, Disturbance, Plant, DEFAULT_TAU};
 use crate::env::{
-    obs_bound, Autoreset, BatchConfig, EndReason, Reward, Subject, Task, MAX_OBS, PUSH_MAX_THETA,
-    PUSH_OMEGA, START_THETA_STD,
+    full_excitation_stops, obs_bound, Autoreset, BatchConfig, EndReason, Reward, Subject, Task,
+    MAX_OBS, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD, START_TRIES,
 };
 use crate::model::{Model, ModelSize, OMEGA, THETA};
 use crate::solve::StepStats;
@@ -161,7 +161,7 @@ where
         } else {
             base.draw(cfg.task, &cfg.randomize, &mut self.rng)
         };
-        let y = self.initial_state(cfg.task);
+        let y = self.initial_state(cfg);
         let s = &self.subject;
         self.plant = Plant {
             z: s.model.integrand(y, &cfg.integrator),
@@ -181,8 +181,24 @@ where
         self.out.ended = false;
     }
 
-    /// The subject's start equilibrium with the task's initial perturbation drawn.
-    fn initial_state(&mut self, task: Task) -> SVector<f64, N> {
+    /// The subject's start equilibrium with the task's initial perturbation drawn; with
+    /// `cfg.recoverable_starts`, drawn again until full excitation stops its forward fall, at
+    /// most [`START_TRIES`] times, then the start equilibrium itself.
+    fn initial_state(&mut self, cfg: &BatchConfig) -> SVector<f64, N> {
+        if !cfg.recoverable_starts {
+            return self.draw_start(cfg.task);
+        }
+        for _ in 0..START_TRIES {
+            let y = self.draw_start(cfg.task);
+            if full_excitation_stops(&self.subject.model, y, cfg.dt, &cfg.integrator) {
+                return y;
+            }
+        }
+        self.subject.start.state
+    }
+
+    /// One draw of the task's start about the subject's start equilibrium.
+    fn draw_start(&mut self, task: Task) -> SVector<f64, N> {
         let s = &self.subject;
         let mut y = s.start.state;
         match task {

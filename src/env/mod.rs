@@ -1,15 +1,17 @@
 //! The RL environments: the tasks with their reward and episode ends, the observation table,
-//! virtual subjects, one env ([`Env`]: reset, step, observe, info), and the batch of envs stepped
+//! the physical limit of a start, virtual subjects, one env ([`Env`]: reset, step, observe, info), and the batch of envs stepped
 //! on a rayon pool.
 
 mod batch;
 mod environment;
 mod observation;
+mod recovery;
 mod subject;
 mod task;
 
 pub use self::batch::*;
 pub use self::environment::*;
 pub use self::observation::*;
+pub use self::recovery::*;
 pub use self::subject::*;
 pub use self::task::*;

@@ -12,7 +12,7 @@ use super::{integrator_options, set_params, to_py};
 use crate::env::{
     batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
     DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY,
-    DEFAULT_OBS_NOISE, DEFAULT_SYMMETRIC,
+    DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
 };
 use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
 use crate::error::ModelError;
@@ -405,12 +405,13 @@ impl PyBatch {
                         max_steps=DEFAULT_MAX_STEPS as i64, obs_delay=DEFAULT_OBS_DELAY,
                         obs_noise=None, disturbance_std=DEFAULT_DISTURBANCE_STD,
                         symmetric=DEFAULT_SYMMETRIC, autoreset=DEFAULT_AUTORESET.name(),
-                        randomize=None, params=None, force_length=None,
+                        randomize=None, recoverable_starts=DEFAULT_RECOVERABLE_STARTS,
+                        params=None, force_length=None,
                         method=IntegratorOptions::DEFAULT.method.name(),
                         max_step=IntegratorOptions::DEFAULT.max_step),
            text_signature = "(task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, \
                              obs_delay=0.0, obs_noise=0.0, disturbance_std=0.64, symmetric=False, \
-                             autoreset='next_step', randomize=None, params=None, \
+                             autoreset='next_step', randomize=None, recoverable_starts=False, params=None, \
                              force_length='asymmetric_gaussian', method='sdirk3', max_step=0.01)")]
     fn new(
         py: Python<'_>,
@@ -425,6 +426,7 @@ impl PyBatch {
         symmetric: bool,
         autoreset: &str,
         randomize: Option<&Bound<'_, PyAny>>,
+        recoverable_starts: bool,
         params: Option<&Bound<'_, PyDict>>,
         force_length: Option<&Bound<'_, PyAny>>,
         method: &str,
@@ -445,6 +447,7 @@ impl PyBatch {
         kw.set_item("symmetric", symmetric)?;
         kw.set_item("autoreset", autoreset)?;
         kw.set_item("randomize", randomize)?;
+        kw.set_item("recoverable_starts", recoverable_starts)?;
         kw.set_item("params", params)?;
 
         let task = Task::by_name(task).map_err(to_py)?;
@@ -467,6 +470,7 @@ impl PyBatch {
             symmetric,
             autoreset: Autoreset::by_name(autoreset).map_err(to_py)?,
             randomize: parse_ranges(randomize)?,
+            recoverable_starts,
             integrator,
             model,
         };
@@ -687,6 +691,7 @@ pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("symmetric", DEFAULT_SYMMETRIC)?;
     d.set_item("autoreset", DEFAULT_AUTORESET.name())?;
     d.set_item("randomize", py.None())?;
+    d.set_item("recoverable_starts", DEFAULT_RECOVERABLE_STARTS)?;
     d.set_item("params", py.None())?;
     d.set_item("force_length", ForceLength::default().name())?;
     d.set_item("method", integrator.method.name())?;

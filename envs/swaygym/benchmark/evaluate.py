@@ -143,13 +143,14 @@ def _make(task: str, n: int, steps: int, delay: float, policy: Any, **kw: Any) -
     kwargs: dict[str, Any] = {"max_steps": steps, "num_threads": 1, "obs_delay": float(delay)}
     kwargs["symmetric"] = _symmetric(policy)
     kwargs.update(kw)
-    return gym.make_vec(
-        f"swaygym/{task}-v0",
-        num_envs=n,
-        vectorization_mode="vector_entry_point",
-        autoreset_mode=gym.vector.AutoresetMode.DISABLED,
-        **kwargs,
-    )
+    with options.quiet_versions():
+        return gym.make_vec(
+            f"swaygym/{task}-v0",
+            num_envs=n,
+            vectorization_mode="vector_entry_point",
+            autoreset_mode=gym.vector.AutoresetMode.DISABLED,
+            **kwargs,
+        )
 
 
 class _Recorder:

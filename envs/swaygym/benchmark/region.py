@@ -37,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from swaygym.benchmark import protocol, stats
+from swaygym.options import quiet_versions
 
 __all__ = [
     "OMEGA_RANGE",
@@ -90,10 +91,12 @@ def theta_ref() -> float:
 
 
 def _envs(n: int, steps: int, **kw: Any) -> Any:
-    return gym.make_vec(
-        f"swaygym/{TASK}-v0", num_envs=n, vectorization_mode="vector_entry_point",
-        autoreset_mode=gym.vector.AutoresetMode.DISABLED, max_steps=steps, num_threads=1, **kw,
-    )  # fmt: skip
+    with quiet_versions():
+        return gym.make_vec(
+            f"swaygym/{TASK}-v0", num_envs=n, vectorization_mode="vector_entry_point",
+            autoreset_mode=gym.vector.AutoresetMode.DISABLED, max_steps=steps, num_threads=1,
+            **kw,
+        )  # fmt: skip
 
 
 def _start(envs: Any, starts: FloatArray, seed: int) -> npt.NDArray[np.float32]:
