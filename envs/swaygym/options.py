@@ -80,10 +80,14 @@ FALL_BAND: tuple[float, float] = (
     float(_TASK_FACTS["fall_band"][0]),
     float(_TASK_FACTS["fall_band"][1]),
 )
-#: The reward terms' weights (dimensionless): ``upright``, ``sway``, ``effort``, and the sway
-#: term's scale ``sway_scale`` (rad): r = w_upright·upright − w_sway·(1 − exp(−((θ − θ_ref) /
-#: sway_scale)²)) − w_effort·mean u² (the core's task table).
-REWARD_WEIGHTS: dict[str, float] = {k: float(v) for k, v in _TASK_FACTS["reward_weights"].items()}
+#: The reward terms' weights (dimensionless): ``upright``, ``sway``, ``effort``: r =
+#: w_upright·upright − w_sway·(1 − exp(−((θ − θ_ref) / SWAY_SCALE)²)) − w_effort·mean u² (the
+#: core's task table).
+REWARD_WEIGHTS: dict[str, float] = {
+    k: float(_TASK_FACTS["reward_weights"][k]) for k in ("upright", "sway", "effort")
+}
+#: The sway term's angle scale (rad; 2°, the core's task table).
+SWAY_SCALE: float = float(_TASK_FACTS["reward_weights"]["sway_scale"])
 #: The range of one step's reward, and so of the score return / T: [−(w_sway + w_effort),
 #: w_upright] = [−0.7, 1] (the core's task table).
 SCORE_RANGE: tuple[float, float] = (

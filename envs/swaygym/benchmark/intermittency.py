@@ -97,6 +97,29 @@ def cohen_kappa(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     return 0.0 if pe >= 1.0 else (po - pe) / (1.0 - pe)
 
 
+def _finite_samples(
+    theta: npt.ArrayLike, omega: npt.ArrayLike, mg_on: npt.ArrayLike, theta_ref: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """θ, θ̇, the on/off series and θ_ref as flat arrays of the samples where all four are finite;
+    shapes that differ, no finite sample or a series that is not 0/1 raise ``ValueError``."""
+    th = np.asarray(theta, dtype=np.float64)
+    om = np.asarray(omega, dtype=np.float64)
+    on = np.asarray(mg_on, dtype=np.float64)
+    if not (th.shape == om.shape == on.shape):
+        raise ValueError(
+            f"theta {th.shape}, omega {om.shape} and mg_on {on.shape} must have the same shape"
+        )
+    ref = np.broadcast_to(np.asarray(theta_ref, dtype=np.float64), th.shape).ravel()
+    th, om, on = th.ravel(), om.ravel(), on.ravel()
+    ok = np.isfinite(th) & np.isfinite(om) & np.isfinite(on) & np.isfinite(ref)
+    th, om, on, ref = th[ok], om[ok], on[ok], ref[ok]
+    if th.size == 0:
+        raise ValueError("no finite samples to fit")
+    if np.any((on != 0.0) & (on != 1.0)):
+        raise ValueError("mg_on must be binary (bool or 0/1)")
+    return th, om, on, ref
+
+
 def fit_switching_law(
     theta: npt.ArrayLike,
     omega: npt.ArrayLike,
@@ -121,21 +144,7 @@ def fit_switching_law(
         ``gain`` ((agreement − best_constant) / (1 − best_constant)), ``kp_over_kd``
         (−(the boundary's slope) in the (θ, θ̇) plane; ∞ for k_d = 0).
     """
-    th = np.asarray(theta, dtype=np.float64)
-    om = np.asarray(omega, dtype=np.float64)
-    on = np.asarray(mg_on, dtype=np.float64)
-    if not (th.shape == om.shape == on.shape):
-        raise ValueError(
-            f"theta {th.shape}, omega {om.shape} and mg_on {on.shape} must have the same shape"
-        )
-    ref = np.broadcast_to(np.asarray(theta_ref, dtype=np.float64), th.shape).ravel()
-    th, om, on = th.ravel(), om.ravel(), on.ravel()
-    ok = np.isfinite(th) & np.isfinite(om) & np.isfinite(on) & np.isfinite(ref)
-    th, om, on, ref = th[ok], om[ok], on[ok], ref[ok]
-    if th.size == 0:
-        raise ValueError("no finite samples to fit")
-    if np.any((on != 0.0) & (on != 1.0)):
-        raise ValueError("mg_on must be binary (bool or 0/1)")
+    th, om, on, ref = _finite_samples(theta, omega, mg_on, theta_ref)
     target = on.astype(np.bool_)
     dth = th - ref
 
