@@ -10,7 +10,7 @@ the single env is reset with ``s + i``. The tasks:
 | ``swaygym/QuietStandingSoleus-v0`` | :class:`QuietStandingSoleusEnv` | SOL | hold θ ≈ 2.00° |
 | ``swaygym/ForwardSway-v0`` | :class:`ForwardSwayEnv` | MG+SOL | lean from 1.98° to 6.97° |
 | ``swaygym/PushRecovery-v0`` | :class:`PushRecoveryEnv` | MG+SOL | recover a lean up to 5.9° |
-| ``swaygym/PushRecovery-v1`` | :class:`PushRecoveryEnv` | MG+SOL | the same, recoverable starts only |
+| ``swaygym/PushRecovery-v1`` | :class:`PushRecoveryEnv` | MG+SOL | the same, recoverable starts |
 
 ``SwayEnv(task=...)`` returns the task's class, so ``gymnasium.make(id).unwrapped`` documents its
 task in its docstring.

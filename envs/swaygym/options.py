@@ -60,7 +60,8 @@ ActArray = npt.NDArray[np.floating[Any]]
 
 #: The core's ``Batch`` defaults (:func:`swaygym._core.batch_defaults`): ``dt`` (s),
 #: ``max_steps``, ``obs_delay`` (s), ``obs_noise``, ``disturbance_std`` (N m), ``symmetric``,
-#: ``randomize``, ``recoverable_starts``, ``params``, ``force_length``, ``method``, ``max_step`` (s), ``autoreset``.
+#: ``randomize``, ``recoverable_starts``, ``params``, ``force_length``, ``method``, ``max_step``
+#: (s), ``autoreset``.
 CORE_DEFAULTS: dict[str, Any] = batch_defaults()
 #: Each task's facts (:func:`swaygym._core.task_facts`, the core's task table).
 FACTS: dict[str, dict[str, Any]] = task_facts()

@@ -11,9 +11,7 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 use crate::control::DEFAULT_STD;
-use crate::env::{
-    check_ranges, obs_table, Env, Range, Subject, Task, DEFAULT_RECOVERABLE_STARTS,
-};
+use crate::env::{check_ranges, obs_table, Env, Range, Subject, Task, DEFAULT_RECOVERABLE_STARTS};
 use crate::error::ModelError;
 use crate::model::{Model, ModelConfig, ModelSize};
 use crate::solve::{IntegratorOptions, StepStats};

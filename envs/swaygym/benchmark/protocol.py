@@ -7,6 +7,9 @@ of each task of :data:`TASKS` at a delay of :data:`DELAYS`, and summarised with
 
 - Tasks: the three MG+SOL tasks of the study (``src/task.rs`` through
   :func:`swaygym._core.task_facts`); QuietStandingSoleus is a SOL-only model check, not scored.
+- An extra task, not scored: ``swaygym/PushRecovery-v1`` (:data:`EXTRA_TASKS`), PushRecovery with
+  its starts inside the physical limit (the fall rate on recoverable starts; ``evaluate(policy,
+  "PushRecovery", recoverable_starts=True)``). Protocol v1's scores stay on PushRecovery-v0.
 - Delays: 0 and 0.058 s, the feedback delay τ_d = 58 ms of Mohammed (2017), Fig. 7.1 and §7.2.4.
 - Episodes: the envs' default length, 1000 control steps of 0.01 s (10 s;
   :func:`swaygym._core.batch_defaults`), ending early at a fall: θ leaving the task's fall band
@@ -48,6 +51,7 @@ __all__ = [
     "DEVELOPMENT_SEEDS",
     "DT",
     "EPISODE_STEPS",
+    "EXTRA_TASKS",
     "FALL_BAND",
     "REFERENCES_FILE",
     "SCORE_RANGE",
@@ -69,6 +73,11 @@ _FACTS = options.FACTS
 TASKS: tuple[str, ...] = tuple(
     t for t in ("QuietStanding", "ForwardSway", "PushRecovery") if _FACTS[t]["variant"] == "MG+SOL"
 )
+#: Extra tasks, reported beside the scored ones but not scored: id → the keywords of
+#: :func:`swaygym.benchmark.evaluate.evaluate` (``task`` and the env options) that run it.
+EXTRA_TASKS: dict[str, dict[str, object]] = {
+    env_id: dict(options.REGISTERED_IDS[env_id]) for env_id in ("swaygym/PushRecovery-v1",)
+}
 #: Observation delays of the protocol (s): none, and the thesis's τ_d = 58 ms (Fig. 7.1).
 DELAYS: tuple[float, ...] = (0.0, 0.058)
 
