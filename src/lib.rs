@@ -1,6 +1,7 @@
 //! SwayGym core: a single inverted pendulum about the ankle held up by Hill-type calf muscles
-//! (medial gastrocnemius and soleus), after Mohammed (2017) (ch. 4-7, app. B-D). The
-//! muscle-tendon balance is integrated as an implicit ODE F(ẏ, y, u) = 0.
+//! (medial gastrocnemius and soleus), after the thesis (Mohammed 2017: G. A. Mohammed, *Modelling,
+//! Analysis and Feedback Control Design for Upright Standing Sways*, PhD thesis, University of
+//! Hull, 2017; ch. 4-7, app. B-D). The muscle-tendon balance is integrated as an implicit ODE F(ẏ, y, u) = 0.
 //!
 //! Folders by what they model, each a set of private modules whose API its `mod.rs` re-exports:
 //!

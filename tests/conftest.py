@@ -1,9 +1,10 @@
 """Shared helpers for the swaygym model-core tests.
 
-The thesis tables are read from the package's ``swaygym/data`` (copies of ``shared/data``, the
-only copy in the repository): plain CSV files whose lines starting with ``#`` are comments. Every
-reference value the tests compare against comes from these tables, from the thesis text, or from
-an independent computation (scipy, numpy).
+The thesis tables (the thesis: G. A. Mohammed, *Modelling, Analysis and Feedback Control Design
+for Upright Standing Sways*, PhD thesis, University of Hull, 2017) are read from the package's
+``swaygym/data`` (copies of the thesis's tables: Tables 5.1, 5.2, App. C): plain CSV files whose
+lines starting with ``#`` are comments. Every reference value the tests compare against comes
+from these tables, from the thesis text, or from an independent computation (scipy, numpy).
 """
 
 import csv

@@ -1,8 +1,9 @@
 """SwayGym: upright-standing balance as a musculoskeletal inverted pendulum.
 
-The model is the thesis's (``shared/seed/thesis.txt``, ch. 4-7): a single inverted pendulum about
-the ankle held up by Hill-type medial gastrocnemius (MG) and soleus (SOL) units, integrated as an
-implicit ODE in Rust. This package exposes the model core and its analysis:
+The model is that of the thesis (Mohammed 2017: G. A. Mohammed, *Modelling, Analysis and Feedback
+Control Design for Upright Standing Sways*, PhD thesis, University of Hull, 2017; ch. 4-7): a
+single inverted pendulum about the ankle held up by Hill-type medial gastrocnemius (MG) and soleus
+(SOL) units, integrated as an implicit ODE in Rust. This package exposes the model core and its analysis:
 
 >>> import swaygym
 >>> m = swaygym.Model("MG+SOL")
@@ -10,7 +11,8 @@ implicit ODE in Rust. This package exposes the model core and its analysis:
 >>> A, B = m.linearize(eq.state, eq.excitation)
 
 and registers the environments ``swaygym/QuietStanding-v0``,
-``swaygym/QuietStandingSoleus-v0``, ``swaygym/ForwardSway-v0`` and ``swaygym/PushRecovery-v0``
+``swaygym/QuietStandingSoleus-v0``, ``swaygym/ForwardSway-v0``, ``swaygym/PushRecovery-v0`` and
+``swaygym/PushRecovery-v1`` (its starts inside the physical limit)
 (:mod:`swaygym.envs`; ``gymnasium.make_vec`` gives the Rust-batched :mod:`swaygym.vector`, and
 :mod:`swaygym.sb3` adapts the batch to Stable-Baselines3):
 

@@ -9,8 +9,8 @@ the MG+SOL forward sway of Fig. 7.10. ``--section chapter3`` prints only chapter
 style PNGs.
 
 Every number printed is computed here from :class:`swaygym.Model`; the thesis's values are read
-from the tables shipped in ``swaygym/data`` (copies of ``shared/data``) or quoted with their
-section.
+from the tables shipped in ``swaygym/data`` (copies of the thesis's tables: Tables 5.1, 5.2,
+App. C) or quoted with their section.
 """
 
 from __future__ import annotations
