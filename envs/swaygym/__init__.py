@@ -3,7 +3,8 @@
 The model is that of the thesis (Mohammed 2017: G. A. Mohammed, *Modelling, Analysis and Feedback
 Control Design for Upright Standing Sways*, PhD thesis, University of Hull, 2017; ch. 4-7): a
 single inverted pendulum about the ankle held up by Hill-type medial gastrocnemius (MG) and soleus
-(SOL) units, integrated as an implicit ODE in Rust. This package exposes the model core and its analysis:
+(SOL) units, integrated as an implicit ODE in Rust. This package exposes the model core and its
+analysis:
 
 >>> import swaygym
 >>> m = swaygym.Model("MG+SOL")
