@@ -1,7 +1,7 @@
 """The repository cites what it rests on, and nothing in it points outside it.
 
-- No tracked text file names a ``shared/`` path (a folder of the development machine, not of the
-  repository): the thesis is cited as G. A. Mohammed, *Modelling, Analysis and Feedback Control
+- No tracked text file names a path in the development machine's shared folder (it is not in
+  the repository): the thesis is cited as G. A. Mohammed, *Modelling, Analysis and Feedback Control
   Design for Upright Standing Sways*, PhD thesis, University of Hull, 2017, and its tables ship in
   ``swaygym/data``.
 - ``CITATION.cff`` is valid Citation File Format 1.2.0: against the schema that cffconvert ships

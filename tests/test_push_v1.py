@@ -214,3 +214,14 @@ def test_lqr_falls_less_on_v1_than_on_v0_over_the_same_seeds():
     v0 = evaluate(policy, "PushRecovery", seeds=seeds, progress=False).episodes["fall"]
     v1 = evaluate(policy, seeds=seeds, progress=False, **kw).episodes["fall"]
     assert v1.mean() <= 0.05 < 0.10 <= v0.mean()
+
+
+@pytest.mark.parametrize("page", ["README.md", "docs/benchmark.md"])
+def test_the_region_tables_are_generated_from_region_v1_csv(page):
+    from pathlib import Path
+
+    from swaygym.benchmark.region import area_table
+
+    root = Path(__file__).resolve().parents[1]
+    table = area_table(root / "docs" / "benchmark" / "region_v1.csv")
+    assert table in (root / page).read_text()

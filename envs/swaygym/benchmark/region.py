@@ -43,6 +43,7 @@ __all__ = [
     "OMEGA_RANGE",
     "THETA_MAX_DEG",
     "Grid",
+    "area_table",
     "bang_bang_check",
     "impossible_starts",
     "physical_limit",
@@ -226,6 +227,26 @@ def impossible_starts(seeds: Sequence[int] = protocol.TEST_SEEDS, steps: int = 3
     finally:
         envs.close()
     return fell
+
+
+def area_table(path: Path, grid: Grid = Grid()) -> str:
+    """The Markdown table of a ``region_v1.csv`` (:func:`main_region`) that docs/benchmark.md and
+    the README show: each region's area (° × rad/s) with its 95% interval, and its fraction of
+    the start box (the bang-bang check's row left out)."""
+    import csv
+
+    box = grid.area(theta_ref())
+    lines = ["| region | area (° × rad/s) [95%] | fraction of the start box |", "|---|---|---|"]
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            if row["controller"] == "bang_bang_check":
+                continue
+            area = float(row["area"])
+            cell = f"{area:.3f}"
+            if row["low"]:
+                cell += f" [{float(row['low']):.3f}, {float(row['high']):.3f}]"
+            lines.append(f"| {row['controller']} | {cell} | {area / box:.2f} |")
+    return "\n".join(lines)
 
 
 def _plot(
