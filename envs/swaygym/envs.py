@@ -687,7 +687,7 @@ class PushRecoveryEnv(SwayEnv):
 
     In v1 (`recoverable_starts=True`) the starts are drawn inside the physical limit: a start is
     drawn again, from the same seeded stream, while both muscles at full excitation from the first
-    step, without disturbance, cannot keep θ inside the fall band for 3 s (the core's
+    step, without disturbance, let θ leave the fall band forward within 3 s (the core's
     `env::full_excitation_stops`, run on the episode's own subject, so randomised subjects get
     their own limit). Full excitation gives the largest backward torque at every muscle state, so
     no excitation history recovers a start it cannot. After 64 rejected draws the episode starts
