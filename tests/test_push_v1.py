@@ -225,3 +225,19 @@ def test_the_region_tables_are_generated_from_region_v1_csv(page):
     root = Path(__file__).resolve().parents[1]
     table = area_table(root / "docs" / "benchmark" / "region_v1.csv")
     assert table in (root / page).read_text()
+
+
+def test_rllib_env_creator_names_v1_and_keeps_the_task_name_on_v0():
+    pytest.importorskip("ray.rllib")
+    from swaygym.rllib import env_name
+
+    assert env_name(V1) == env_name("swaygym:" + V1) == "swaygym:" + V1
+    assert env_name("PushRecovery") == "swaygym:" + V0
+    with pytest.raises(ValueError, match="PushRecovery-v2"):
+        env_name("swaygym/PushRecovery-v2")
+
+
+def test_task_names_of_versioned_ids():
+    from swaygym.controllers import task_name
+
+    assert task_name(V1) == task_name(V0) == task_name("PushRecovery") == "PushRecovery"
