@@ -37,11 +37,13 @@ import numpy as np
 import numpy.typing as npt
 
 from swaygym.benchmark import protocol, stats
+from swaygym.options import quiet_versions
 
 __all__ = [
     "OMEGA_RANGE",
     "THETA_MAX_DEG",
     "Grid",
+    "area_table",
     "bang_bang_check",
     "impossible_starts",
     "physical_limit",
@@ -90,10 +92,12 @@ def theta_ref() -> float:
 
 
 def _envs(n: int, steps: int, **kw: Any) -> Any:
-    return gym.make_vec(
-        f"swaygym/{TASK}-v0", num_envs=n, vectorization_mode="vector_entry_point",
-        autoreset_mode=gym.vector.AutoresetMode.DISABLED, max_steps=steps, num_threads=1, **kw,
-    )  # fmt: skip
+    with quiet_versions():
+        return gym.make_vec(
+            f"swaygym/{TASK}-v0", num_envs=n, vectorization_mode="vector_entry_point",
+            autoreset_mode=gym.vector.AutoresetMode.DISABLED, max_steps=steps, num_threads=1,
+            **kw,
+        )  # fmt: skip
 
 
 def _start(envs: Any, starts: FloatArray, seed: int) -> npt.NDArray[np.float32]:
@@ -223,6 +227,26 @@ def impossible_starts(seeds: Sequence[int] = protocol.TEST_SEEDS, steps: int = 3
     finally:
         envs.close()
     return fell
+
+
+def area_table(path: Path, grid: Grid = Grid()) -> str:
+    """The Markdown table of a ``region_v1.csv`` (:func:`main_region`) that docs/benchmark.md and
+    the README show: each region's area (° × rad/s) with its 95% interval, and its fraction of
+    the start box (the bang-bang check's row left out)."""
+    import csv
+
+    box = grid.area(theta_ref())
+    lines = ["| region | area (° × rad/s) [95%] | fraction of the start box |", "|---|---|---|"]
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            if row["controller"] == "bang_bang_check":
+                continue
+            area = float(row["area"])
+            cell = f"{area:.3f}"
+            if row["low"]:
+                cell += f" [{float(row['low']):.3f}, {float(row['high']):.3f}]"
+            lines.append(f"| {row['controller']} | {cell} | {area / box:.2f} |")
+    return "\n".join(lines)
 
 
 def _plot(
