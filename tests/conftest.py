@@ -76,11 +76,3 @@ def lqr_gain(model, eq, branch="activation"):
 def max_real_part(matrix):
     return float(np.max(np.linalg.eigvals(matrix).real))
 
-
-def pytest_configure(config):
-    """Ignore Gymnasium's "out of date" notice on making ``swaygym/PushRecovery-v0`` (a
-    ``DeprecationWarning``, which ``filterwarnings = error`` would raise): v0 stays as released
-    beside ``-v1`` (Gymnasium's versioning) and the tests run it on purpose."""
-    from swaygym.options import VERSION_NOTICE
-
-    config.addinivalue_line("filterwarnings", f"ignore:{VERSION_NOTICE}:DeprecationWarning")

@@ -76,3 +76,13 @@ def test_reward_weights_and_score_range_are_the_documented_ones_and_the_batchs()
     assert info["reward_effort"][0] == pytest.approx(-w["effort"] * np.mean(u**2), rel=1e-12)
     assert info["reward_upright"][0] == w["upright"]
     assert options.SCORE_RANGE[0] <= reward[0] <= options.SCORE_RANGE[1]
+
+
+def test_pytest_ignores_exactly_the_version_notice_that_options_declares():
+    # pyproject.toml's filterwarnings repeats swaygym.options.VERSION_NOTICE (TOML cannot import it)
+    import tomllib
+    from pathlib import Path
+
+    config = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    filters = config["tool"]["pytest"]["ini_options"]["filterwarnings"]
+    assert f"ignore:{options.VERSION_NOTICE}:DeprecationWarning" in filters

@@ -108,11 +108,23 @@ REFERENCES_FILE = "benchmark_v1_references.csv"
 
 def task_name(task: str) -> str:
     """``"PushRecovery"`` from ``"PushRecovery"`` or ``"swaygym/PushRecovery-v0"``; a task not in
-    :data:`TASKS` raises ``ValueError`` naming it."""
+    :data:`TASKS`, or an id of another version (the protocol scores v0), raises ``ValueError``
+    naming it.
+
+    >>> task_name("swaygym/PushRecovery-v1")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: task = 'swaygym/PushRecovery-v1' is not scored by protocol v1, which runs the v0 ...
+    """
     name = task.split("/", 1)[-1]
-    name = name.rsplit("-v", 1)[0] if "-v" in name else name
+    name, _, version = name.partition("-v")
     if name not in TASKS:
         raise ValueError(f"task = {task!r} is not one of the protocol's tasks {list(TASKS)}")
+    if version not in ("", "0"):
+        raise ValueError(
+            f"task = {task!r} is not scored by protocol {VERSION}, which runs the v0 envs; "
+            f"{name}-v{version}'s starts are evaluate(policy, {name!r}, recoverable_starts=True)"
+        )
     return name
 
 
