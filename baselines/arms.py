@@ -11,20 +11,26 @@ from typing import Any
 
 import numpy as np
 from swaygym import SwitchingLaw
+from swaygym.benchmark import protocol
+from swaygym.benchmark.intermittency import CRITERION, assess
+from swaygym.benchmark.intermittency import intermittent as bench_intermittent
 from swaygym.controllers import switching_law
 
-TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
+TASKS = protocol.TASKS
 ALGOS = ("ppo", "sac")
 #: Training timesteps per algorithm in the default run. Two runs at a time on the 2-core
 #: machine, PPO takes ~6,500 env-steps/s and SAC ~420, so each run takes about 2.5 minutes
 #: and the six about 8 (measured; see docs/results.md).
 DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
 QUICK_TIMESTEPS = 2_000
-EPISODE_STEPS = 1000
+EPISODE_STEPS = protocol.EPISODE_STEPS
 
 #: Metrics in table order: (key, column heading, format).
 METRICS = [
+    ("normalised", "normalised score", "{:.3f}"),
+    ("vs_lqr", "minus LQR (paired)", "{:+.3f}"),
     ("fall", "fall rate", "{:.2f}"),
+    ("fall_vs_lqr", "falls minus LQR (paired)", "{:+.2f}"),
     ("rms_sway_deg", "RMS sway (°)", "{:.3f}"),
     ("p2p_sway_deg", "p2p sway (°)", "{:.3f}"),
     ("cop_rms_mm", "CoP RMS (mm)", "{:.2f}"),
@@ -119,28 +125,15 @@ def summarize_metrics(
     return out
 
 
-#: Intermittent MG control, as the thesis's laws show it (1.4-3.9 switches a second on these
-#: tasks in docs/results.md's run): eq. 6.1 explains the on/off (agreement), the MG is on 5-95% of
-#: the time (an always-on or always-off MG agrees trivially), it switches between 0.5 and 10
-#: times a second (sustained on and off phases, neither a one-off nor chatter at the 100 Hz
-#: control rate), and the agent stands in most episodes.
-INTERMITTENT: dict[str, Any] = {
-    "agreement": 0.85,
-    "duty": (0.05, 0.95),
-    "rate": (0.5, 10.0),
-    "fall_rate": 0.5,
-}
+#: The protocol's intermittency criterion (:data:`swaygym.benchmark.intermittency.CRITERION`:
+#: eq. 6.1's fit agreeing beyond chance, Cohen's κ, and beating the better constant law).
+INTERMITTENT = CRITERION
 
 
 def intermittent(fit: dict[str, Any]) -> bool:
-    """Whether ``fit`` (of :func:`fit_agent`) meets :data:`INTERMITTENT`."""
-    c = INTERMITTENT
-    return bool(
-        fit["agreement"] >= c["agreement"]
-        and c["duty"][0] < fit["duty"] < c["duty"][1]
-        and c["rate"][0] <= fit["switch_rate"] <= c["rate"][1]
-        and fit["fall_rate"] < c["fall_rate"]
-    )
+    """Whether ``fit`` (of :func:`fit_agent`) meets the protocol's criterion
+    (:func:`swaygym.benchmark.intermittency.intermittent`)."""
+    return bench_intermittent(fit)
 
 
 def observed_angle(ro: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -150,25 +143,22 @@ def observed_angle(ro: Any) -> tuple[np.ndarray, np.ndarray]:
     return ro.obs[..., names.index("theta")], ro.obs[..., names.index("omega")]
 
 
-def fit_agent(ro: Any, switch_rate: float) -> dict[str, Any]:
-    """eq. 6.1 fitted to an agent's MG on/off (``ro.switch``: u_MG ≥ ½ u_ref,MG) by differential
-    evolution, with the MG duty, its switching rate (``switch_rate``, per s, from
-    :func:`baselines.evaluate.metrics`) and the agent's fall rate."""
-    from baselines.fit_switching import fit_switching_law
-
+def fit_agent(ro: Any, switch_rate: float | None = None) -> dict[str, Any]:
+    """The protocol's intermittency row of a rollout (:func:`swaygym.benchmark.intermittency.
+    assess`: eq. 6.1 fitted to the agent's MG on/off, ``ro.switch``, against the observed θ, θ̇,
+    with Cohen's κ, the MG duty, its switching rate and the fall rate). ``switch_rate`` (1/s), if
+    given, replaces the rate the row computes from the same series."""
     theta, omega = observed_angle(ro)
-    valid = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(ro.switch)
-    on = ro.switch[valid] > 0.5
-    fit = dict(fit_switching_law(theta[valid], omega[valid], on, ro.theta_ref[valid], seed=0))
-    fit["duty"] = float(np.mean(on))
-    fit["switch_rate"] = float(switch_rate)
-    fit["fall_rate"] = float(np.mean(ro.fell))
-    return fit
+    row = assess(theta, omega, ro.switch, ro.theta_ref, ro.dt, ro.fell, seed=0)
+    if switch_rate is not None:
+        row["switch_rate"] = float(switch_rate)
+        row["intermittent"] = bench_intermittent(row)
+    return row
 
 
 def _ratio(fit: dict[str, Any]) -> str:
     """k_p/k_d of a fit, −(its boundary's slope); ∞ for k_d = 0."""
-    return f"{-fit['slope']:.3f}" if np.isfinite(fit["slope"]) else "∞"
+    return f"{fit['kp_over_kd']:.3f}" if np.isfinite(fit["kp_over_kd"]) else "∞"
 
 
 def _fmt(stat: tuple[float, float, float, int], fmt: str) -> str:
@@ -181,18 +171,24 @@ def _fmt(stat: tuple[float, float, float, int], fmt: str) -> str:
 def markdown(
     results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]],
     fits: dict[tuple[str, str], dict[str, Any]],
-    seeds: int,
+    seeds: Any,
     obs_delay: float = 0.0,
 ) -> str:
     """The Markdown tables of ``results`` (task -> controller -> metric -> stat) and ``fits``."""
+    seeds = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
+    kind = "the protocol's test seeds" if seeds[0] >= protocol.TEST_SEEDS[0] else "seeds"
     lines = [
-        f"Evaluation on seeds 0..{seeds - 1} ({seeds} episodes of {EPISODE_STEPS} steps, 10 s"
+        f"Evaluation on {kind} {seeds[0]}..{seeds[-1]} ({len(seeds)} episodes of "
+        f"{EPISODE_STEPS} steps, 10 s"
         + (f", observations delayed by {obs_delay * 1e3:g} ms" if obs_delay > 0 else "")
-        + "); mean [95% CI: Wilson for the fall rate, BCa bootstrap of the mean for the rest].",
+        + "); mean [95% CI: Wilson for the fall rate, the percentile bootstrap over evaluation "
+        "seeds for the rest; against LQR, paired differences on the same seeds "
+        "(swaygym.benchmark.stats)]. Normalised score: open loop 0, LQR 1 (protocol v1).",
         "",
     ]
     for task, table in results.items():
         cols = METRICS + (FORWARD_METRICS if task == "ForwardSway" else [])
+        cols = [c for c in cols if any(c[0] in stats for stats in table.values())]
         lines.append(f"### {task}-v0")
         lines.append("")
         lines.append("| controller | " + " | ".join(c[1] for c in cols) + " | thesis |")
@@ -217,23 +213,26 @@ def markdown(
         )
         lines.append("")
         lines.append(
-            "| task | agent | k_p | k_d | k_p/k_d (1/s) | θ_0 (rad) | agreement | MG on "
+            "| task | agent | k_p | k_d | k_p/k_d (1/s) | θ_0 (rad) | agreement | κ | MG on "
             "| MG switches/s | n | intermittent? |"
         )
-        lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for (task, algo), fit in fits.items():
             lines.append(
                 f"| {task} | {algo} | {fit['kp']:.3f} | {fit['kd']:.3f} | {_ratio(fit)} | "
                 f"{fit['theta0']:.4f} | "
-                f"{fit['agreement']:.3f} | {fit['duty']:.2f} | {fit['switch_rate']:.1f} | "
-                f"{fit['n']} | {'yes' if intermittent(fit) else 'no'} |"
+                f"{fit['agreement']:.3f} | {fit['kappa']:.2f} | {fit['duty']:.2f} | "
+                f"{fit['switch_rate']:.1f} | {fit['n']:.0f} | "
+                f"{'yes' if intermittent(fit) else 'no'} |"
             )
         lines.append("")
         lines.append(
-            "Intermittent: agreement ≥ 0.85, the MG on between 5% and 95% of the time (an "
-            "always-on or always-off MG agrees trivially), 0.5 to 10 MG switches a second "
-            "(the thesis's laws switch a few times a second; chatter at the control rate is not "
-            "intermittent control), and the agent standing in most episodes."
+            "Intermittent (swaygym.benchmark.intermittency, protocol v1): agreement ≥ 0.85, "
+            "Cohen's κ ≥ 0.6 (agreement beyond chance: an always-on law has κ = 0), the fit "
+            "removing at least half of the better constant law's disagreement, the MG on between "
+            "5% and 95% of the time, 0.5 to 10 MG switches a second (the thesis's laws switch a "
+            "few times a second; chatter at the control rate is not intermittent control), and "
+            "the agent standing in most episodes."
         )
         lines.append("")
     return "\n".join(lines)

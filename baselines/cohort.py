@@ -26,8 +26,11 @@ differs is the feedback: one gain for all, a gain per subject, or a learned poli
 Training and evaluation are jobs of :mod:`baselines.schedule` (Ray tasks of one CPU, resumable,
 local or on a cluster) keyed as the multi-seed study's, so the study's nominal PPO models are
 reused (``--reuse``, default ``docs/study`` and ``docs/cohort``, copies finished runs in).
-Statistics: fall rates with percentile bootstrap intervals over training seeds and subjects
-(hierarchical: seeds, then subjects), which cannot leave [0, 1]; the fall probability against
+Statistics (:mod:`swaygym.benchmark.stats`): every controller runs on the same subjects and
+episode seeds, a crossed design, so fall rates, sway and scores get the percentile intervals of
+the crossed two-way bootstrap over training seeds × subjects (one run for a model-based
+controller: the bootstrap over subjects), which cannot leave the metric's range, and comparisons
+are paired on the subjects; the fall probability against
 each subject parameter, binned and by a logistic fit on standardised parameters; θ_max, the
 equilibrium angle at full activation, against the tendon strain ε0 beside §5.1.4's claim.
 """
@@ -47,8 +50,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from swaygym.benchmark import protocol, stats
 from swaygym.cohort import theta_max_deg
-from swaygym.options import SCORE_RANGE
 
 from baselines.multiseed import (
     DEFAULT_TIMESTEPS,
@@ -70,12 +73,9 @@ NOMINAL = "nominal"
 #: The controllers, in table order; the agents are trained, the others designed.
 CONTROLLERS = ("lqr_nominal", "lqr_oracle", "switching", "ppo", "ppo_dr")
 AGENTS = {"ppo": False, "ppo_dr": True}  # name -> trained with randomised subjects
-#: Episode length (control steps: 10 s).
-EPISODE_STEPS = 1000
-#: Score = return / T lies in [-0.7, 1] (as the study's).
-SCORE_MIN = SCORE_RANGE[0]
-#: Bootstrap resamples.
-REPS = 2000
+#: Episode length (control steps: 10 s) and score range, the protocol's.
+EPISODE_STEPS = protocol.EPISODE_STEPS
+SCORE_MIN = protocol.SCORE_RANGE[0]
 #: Where finished training runs are copied from by default (the study's and this protocol's).
 REUSE = ("docs/study", "docs/cohort")
 
@@ -93,6 +93,9 @@ class Plan:
     episodes: int = 5
     nominal_episodes: int = 100
     episode_steps: int = EPISODE_STEPS
+    #: The first episode seed: the protocol's first test seed (env j of a cohort's batch is
+    #: seeded from first_seed + j; ``--dev-seeds``: 0, the development seeds).
+    first_seed: int = protocol.TEST_SEED_START
 
     def train_jobs(self) -> list[Job]:
         """The agents' training runs. The nominal PPO's key and settings are the multi-seed
@@ -130,6 +133,7 @@ class Plan:
                 "subjects": 1 if cohort == NOMINAL else self.subjects,
                 "episodes": self.nominal_episodes if cohort == NOMINAL else self.episodes,
                 "episode_steps": self.episode_steps,
+                "first_seed": self.first_seed,
             }
             for name in CONTROLLERS:
                 if name not in AGENTS:
@@ -227,17 +231,18 @@ def evaluate_job(
     subjects: int | None,
     episodes: int,
     episode_steps: int,
+    first_seed: int = 0,
 ) -> dict[str, Any]:
     """Run ``controller`` (an agent's ``work/model.zip``, or a model-based law) for ``episodes``
     episodes on each subject of ``cohort``, all in one batch (env j is subject j // episodes,
-    seed j); writes ``episodes.csv`` (subject, seed and :data:`EPISODE_METRICS`)."""
+    seed first_seed + j); writes ``episodes.csv`` (subject, seed and :data:`EPISODE_METRICS`)."""
     from swaygym.agents import load_sb3
 
     from baselines.evaluate import metrics, rollout
 
     subs = subjects_of(cohort, subjects)
     n = len(subs) * episodes
-    seeds = list(range(n))
+    seeds = list(range(first_seed, first_seed + n))
     per_env = None if cohort == NOMINAL else [subs[j // episodes].params for j in range(n)]
     if controller in AGENTS:
         policy: Any = load_sb3(work / "model.zip").model
@@ -303,100 +308,83 @@ def _rng(*key: str) -> np.random.Generator:
     return np.random.default_rng(job_seed("bootstrap", *key))
 
 
-def _resample(n_runs: int, n_subjects: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
-    """Indices of REPS hierarchical resamples: runs (training seeds), then subjects."""
-    runs = rng.integers(0, n_runs, size=(REPS, n_runs))
-    subjects = rng.integers(0, n_subjects, size=(REPS, n_subjects))
-    return runs, subjects
-
-
-def _ratio_of_sums(total: np.ndarray, count: np.ndarray, idx: tuple[np.ndarray, ...]) -> np.ndarray:
-    """Per resample: sum of ``total`` over the resampled runs × subjects, over the same of
-    ``count`` ((runs, subjects) arrays), i.e. the pooled mean of the resampled episodes."""
-    runs, subjects = idx
-    pick = subjects[:, None, :].repeat(runs.shape[1], axis=1)  # (REPS, n_runs, n_subjects)
-    t = np.take_along_axis(total[runs], pick, axis=2)
-    c = np.take_along_axis(count[runs], pick, axis=2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return t.sum(axis=(1, 2)) / c.sum(axis=(1, 2))
-
-
-def _boot_mean(values: np.ndarray, runs: np.ndarray, subjects: np.ndarray) -> np.ndarray:
-    """Per resample, the mean of the (runs, subjects) ``values`` over its resampled runs and
-    subjects."""
-    return _ratio_of_sums(values, np.ones_like(values), (runs, subjects))
-
-
-def pooled(res: Result, metric: str) -> tuple[np.ndarray, np.ndarray]:
-    """(runs, subjects) sums and counts of the finite episodes of ``metric``."""
+def per_subject(res: Result, metric: str) -> np.ndarray:
+    """The ``(runs, subjects)`` matrix of each run's mean ``metric`` over each subject's finite
+    episodes (NaN where none is finite, such as the sway of a subject that always falls): the
+    crossed design of a cohort, every run evaluated on the same subjects and episode seeds."""
     v = res.values[metric]
     ok = np.isfinite(v)
-    return np.where(ok, v, 0.0).sum(axis=2), ok.sum(axis=2).astype(np.float64)
+    total, count = np.where(ok, v, 0.0).sum(axis=2), ok.sum(axis=2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
 def interval(res: Result, metric: str, scale: float = 1.0) -> tuple[float, float, float]:
-    """The pooled mean of ``metric`` over runs, subjects and episodes, with its 95% percentile
-    bootstrap interval over runs and subjects (hierarchical); inside the metric's range
-    because every resample is a mean of its values."""
-    total, count = pooled(res, metric)
-    if count.sum() == 0:
+    """The mean of ``metric`` over runs and subjects (each subject's mean over its episodes),
+    with the 95% percentile interval of the crossed two-way bootstrap over training seeds ×
+    subjects (:func:`swaygym.benchmark.stats.crossed_bootstrap`; a model-based controller, one
+    run, gets the bootstrap over subjects); inside the metric's range because every resample is
+    a mean of its values."""
+    x = per_subject(res, metric) * scale
+    if not np.isfinite(x).any():
         return math.nan, math.nan, math.nan
-    mean = float(total.sum() / count.sum()) * scale
-    idx = _resample(*total.shape, _rng(res.cohort, res.controller, metric))
-    boot = _ratio_of_sums(total, count, idx) * scale
-    lo, hi = np.nanpercentile(boot, [2.5, 97.5])
-    return mean, float(lo), float(hi)
+    return tuple(stats.crossed_bootstrap(x))  # type: ignore[return-value]
 
 
 def any_fall_interval(res: Result) -> tuple[float, float, float]:
-    """The fraction of subjects that fall in at least one episode (averaged over runs), with a
-    bootstrap interval over runs and subjects."""
+    """The fraction of subjects that fall in at least one episode (averaged over runs), with the
+    crossed bootstrap over runs and subjects."""
     anyfall = (res.values["fall"] > 0).any(axis=2).astype(np.float64)
-    ones = np.ones_like(anyfall)
-    idx = _resample(*anyfall.shape, _rng(res.cohort, res.controller, "any"))
-    boot = _ratio_of_sums(anyfall, ones, idx)
-    lo, hi = np.percentile(boot, [2.5, 97.5])
-    return float(anyfall.mean()), float(lo), float(hi)
+    return tuple(stats.crossed_bootstrap(anyfall, bounds=(0.0, 1.0)))  # type: ignore[return-value]
+
+
+def _falls(r: Result) -> np.ndarray:
+    return r.values["fall"].mean(axis=2)  # (runs, subjects)
+
+
+def _resampled_rates(
+    f: np.ndarray, cols: np.ndarray | None, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """The engine's (:mod:`swaygym.benchmark.stats`) resampled means of a (runs, subjects)
+    matrix: its rows drawn afresh, its columns ``cols`` (shared with another arm: paired) or
+    drawn afresh; returns the means and the columns."""
+    rows, own = stats.crossed_counts(f.shape[0], f.shape[1], stats.N_RESAMPLES, rng)
+    cols = own if cols is None else cols
+    return stats.resampled_means(f, rows, cols), cols
 
 
 def difference(
     a: Result, b: Result, a0: Result | None = None, b0: Result | None = None
 ) -> tuple[float, float, float]:
-    """Fall rate of ``a`` minus ``b`` (less the same on the reference cohort ``a0``/``b0``:
-    the difference in degradation), paired on the subjects, with a bootstrap interval that
-    resamples the subjects once for both and each one's runs."""
-    key = (a.cohort, a.controller, b.controller, "diff")
-    rng = _rng(*key)
-    sub = rng.integers(0, len(a.subjects), size=(REPS, len(a.subjects)))
-
-    def rate(r: Result, subjects: np.ndarray | None) -> tuple[float, np.ndarray]:
-        f = r.values["fall"].mean(axis=2)  # (runs, subjects)
-        runs = rng.integers(0, f.shape[0], size=(REPS, f.shape[0]))
-        if subjects is None:
-            subjects = rng.integers(0, f.shape[1], size=(REPS, f.shape[1]))
-        return float(f.mean()), _boot_mean(f, runs, subjects)
-
-    ma, ba = rate(a, sub)
-    mb, bb = rate(b, sub)
-    mean, boot = ma - mb, ba - bb
-    if a0 is not None and b0 is not None:
-        m0a, b0a = rate(a0, None)
-        m0b, b0b = rate(b0, None)
-        mean, boot = mean - (m0a - m0b), boot - (b0a - b0b)
-    lo, hi = np.percentile(boot, [2.5, 97.5])
+    """Fall rate of ``a`` minus ``b``, paired on the subjects (the crossed bootstrap with the
+    subjects drawn once for both and each one's runs drawn apart,
+    :func:`swaygym.benchmark.stats.paired_difference`), less the same on the reference cohort
+    ``a0``/``b0`` if given (the difference in degradation between two independent cohorts: the
+    reference's subjects are drawn independently of the first cohort's)."""
+    fa, fb = _falls(a), _falls(b)
+    if a0 is None or b0 is None:
+        return tuple(stats.paired_difference(fa, fb))  # type: ignore[return-value]
+    rng = _rng(a.cohort, a.controller, b.controller, "diff")
+    ba, cols = _resampled_rates(fa, None, rng)
+    bb, _ = _resampled_rates(fb, cols, rng)
+    f0a, f0b = _falls(a0), _falls(b0)
+    b0a, cols0 = _resampled_rates(f0a, None, rng)
+    b0b, _ = _resampled_rates(f0b, cols0, rng)
+    mean = (fa.mean() - fb.mean()) - (f0a.mean() - f0b.mean())
+    lo, hi = np.percentile((ba - bb) - (b0a - b0b), [2.5, 97.5])
     return float(mean), float(lo), float(hi)
 
 
 def gap_closed(ppo: Result, dr: Result, oracle: Result) -> tuple[float, float, float]:
     """(F_ppo − F_dr) / (F_ppo − F_oracle): the share of the fall-rate gap between nominal PPO
-    and the per-subject LQR oracle that domain randomisation closes, with a paired bootstrap
-    interval over subjects (and each agent's runs); NaN where the gap vanishes."""
+    and the per-subject LQR oracle that domain randomisation closes, with the paired crossed
+    bootstrap (the subjects drawn once for all three, each agent's runs apart; the engine of
+    :mod:`swaygym.benchmark.stats`); NaN where the gap vanishes."""
     rng = _rng(ppo.cohort, "gap")
-    n = len(ppo.subjects)
-    sub = rng.integers(0, n, size=(REPS, n))
-    f = {k: r.values["fall"].mean(axis=2) for k, r in (("p", ppo), ("d", dr), ("o", oracle))}
-    runs = {k: rng.integers(0, v.shape[0], size=(REPS, v.shape[0])) for k, v in f.items()}
-    boot = {k: _boot_mean(v, runs[k], sub) for k, v in f.items()}
+    f = {k: _falls(r) for k, r in (("p", ppo), ("d", dr), ("o", oracle))}
+    boot, cols = {}, None
+    for k, v in f.items():
+        boot[k], cols = _resampled_rates(v, cols, rng)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = (boot["p"] - boot["d"]) / (boot["p"] - boot["o"])
         mean = (f["p"].mean() - f["d"].mean()) / (f["p"].mean() - f["o"].mean())
@@ -913,6 +901,11 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     )
     p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     p.add_argument("--cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
+    p.add_argument(
+        "--dev-seeds",
+        action="store_true",
+        help="episode seeds 0, 1, ... (development) instead of the protocol's from 10000",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     a = p.parse_args(argv)
     cohorts = tuple(c.strip() for c in (a.cohorts or ",".join(COHORTS)).split(",") if c.strip())
@@ -944,6 +937,7 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
         subjects=subjects,
         episodes=int(episodes),
         nominal_episodes=4 if a.quick else 100,
+        first_seed=0 if a.dev_seeds else protocol.TEST_SEED_START,
     )
     return a, plan
 

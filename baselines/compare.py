@@ -12,8 +12,9 @@ This is the K = 1 case of :mod:`baselines.study`: the same plan, scheduler
 it finished before) and evaluation, with one training seed (``--train-seed``, default 0) and
 the per-episode tables and plots below. For each task it trains PPO and SAC
 (:mod:`baselines.train`; ``--load DIR`` evaluates the models of a previous compare or study
-under ``DIR/models/`` instead), then runs every controller on the same seeds 0..E-1 (hence the
-same initial states and disturbance realisations; :func:`baselines.evaluate.rollout`) for 1000
+under ``DIR/models/`` instead), then runs every controller on the protocol's test seeds
+10000..10099 (``--dev-seeds``: 0..E−1; the same initial states and disturbance realisations for
+all; :func:`swaygym.benchmark.evaluate.evaluate`) for 1000
 control steps (10 s): the learned agents, LQR, LQR without θ̇, LQR without l_m and a, the
 switching law with Ch. 6's GA fit and Table B.3's parameters (MG+SOL tasks), and the constant
 equilibrium excitation. Evaluation is deterministic (deterministic policies, seeded envs, one
@@ -24,9 +25,12 @@ Writes to ``--out`` (default ``runs/compare``):
 
 - ``models/<task>/<delay>/<algo>/seed<k>/``: each trained model (:mod:`baselines.train`'s files),
   and ``eval/...``: each evaluation's episodes and rollout;
-- ``results.csv``: ``task, controller, metric, mean, ci_low, ci_high, n`` (95% CI over episodes:
-  Wilson for the fall rate, the seeded BCa bootstrap of the mean for the rest; each inside the
-  metric's range, :func:`baselines.evaluate.metric_ranges`);
+- ``results.csv``: ``task, controller, metric, mean, ci_low, ci_high, n`` (95% CI over the
+  evaluation seeds: Wilson for the fall rate, the protocol's seeded percentile bootstrap over
+  evaluation seeds for the rest, :mod:`swaygym.benchmark.stats`; each inside the metric's range,
+  :func:`baselines.evaluate.metric_ranges`), the normalised score (open loop 0, LQR 1) and, against
+  LQR on the same seeds, the paired differences ``vs_lqr`` and ``fall_vs_lqr``;
+- ``episodes.csv``: every controller's per-episode records;
 - ``results.md``: one table per task (controllers × metrics, "mean [lo, hi]") beside the
   thesis's figures, and the switching law fitted to each learned agent's MG excitation;
 - ``switching_fit.csv``: those fits (k_p, k_d, θ_0, agreement, n, MG duty);
@@ -91,7 +95,17 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     )
     p.add_argument("--timesteps", type=int, default=None, help="training steps per task and algo")
     p.add_argument("--tasks", default=None, help="comma-separated (default: all three)")
-    p.add_argument("--seeds", type=int, default=None, help="evaluation seeds 0..K-1 (default 20)")
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        help="evaluation episodes (default: the protocol's 100 test seeds; 4 with --quick)",
+    )
+    p.add_argument(
+        "--dev-seeds",
+        action="store_true",
+        help="evaluate on development seeds 0..K-1 instead of the test seeds (tuning only)",
+    )
     p.add_argument("--algos", default=",".join(ALGOS), help="comma-separated: ppo,sac")
     p.add_argument("--load", default=None, help="evaluate the models saved under DIR")
     p.add_argument("--out", default="runs/compare", help="output directory")
@@ -167,16 +181,17 @@ def _check(p: argparse.ArgumentParser, args: argparse.Namespace) -> None:
 
 def plan(args: argparse.Namespace, obs_delay: float) -> Any:
     """The K = 1 study of the options: one training seed, each algorithm at ``obs_delay``."""
-    from baselines.multiseed import Plan
+    from baselines.multiseed import TEST_SEEDS, Plan
 
     steps = args.timesteps or (QUICK_TIMESTEPS if args.quick else None)
-    n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else 20)
+    n_seeds = args.seeds if args.seeds is not None else (4 if args.quick else len(TEST_SEEDS))
+    first = 0 if args.dev_seeds else TEST_SEEDS[0]
     return Plan(
         tasks=tuple(args.task_list),
         arms=tuple((algo, obs_delay) for algo in args.algo_list),
         train_seeds=(args.train_seed,),
         timesteps={algo: steps or DEFAULT_TIMESTEPS[algo] for algo in ALGOS},
-        eval_seeds=tuple(range(n_seeds)),
+        eval_seeds=tuple(range(first, first + n_seeds)),
         episode_steps=EPISODE_STEPS,
         keep_rollouts=True,
     )
@@ -188,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     from baselines.evaluate import metric_ranges
-    from baselines.multiseed import collect, load_rollout
+    from baselines.multiseed import collect, episode_rows, load_rollout, short_float, write_csv
     from baselines.schedule import run_jobs
 
     start = time.perf_counter()
@@ -238,7 +253,14 @@ def main(argv: list[str] | None = None) -> int:
             fits[(run.task, run.controller)] = run.fit
             if run.controller in ALGOS or run.controller == "switch_ga_fit":
                 plot_phase(out, run.task, run.controller, ro, run.fit)
-    write_outputs(out, results, fits, len(the_plan.eval_seeds), obs_delay or 0.0)
+    for task, table in results.items():
+        lqr = next((r for r in runs if r.task == task and r.controller == "lqr"), None)
+        if lqr is not None:
+            for run in runs:
+                if run.task == task and run.controller != "lqr":
+                    table[run.controller] |= paired_with_lqr(run, lqr)
+    write_outputs(out, results, fits, the_plan.eval_seeds, obs_delay or 0.0)
+    write_csv(out / "episodes.csv", episode_rows(runs), short_float)
     for task in args.task_list:
         plot_traces(out, task, traces[task])
     curves = {
@@ -253,11 +275,27 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def paired_with_lqr(run: Any, lqr: Any) -> dict[str, tuple[float, float, float, int]]:
+    """``vs_lqr`` (normalised score minus LQR's) and ``fall_vs_lqr`` (fall rate minus LQR's) of
+    ``run``, paired differences on the same evaluation seeds
+    (:func:`swaygym.benchmark.stats.paired_difference`), as ``(mean, lo, hi, n)``."""
+    from swaygym.benchmark import stats
+
+    from baselines.multiseed import episode_matrix
+
+    out = {}
+    for key, metric in (("vs_lqr", "normalised"), ("fall_vs_lqr", "fall_rate")):
+        x, y = episode_matrix([run], metric), episode_matrix([lqr], metric)
+        iv = stats.paired_difference(x, y)
+        out[key] = (iv.point, iv.low, iv.high, int(x.shape[1]))
+    return out
+
+
 def write_outputs(
     out: Path,
     results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]],
     fits: dict[tuple[str, str], dict[str, Any]],
-    n_seeds: int,
+    seeds: Any,
     obs_delay: float,
 ) -> None:
     """``results.csv``, ``switching_fit.csv`` and ``results.md``."""
@@ -270,11 +308,12 @@ def write_outputs(
                     w.writerow([task, name, metric, repr(mean), repr(lo), repr(hi), n])
     with open(out / "switching_fit.csv", "w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
-        keys = ["kp", "kd", "theta0", "agreement", "n", "duty", "switch_rate", "fall_rate"]
+        keys = ["kp", "kd", "theta0", "agreement", "kappa", "gain", "n", "duty", "switch_rate"]
+        keys += ["fall_rate"]
         w.writerow(["task", "agent", *keys])
         for (task, algo), fit in fits.items():
             w.writerow([task, algo, *(repr(fit[k]) if k != "n" else fit[k] for k in keys)])
-    (out / "results.md").write_text(markdown(results, fits, n_seeds, obs_delay) + "\n")
+    (out / "results.md").write_text(markdown(results, fits, seeds, obs_delay) + "\n")
 
 
 if __name__ == "__main__":

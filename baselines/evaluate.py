@@ -5,11 +5,12 @@
   and records every step as ``(n_envs, T)`` arrays (:class:`Rollout`), NaN after an env's end.
 - :func:`metrics` scores each episode (fall, sway, centre of pressure, effort, MG duty cycle,
   return; settling time and overshoot for ForwardSway).
-- :func:`summarize` gives a mean with its 95% confidence interval over episodes: the BCa bootstrap
-  interval of the mean (:func:`bootstrap_interval`, seeded, so a rerun gives the same interval),
-  or the Wilson score interval for a proportion such as the fall rate. Both stay inside the
-  metric's range (:func:`metric_ranges`), which a Student t interval of bounded, bimodal
-  per-episode values (a few falls among standing episodes) does not.
+- :func:`summarize` gives one run's mean with its 95% confidence interval over episodes: the
+  protocol's percentile bootstrap over evaluation seeds (:mod:`swaygym.benchmark.stats`, seeded,
+  so a rerun gives the same interval), or the Wilson score interval for a proportion such as the
+  fall rate. Both stay inside the metric's range (:func:`metric_ranges`), which a Student t
+  interval of bounded, bimodal per-episode values (a few falls among standing episodes) does
+  not. Intervals across training seeds are :mod:`swaygym.benchmark.stats`' crossed bootstrap.
 
 Seeds: env i of the vector env is seeded from ``seeds[0] + i`` (its convention), so the seeds
 must be consecutive, ``[s, s + 1, ..., s + n - 1]``; any other list raises ``ValueError``. The
@@ -32,7 +33,6 @@ that time, ``excitation`` the excitation applied during the step, ``reward`` its
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,13 +41,11 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 import swaygym  # noqa: F401 (registers the envs)
-from scipy import stats
 from swaygym._core import task_facts
+from swaygym.benchmark import stats as bench_stats
 from swaygym.options import SCORE_RANGE
 
 __all__ = [
-    "BOOTSTRAP_RESAMPLES",
-    "BOOTSTRAP_SEED",
     "SETTLING_BAND_DEG",
     "Rollout",
     "bootstrap_interval",
@@ -563,55 +561,17 @@ def metric_ranges(steps: int, dt: float, n_muscles: int) -> dict[str, tuple[floa
 
 
 def wilson_interval(successes: float, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a proportion ``successes / n``; it always holds the proportion
-    and lies in [0, 1] (both ends are clamped there against rounding); NaN for n = 0."""
-    if n <= 0:
-        return math.nan, math.nan
-    z = float(stats.norm.ppf(0.5 + confidence / 2.0))
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / denom
-    half = z / denom * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
-    return max(0.0, min(p, centre - half)), min(1.0, max(p, centre + half))
+    """The Wilson score interval ``(low, high)`` of a proportion ``successes / n``
+    (:func:`swaygym.benchmark.stats.wilson_interval`); NaN for n = 0."""
+    iv = bench_stats.wilson_interval(successes, n, confidence)
+    return iv.low, iv.high
 
 
-#: Bootstrap resamples per interval (scipy's default).
-BOOTSTRAP_RESAMPLES = 9999
-#: Seed of the bootstrap's generator, fresh for each interval: the same values always give the
-#: same interval, so ``python -m baselines.compare --load`` rewrites ``results.csv`` byte for byte.
-BOOTSTRAP_SEED = 0
-
-
-def _bootstrap(
-    x: FloatArray, method: str, confidence: float, n_resamples: int, seed: int
-) -> tuple[float, float]:
-    res = stats.bootstrap(
-        (x,),
-        np.mean,
-        n_resamples=n_resamples,
-        vectorized=True,
-        confidence_level=confidence,
-        method=method,
-        rng=np.random.default_rng(seed),
-    )
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
-
-
-def bootstrap_interval(
-    values: npt.ArrayLike,
-    confidence: float = 0.95,
-    *,
-    n_resamples: int = BOOTSTRAP_RESAMPLES,
-    seed: int = BOOTSTRAP_SEED,
-) -> tuple[float, float]:
-    """Bootstrap interval of the mean of ``values`` (finite ones): BCa (``scipy.stats.bootstrap``,
-    Efron 1987), or the percentile interval where BCa is degenerate (its acceleration or bias
-    correction is not finite). A constant sample gives ``(v, v)``; fewer than 2 values NaN.
-
-    Both are quantiles of the bootstrap distribution of the mean, which lies in [min, max] of
-    the sample, so the interval never leaves the range the values come from (the ends are
-    clamped to [min, max] against rounding in the resampled means).
-    """
+def bootstrap_interval(values: npt.ArrayLike, confidence: float = 0.95) -> tuple[float, float]:
+    """The percentile interval of the mean of one run's finite ``values`` with the protocol's
+    bootstrap over evaluation seeds (:func:`swaygym.benchmark.stats.eval_seed_bootstrap`, its
+    resample count and seed), clamped to [min, max] of the values. A constant sample gives
+    ``(v, v)``; fewer than 2 values NaN."""
     x = np.asarray(values, dtype=np.float64)
     x = x[np.isfinite(x)]
     if x.size < 2:
@@ -619,31 +579,21 @@ def bootstrap_interval(
     lo, hi = float(x.min()), float(x.max())
     if lo == hi:
         return lo, hi
-    # BCa divides by the jackknife's spread and inverts the normal CDF at the bootstrap's bias;
-    # where that is 0/0 or infinite scipy warns (DegenerateDataWarning, RuntimeWarning) and
-    # returns NaN, and the percentile interval is used instead.
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("error", stats.DegenerateDataWarning)
-        try:
-            low, high = _bootstrap(x, "BCa", confidence, n_resamples, seed)
-        except stats.DegenerateDataWarning:
-            low = high = math.nan
-    if not (math.isfinite(low) and math.isfinite(high)):
-        low, high = _bootstrap(x, "percentile", confidence, n_resamples, seed)
-    return min(max(low, lo), hi), max(min(high, hi), lo)
+    iv = bench_stats.eval_seed_bootstrap(x, bounds=(lo, hi), confidence=confidence)
+    return iv.low, iv.high
 
 
 def summarize(
     values: npt.ArrayLike, proportion: bool | None = None, confidence: float = 0.95
 ) -> tuple[float, float, float]:
-    """``(mean, ci_low, ci_high)`` of per-episode ``values`` (NaNs dropped).
+    """``(mean, ci_low, ci_high)`` of one run's per-episode ``values`` (NaNs dropped).
 
-    The interval is the 95% BCa bootstrap interval of the mean (:func:`bootstrap_interval`), or
-    for a proportion (``proportion`` True; ``None``: when ``values`` is a bool array, as
+    The interval is the protocol's bootstrap over evaluation seeds (:func:`bootstrap_interval`),
+    or for a proportion (``proportion`` True; ``None``: when ``values`` is a bool array, as
     :func:`metrics`' ``fall``) the Wilson score interval (:func:`wilson_interval`). Either lies
     in [min, max] of the values (a proportion's in [0, 1]), hence in the metric's range
     (:func:`metric_ranges`). Intervals are NaN for fewer than 2 finite values; all NaN gives NaN
-    for all.
+    for all. Across training seeds, use :mod:`swaygym.benchmark.stats`' crossed bootstrap.
     """
     x = np.asarray(values)
     if proportion is None:

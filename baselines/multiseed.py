@@ -22,8 +22,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from swaygym.options import SCORE_RANGE
+from swaygym.benchmark import intermittency as bench_intermittency
+from swaygym.benchmark import protocol, stats
 
+from baselines.arms import DEFAULT_TIMESTEPS
 from baselines.schedule import DONE, Job, job_seed, run_jobs
 
 __all__ = [
@@ -35,20 +37,20 @@ __all__ = [
     "train_job",
 ]
 
-#: Training timesteps of each algorithm (as ``baselines.compare``'s default run).
-DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
-QUICK_TIMESTEPS = 2_000
-TASKS = ("QuietStanding", "ForwardSway", "PushRecovery")
-#: Episode length of the evaluation (control steps: 10 s).
-EPISODE_STEPS = 1000
-#: Score = return / T lies in [SCORE_MIN, 1]: a step pays at most 1 (upright) and costs at most
-#: 0.5 + 0.2 (sway and effort terms, ``src/task.rs``).
-SCORE_MIN = SCORE_RANGE[0]
+#: The scored tasks, episode length and score range are the protocol's (one owner each).
+TASKS = protocol.TASKS
+EPISODE_STEPS = protocol.EPISODE_STEPS
+SCORE_MIN = protocol.SCORE_RANGE[0]
+#: The protocol's evaluation seeds (``--dev-seeds`` evaluates on development seeds 0..E−1).
+TEST_SEEDS = protocol.TEST_SEEDS
+delay_tag = protocol.delay_tag
 
-
-def delay_tag(obs_delay: float) -> str:
-    """The directory name of an observation delay: ``"0ms"``, ``"58ms"``."""
-    return f"{round(float(obs_delay) * 1e3):d}ms"
+#: Differential-evolution generations and population per parameter of the intermittency fit of
+#: each run (as ``python -m swaygym.benchmark baselines``: on 100 episodes the full search of
+#: 200 × 30 takes minutes per fit on two shared cores, and a shorter search can only under-state
+#: the best law's agreement, so it errs towards "not intermittent").
+FIT_MAXITER = 60
+FIT_POPSIZE = 20
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,8 @@ class Plan:
     arms: tuple[tuple[str, float], ...]
     train_seeds: tuple[int, ...]
     timesteps: dict[str, int] = field(default_factory=lambda: dict(DEFAULT_TIMESTEPS))
-    eval_seeds: tuple[int, ...] = tuple(range(20))
+    #: Evaluation seeds: the protocol's test seeds (one episode each).
+    eval_seeds: tuple[int, ...] = TEST_SEEDS
     episode_steps: int = EPISODE_STEPS
     #: Keep each evaluation's rollout (``rollout.npz``) for the trace and phase plots.
     keep_rollouts: bool = False
@@ -197,28 +200,38 @@ def evaluate_job(
     keep_rollout: bool = False,
 ) -> dict[str, Any]:
     """Evaluate a trained model (``work/model.zip``) or a model-based controller by name on
-    ``seeds``; writes ``episodes.csv`` (one row of :func:`baselines.evaluate.metrics` per
-    seed) and, with ``keep_rollout``, ``rollout.npz``. Returns the MG switching-law fit of agents
-    and switching laws (``None`` otherwise)."""
-    from baselines.arms import ALGOS, controllers, fit_agent
-    from baselines.evaluate import metrics, rollout
-    from baselines.train import load
+    ``seeds`` with the protocol's :func:`swaygym.benchmark.evaluate.evaluate`; writes
+    ``episodes.csv`` (its per-episode records) and, with ``keep_rollout``, ``rollout.npz`` (for
+    the trace and phase plots). Returns the intermittency row
+    (:func:`swaygym.benchmark.intermittency.assess`, with Cohen's κ) of agents and switching laws
+    (``None`` otherwise)."""
+    from swaygym.benchmark.evaluate import evaluate
+    from swaygym.benchmark.scorecard import load_agent
+
+    from baselines.arms import ALGOS, controllers
 
     if controller in ALGOS:
-        policy = load(work / "model.zip")
+        policy = load_agent(str(work / "model.zip"), task)
     else:
         policy = controllers(task)[controller]
-    ro = rollout(
-        policy, task, seeds, episode_steps=episode_steps, obs_delay=obs_delay, symmetric=True
-    )
-    m = metrics(ro)
-    write_episodes(work / "episodes.csv", seeds, m)
+    ev = evaluate(policy, task, obs_delay, seeds, episode_steps=episode_steps, progress=False)
+    write_episodes(work / "episodes.csv", seeds, ev.episodes)
     if keep_rollout:
+        from baselines.evaluate import rollout
+        from baselines.train import load
+
+        agent = load(work / "model.zip") if controller in ALGOS else policy
+        ro = rollout(
+            agent, task, seeds, episode_steps=episode_steps, obs_delay=obs_delay, symmetric=True
+        )
         save_rollout(ro, work / "rollout.npz")
     fit = None
-    if "mg" in ro.muscles and (controller in ALGOS or controller.startswith("switch_")):
-        rate = float(np.nanmean(m["mg_switch_rate"]))
-        fit = {k: _jsonable(v) for k, v in fit_agent(ro, rate).items()}
+    if np.isfinite(ev.episodes["mg_duty"]).any() and (
+        controller in ALGOS or controller.startswith("switch_")
+    ):
+        row = ev.intermittency(maxiter=FIT_MAXITER, popsize=FIT_POPSIZE)
+        fit = {k: _jsonable(v) for k, v in row.items()}
+        fit |= {"fit_maxiter": FIT_MAXITER, "fit_popsize": FIT_POPSIZE}
     report(1)
     return {"fit": fit, "episodes": len(seeds)}
 
@@ -226,6 +239,8 @@ def evaluate_job(
 def _jsonable(v: Any) -> Any:
     if isinstance(v, (np.floating, float)):
         return float(v)
+    if isinstance(v, (np.bool_, bool)):
+        return bool(v)
     if isinstance(v, (np.integer, int)):
         return int(v)
     return v
@@ -234,7 +249,7 @@ def _jsonable(v: Any) -> Any:
 def write_episodes(path: Path, seeds: Sequence[int], m: dict[str, np.ndarray]) -> None:
     """Per-episode metrics as CSV: ``eval_seed`` and one column per metric (``repr`` floats, so
     the file round-trips exactly; booleans as 0/1)."""
-    keys = list(m)
+    keys = [k for k in m if k != "seed"]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(["eval_seed", *keys])
@@ -291,6 +306,8 @@ class Run:
     episodes: dict[str, np.ndarray]
     fit: dict[str, Any] | None
     rollout: Path | None = None
+    #: The evaluation seed of each episode (None: 0, 1, ...).
+    eval_seeds: tuple[int, ...] | None = None
 
     @property
     def score(self) -> float:
@@ -314,45 +331,10 @@ def collect(plan: Plan, root: Path, results: dict[tuple[str, ...], dict[str, Any
                 episodes=read_episodes(out / "episodes.csv"),
                 fit=results[job.key].get("fit"),
                 rollout=rollout if rollout.exists() else None,
+                eval_seeds=tuple(plan.eval_seeds),
             )
         )
     return runs
-
-
-class _GlobalSeed:
-    """rliable draws its strata from NumPy's global generator: seed it (and restore it after) so
-    that every interval is reproducible, and silence arch's notice that ``random_state`` is
-    deprecated (the only way rliable passes a generator on)."""
-
-    def __enter__(self) -> None:
-        import warnings
-
-        self._state = np.random.get_state()  # noqa: NPY002 (rliable uses the legacy state)
-        self._warnings = warnings.catch_warnings()
-        self._warnings.__enter__()
-        warnings.filterwarnings(
-            "ignore", message="random_state is deprecated", category=FutureWarning
-        )
-        np.random.seed(0)  # noqa: NPY002
-
-    def __exit__(self, *exc: Any) -> None:
-        self._warnings.__exit__(*exc)
-        np.random.set_state(self._state)  # noqa: NPY002
-
-
-#: Bootstrap resamples of every interval (rliable loops over them in Python: 5000 keep a study's
-#: statistics to seconds; the interval ends move by < 0.005 in score between 5000 and 20000).
-REPS = 5_000
-
-
-def _interval(scores: dict[str, np.ndarray], func: Any) -> tuple[dict, dict]:
-    """rliable's point estimates and 95% stratified percentile-bootstrap intervals."""
-    from rliable import library as rly
-
-    with _GlobalSeed():
-        return rly.get_interval_estimates(
-            scores, func, reps=REPS, random_state=np.random.RandomState(0)
-        )
 
 
 def arm_label(controller: str, delay: float) -> str:
@@ -360,43 +342,86 @@ def arm_label(controller: str, delay: float) -> str:
     return controller if delay == 0 else f"{controller}@{delay_tag(delay)}"
 
 
-#: Per-task metrics of the runs table: (key, how a run's value is computed from its episodes).
-RUN_METRICS = {
-    "score": lambda e: float(np.mean(e["return"])) / EPISODE_STEPS,
-    "fall_rate": lambda e: float(np.mean(e["fall"])),
-    "rms_sway_deg": lambda e: (
-        float(np.nanmean(e["rms_sway_deg"])) if np.isfinite(e["rms_sway_deg"]).any() else math.nan
+def _normalised(e: dict[str, np.ndarray], task: str, delay: float) -> np.ndarray:
+    """Per-episode normalised scores (open loop 0, LQR 1; :func:`swaygym.benchmark.protocol.
+    normalise`) from the episodes' returns."""
+    return np.asarray(protocol.normalise(np.asarray(e["return"]) / EPISODE_STEPS, task, delay))
+
+
+def _nanmean_or_nan(x: np.ndarray) -> float:
+    return float(np.nanmean(x)) if np.isfinite(x).any() else math.nan
+
+
+#: Per-episode metrics of the tables: (key, the per-episode values of a run, the metric's range).
+#: A run's value is the mean of its finite episodes (the sway of a fall is undefined).
+EPISODE_METRICS: dict[str, tuple[Callable[[Run], np.ndarray], tuple[float, float] | None]] = {
+    "normalised": (lambda r: _normalised(r.episodes, r.task, r.delay), None),
+    "score": (
+        lambda r: np.asarray(r.episodes["return"], float) / EPISODE_STEPS,
+        protocol.SCORE_RANGE,
     ),
-    "effort": lambda e: float(np.mean(e["effort"])),
+    "fall_rate": (lambda r: np.asarray(r.episodes["fall"], float), (0.0, 1.0)),
+    "rms_sway_deg": (lambda r: np.asarray(r.episodes["rms_sway_deg"], float), (0.0, math.inf)),
+    "effort": (lambda r: np.asarray(r.episodes["effort"], float), (0.0, math.inf)),
+}
+
+#: Per-run values of the runs table.
+RUN_METRICS = {
+    key: (lambda r, of=of: _nanmean_or_nan(of(r))) for key, (of, _) in EPISODE_METRICS.items()
 }
 
 
-def per_task(runs: list[Run]) -> list[dict[str, Any]]:
-    """Rows ``task, arm, metric, mean, ci_low, ci_high, runs``: the mean over runs of each run's
-    metric with a percentile bootstrap interval over runs (equal to the mean for one run), and
-    ``fall_pooled`` over all episodes with its Wilson interval."""
-    from baselines.evaluate import wilson_interval
-
+def _groups(runs: Sequence[Run]) -> dict[tuple[str, str], list[Run]]:
+    """The runs of each (task, arm), ordered by training seed."""
     groups: dict[tuple[str, str], list[Run]] = {}
     for r in runs:
         groups.setdefault((r.task, arm_label(r.controller, r.delay)), []).append(r)
+    return {k: sorted(g, key=lambda r: r.seed or 0) for k, g in groups.items()}
+
+
+def episode_matrix(group: Sequence[Run], metric: str) -> np.ndarray:
+    """The ``(runs, evaluation seeds)`` matrix of ``metric`` of one (task, arm): the crossed
+    design that :mod:`swaygym.benchmark.stats` resamples."""
+    of, _ = EPISODE_METRICS[metric]
+    return np.stack([of(r) for r in group])
+
+
+def _lqr_of(arm: str) -> str:
+    """The LQR arm at the delay of ``arm``."""
+    return "lqr" + (arm[arm.index("@") :] if "@" in arm else "")
+
+
+def per_task(runs: list[Run]) -> list[dict[str, Any]]:
+    """Rows ``task, arm, metric, mean, ci_low, ci_high, n``: each metric of
+    :data:`EPISODE_METRICS` with the crossed bootstrap over training seeds × evaluation seeds
+    (:func:`swaygym.benchmark.stats.crossed_bootstrap`; for a model-based controller, one run,
+    the bootstrap over evaluation seeds), and against LQR at the same delay on the same
+    evaluation seeds: ``vs_lqr`` (normalised score minus LQR's) and ``fall_vs_lqr`` (fall rate
+    minus LQR's), paired differences (:func:`swaygym.benchmark.stats.paired_difference`), and
+    ``p_above_lqr``, P(run > LQR) (:func:`swaygym.benchmark.stats.probability_of_improvement`).
+    ``n`` is the number of runs; every row rests on the same E evaluation seeds."""
+    groups = _groups(runs)
     rows = []
     for (task, arm), group in groups.items():
-        for metric, of in RUN_METRICS.items():
-            values = np.array([of(r.episodes) for r in group])
-            values = values[np.isfinite(values)]
-            if values.size == 0:
+        for metric, (_, bounds) in EPISODE_METRICS.items():
+            x = episode_matrix(group, metric)
+            if not np.isfinite(x).any():
                 continue
-            mean = float(values.mean())
-            if values.size > 1:
-                _, ci = _interval({"x": values[:, None]}, lambda s: np.array([np.mean(s)]))
-                lo, hi = (float(v) for v in ci["x"][:, 0])
-            else:
-                lo = hi = mean
-            rows.append(_row(task, arm, metric, mean, lo, hi, values.size))
-        falls = np.concatenate([r.episodes["fall"] for r in group])
-        lo, hi = wilson_interval(float(falls.sum()), int(falls.size))
-        rows.append(_row(task, arm, "fall_pooled", float(falls.mean()), lo, hi, falls.size))
+            iv = stats.crossed_bootstrap(x, bounds=bounds)
+            rows.append(_row(task, arm, metric, *iv, len(group)))
+        lqr = groups.get((task, _lqr_of(arm)))
+        if lqr is None or arm.split("@")[0] == "lqr":
+            continue
+        norm, ref = episode_matrix(group, "normalised"), episode_matrix(lqr, "normalised")
+        if norm.shape[1] != ref.shape[1]:
+            continue
+        rows.append(_row(task, arm, "vs_lqr", *stats.paired_difference(norm, ref), len(group)))
+        falls = stats.paired_difference(
+            episode_matrix(group, "fall_rate"), episode_matrix(lqr, "fall_rate")
+        )
+        rows.append(_row(task, arm, "fall_vs_lqr", *falls, len(group)))
+        poi = stats.probability_of_improvement(norm, ref)
+        rows.append(_row(task, arm, "p_above_lqr", *poi, len(group)))
     return rows
 
 
@@ -412,49 +437,44 @@ def _row(task: str, arm: str, metric: str, mean: float, lo: float, hi: float, n:
     }
 
 
-def score_matrix(runs: list[Run], tasks: Sequence[str]) -> dict[str, np.ndarray]:
-    """Each arm's ``(runs, tasks)`` score matrix (rliable's layout), runs ordered by seed."""
-    by_arm: dict[str, dict[str, list[tuple[int, float]]]] = {}
-    for r in runs:
-        arm = arm_label(r.controller, r.delay)
-        by_arm.setdefault(arm, {}).setdefault(r.task, []).append((r.seed or 0, r.score))
+def task_matrices(runs: list[Run], tasks: Sequence[str]) -> dict[str, list[np.ndarray]]:
+    """Each arm's per-task ``(runs, evaluation seeds)`` matrices of normalised scores, for the
+    arms evaluated on every task."""
+    groups = _groups(runs)
+    arms = {arm for _, arm in groups}
     out = {}
-    for arm, per in by_arm.items():
-        if set(per) != set(tasks):
-            continue
-        cols = [[s for _, s in sorted(per[t])] for t in tasks]
-        k = min(len(c) for c in cols)
-        out[arm] = np.array([c[:k] for c in cols]).T
+    for arm in sorted(arms, key=lambda a: [a2 for _, a2 in groups].index(a)):
+        if all((t, arm) in groups for t in tasks):
+            out[arm] = [episode_matrix(groups[(t, arm)], "normalised") for t in tasks]
     return out
+
+
+def score_matrix(runs: list[Run], tasks: Sequence[str]) -> dict[str, np.ndarray]:
+    """Each arm's ``(runs, tasks)`` matrix of run scores (mean normalised score; rliable's
+    layout), runs ordered by seed."""
+    out = {}
+    for arm, mats in task_matrices(runs, tasks).items():
+        k = min(m.shape[0] for m in mats)
+        out[arm] = np.array([m[:k].mean(axis=1) for m in mats]).T
+    return out
+
+
+#: The aggregates over tasks, by their table name.
+ESTIMATORS = {"IQM": "iqm", "mean": "mean", "median": "median"}
 
 
 def aggregate(runs: list[Run], tasks: Sequence[str]) -> list[dict[str, Any]]:
     """Rows ``arm, estimator, point, ci_low, ci_high, runs``: IQM, mean and median over tasks of
-    the runs' scores, with stratified bootstrap intervals (rliable)."""
-    from rliable import metrics as rm
-
-    scores = score_matrix(runs, tasks)
-    est = ("IQM", "mean", "median")
-
-    def func(s: np.ndarray) -> np.ndarray:
-        return np.array([rm.aggregate_iqm(s), rm.aggregate_mean(s), rm.aggregate_median(s)])
-
-    varied = {arm: m for arm, m in scores.items() if m.shape[0] > 1}
-    points, cis = _interval(varied, func) if varied else ({}, {})
+    the runs' normalised scores, with the crossed bootstrap stratified by task
+    (:func:`swaygym.benchmark.stats.aggregate`). LQR is 1 by construction up to its own
+    evaluation-seed spread (its reference is its mean on the test seeds)."""
     rows = []
-    for arm, m in scores.items():
-        point = points[arm] if arm in points else func(m)
-        ci = cis[arm] if arm in cis else np.vstack([point, point])  # one run: no spread
-        for i, name in enumerate(est):
+    for arm, mats in task_matrices(runs, tasks).items():
+        for name, est in ESTIMATORS.items():
+            iv = stats.aggregate(mats, est)
             rows.append(
-                {
-                    "arm": arm,
-                    "estimator": name,
-                    "point": float(point[i]),
-                    "ci_low": float(ci[0, i]),
-                    "ci_high": float(ci[1, i]),
-                    "runs": int(m.shape[0]),
-                }
+                {"arm": arm, "estimator": name, "point": iv.point, "ci_low": iv.low}
+                | {"ci_high": iv.high, "runs": int(mats[0].shape[0])}
             )
     return rows
 
@@ -466,9 +486,8 @@ def improvement_pairs(arms: Iterable[str]) -> list[tuple[str, str]]:
     agents = [a for a in arms if a.split("@")[0] in ("ppo", "sac")]
     pairs = []
     for a in agents:
-        lqr = "lqr" + (a[a.index("@") :] if "@" in a else "")
-        if lqr in arms:
-            pairs.append((a, lqr))
+        if _lqr_of(a) in arms:
+            pairs.append((a, _lqr_of(a)))
     for i, a in enumerate(agents):
         for b in agents[i + 1 :]:
             pairs.append((a, b))
@@ -476,48 +495,89 @@ def improvement_pairs(arms: Iterable[str]) -> list[tuple[str, str]]:
 
 
 def probability_of_improvement(runs: list[Run], tasks: Sequence[str]) -> list[dict[str, Any]]:
-    """Rows ``x, y, point, ci_low, ci_high``: P(X > Y) over tasks, with stratified bootstrap
-    intervals (rliable)."""
-    from rliable import metrics as rm
+    """Rows ``x, y, task, point, ci_low, ci_high``: P(X > Y) over normalised run scores, on each
+    task and averaged over tasks (``task`` "all", rliable's definition), with the paired crossed
+    bootstrap (evaluation seeds drawn jointly for both arms, runs per arm;
+    :func:`swaygym.benchmark.stats.aggregate_probability_of_improvement`)."""
+    mats = task_matrices(runs, tasks)
+    rows = []
+    for x, y in improvement_pairs(mats):
+        if any(a.shape[1] != b.shape[1] for a, b in zip(mats[x], mats[y], strict=True)):
+            continue
+        iv = stats.aggregate_probability_of_improvement(mats[x], mats[y])
+        rows.append({"x": x, "y": y, "task": "all", "point": iv.point, "ci_low": iv.low}
+                    | {"ci_high": iv.high})  # fmt: skip
+        for t, a, b in zip(tasks, mats[x], mats[y], strict=True):
+            iv = stats.probability_of_improvement(a, b)
+            rows.append({"x": x, "y": y, "task": t, "point": iv.point, "ci_low": iv.low}
+                        | {"ci_high": iv.high})  # fmt: skip
+    return rows
 
-    scores = score_matrix(runs, tasks)
-    pairs = {f"{x},{y}": (scores[x], scores[y]) for x, y in improvement_pairs(scores)}
-    if not pairs:
-        return []
-    points, cis = _interval(pairs, rm.probability_of_improvement)
-    return [
-        {
-            "x": key.split(",")[0],
-            "y": key.split(",")[1],
-            "point": float(points[key]),
-            "ci_low": float(cis[key][0].item()),
-            "ci_high": float(cis[key][1].item()),
-        }
-        for key in pairs
-    ]
+
+#: The columns of a run's row in the per-seed intermittency table.
+INTERMITTENCY_COLUMNS = (
+    "agreement", "kappa", "best_constant", "gain", "duty", "law_duty", "switch_rate", "kp", "kd",
+    "theta0", "kp_over_kd", "fall_rate",
+)  # fmt: skip
+
+
+def intermittency_runs(runs: list[Run]) -> list[dict[str, Any]]:
+    """Rows ``task, arm, seed``, the fit's agreement, Cohen's κ, the better constant law's
+    agreement and the fit's gain over it, MG and law duty, switches/s, k_p, k_d, θ_0, k_p/k_d,
+    fall rate and the verdict of
+    :func:`swaygym.benchmark.intermittency.intermittent`: one per agent run and switching law."""
+    rows = []
+    for r in runs:
+        if r.fit is None:
+            continue
+        f = r.fit
+        rows.append(
+            {"task": r.task, "arm": arm_label(r.controller, r.delay),
+             "seed": "" if r.seed is None else r.seed}
+            | {k: float(f[k]) if f[k] is not None else math.inf for k in INTERMITTENCY_COLUMNS}
+            | {"intermittent": bool(bench_intermittency.intermittent(f))}
+        )  # fmt: skip
+    return rows
 
 
 def intermittency(runs: list[Run]) -> list[dict[str, Any]]:
     """Rows ``task, arm, intermittent, seeds, fraction, ci_low, ci_high``: how many training
-    seeds' agents switch their MG intermittently (:func:`baselines.compare.intermittent`), with a
-    Wilson interval."""
-    from baselines.arms import ALGOS, intermittent
-    from baselines.evaluate import wilson_interval
+    seeds' agents switch their MG intermittently (:func:`swaygym.benchmark.intermittency.
+    intermittent`: eq. 6.1's fit beyond chance, Cohen's κ), with a Wilson interval over the seeds
+    (each seed's verdict is one Bernoulli outcome)."""
+    from baselines.arms import ALGOS
 
     groups: dict[tuple[str, str], list[bool]] = {}
-    for r in runs:
-        if r.controller in ALGOS and r.fit is not None:
-            key = (r.task, arm_label(r.controller, r.delay))
-            groups.setdefault(key, []).append(intermittent(r.fit))
+    for row, r in zip(
+        intermittency_runs(runs), [r for r in runs if r.fit is not None], strict=True
+    ):
+        if r.controller in ALGOS:
+            groups.setdefault((row["task"], row["arm"]), []).append(row["intermittent"])
     rows = []
     for (task, arm), flags in groups.items():
         k, n = int(sum(flags)), len(flags)
-        lo, hi = wilson_interval(k, n)
+        iv = stats.wilson_interval(k, n)
         rows.append(
             {"task": task, "arm": arm, "intermittent": k, "seeds": n, "fraction": k / n}
-            | {"ci_low": lo, "ci_high": hi}
+            | {"ci_low": iv.low, "ci_high": iv.high}
         )
     return rows
+
+
+def intermittency_sensitivity(runs: list[Run]) -> list[dict[str, Any]]:
+    """The verdicts of each (task, arm)'s agent runs with each threshold moved by ±20%
+    (:func:`swaygym.benchmark.intermittency.sensitivity`)."""
+    from baselines.arms import ALGOS
+
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in runs:
+        if r.fit is not None and r.controller in ALGOS:
+            groups.setdefault((r.task, arm_label(r.controller, r.delay)), []).append(r.fit)
+    return [
+        {"task": t, "arm": a} | s
+        for (t, a), fits in groups.items()
+        for s in bench_intermittency.sensitivity(fits)
+    ]
 
 
 # --- writing -----------------------------------------------------------------------------------
@@ -555,11 +615,23 @@ def job_seconds(plan: Plan, root: Path) -> dict[str, tuple[int, float]]:
     return out
 
 
+def _seeds_text(seeds: Sequence[int]) -> str:
+    first, last = seeds[0], seeds[-1]
+    if set(seeds) <= set(TEST_SEEDS):
+        kind = "the protocol's test seeds"
+    elif set(seeds) <= set(protocol.DEVELOPMENT_SEEDS):
+        kind = "development seeds"
+    else:
+        kind = "seeds"
+    return f"{kind} {first}..{last} ({len(seeds)} episodes per run)"
+
+
 def markdown(
     plan: Plan,
     tables: dict[str, list[dict[str, Any]]],
     wall_s: float,
     jobs: dict[str, tuple[int, float]] | None = None,
+    budgets: dict[str, str] | None = None,
 ) -> str:
     """The study's tables as Markdown."""
     k = len(plan.train_seeds)
@@ -570,29 +642,37 @@ def markdown(
             + ", ".join(f"{kind} {n} jobs {s:,.0f} s" for kind, (n, s) in jobs.items())
             + "."
         )
+    budgets = budgets or {}
     lines = [
-        f"{k} training seeds per agent, evaluated on seeds 0..{len(plan.eval_seeds) - 1} "
-        f"({plan.episode_steps}-step episodes); score = return / {plan.episode_steps} "
-        f"∈ [{SCORE_MIN}, 1]. Intervals: 95% percentile bootstrap over training seeds "
-        "(stratified over tasks for the aggregates, rliable); pooled falls: Wilson. "
-        f"Model-based controllers are deterministic: one run each. "
+        f"SwayGym protocol {protocol.VERSION}: {k} training seeds per agent, every run evaluated "
+        f"on {_seeds_text(plan.eval_seeds)}, {plan.episode_steps}-step episodes. Normalised "
+        "score: open loop 0, LQR 1 at the same delay (the protocol's reference scores). "
+        "Intervals: 95% percentile intervals of the crossed two-way bootstrap over training "
+        "seeds × evaluation seeds (swaygym.benchmark.stats, "
+        f"{stats.N_RESAMPLES:,} resamples); a model-based controller (deterministic, one run) "
+        "gets the bootstrap over evaluation seeds; differences with LQR and P(X > Y) are paired "
+        "on the same evaluation seeds. "
         f"This invocation's wall time {wall_s:.0f} s.{cost}",
         "",
-        "### Aggregate score over tasks",
+        "### Aggregate normalised score over tasks",
         "",
-        "| arm | runs | IQM | mean | median |",
-        "|---|---|---|---|---|",
+        "| arm | runs | budget | IQM | mean | median |",
+        "|---|---|---|---|---|---|",
     ]
     agg: dict[str, dict[str, dict[str, Any]]] = {}
     for row in tables["aggregate"]:
         agg.setdefault(row["arm"], {})[row["estimator"]] = row
     for arm, est in agg.items():
         cells = [cell(est[e]["point"], est[e]["ci_low"], est[e]["ci_high"]) for e in est]
-        lines.append(f"| {arm} | {next(iter(est.values()))['runs']} | " + " | ".join(cells) + " |")
+        runs = next(iter(est.values()))["runs"]
+        lines.append(
+            f"| {arm} | {runs} | {budgets.get(arm, 'model')} | " + " | ".join(cells) + " |"
+        )
     lines += ["", "### Per task", ""]
     lines += [
-        "| task | arm | runs | score | fall rate (runs) | falls (pooled episodes) | RMS sway (°) |",
-        "|---|---|---|---|---|---|---|",
+        "| task | arm | runs | normalised score | minus LQR (paired) | P(> LQR) | fall rate | "
+        "falls minus LQR (paired) | RMS sway (°) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     by_task_arm: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
     for row in tables["per_task"]:
@@ -604,21 +684,34 @@ def markdown(
             return cell(r["mean"], r["ci_low"], r["ci_high"], fmt) if r else "–"
 
         lines.append(
-            f"| {task} | {arm} | {m['score']['n']} | {c('score')} | {c('fall_rate', '{:.2f}')} | "
-            f"{c('fall_pooled', '{:.2f}')} | {c('rms_sway_deg')} |"
+            f"| {task} | {arm} | {m['score']['n']} | {c('normalised')} | {c('vs_lqr', '{:+.3f}')} "
+            f"| {c('p_above_lqr', '{:.2f}')} | {c('fall_rate', '{:.2f}')} "
+            f"| {c('fall_vs_lqr', '{:+.2f}')} | {c('rms_sway_deg')} |"
         )
     if tables["improvement"]:
-        lines += ["", "### Probability of improvement P(X > Y) over tasks", ""]
-        lines += ["| X | Y | P(X > Y) |", "|---|---|---|"]
+        lines += ["", "### Probability of improvement P(X > Y), normalised scores", ""]
+        lines += ["| X | Y | task | P(X > Y) |", "|---|---|---|---|"]
         for row in tables["improvement"]:
             cells = cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
-            lines.append(f"| {row['x']} | {row['y']} | {cells} |")
-    if tables["intermittency"]:
+            lines.append(f"| {row['x']} | {row['y']} | {row['task']} | {cells} |")
+    if tables.get("intermittency_runs"):
         lines += [
             "",
-            "### Intermittent MG control (eq. 6.1 fit; criterion of baselines.compare)",
+            "### Intermittent MG control, per run (eq. 6.1 fit; swaygym.benchmark.intermittency)",
             "",
+            "| task | arm | seed | agreement | κ | gain over constant | MG duty | switches/s | "
+            "k_p/k_d | fall rate | intermittent |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
+        for r in tables["intermittency_runs"]:
+            lines.append(
+                f"| {r['task']} | {r['arm']} | {r['seed']} | {r['agreement']:.3f} | "
+                f"{r['kappa']:.2f} | {r['gain']:.2f} | {r['duty']:.2f} | {r['switch_rate']:.2f} | "
+                f"{r['kp_over_kd']:.2f} | {r['fall_rate']:.2f} | "
+                f"{'yes' if r['intermittent'] else 'no'} |"
+            )
+    if tables["intermittency"]:
+        lines += ["", "### Intermittent seeds per agent", ""]
         lines += [
             "| task | arm | intermittent seeds | fraction [Wilson 95%] |",
             "|---|---|---|---|",
@@ -628,13 +721,23 @@ def markdown(
             lines.append(
                 f"| {row['task']} | {row['arm']} | {row['intermittent']}/{row['seeds']} | {frac} |"
             )
+    if tables.get("intermittency_sensitivity"):
+        lines += ["", "### Intermittency verdicts with each threshold moved by ±20%", ""]
+        lines += ["| task | arm | threshold | factor | value | intermittent / runs |"]
+        lines += ["|---|---|---|---|---|---|"]
+        for r in tables["intermittency_sensitivity"]:
+            lines.append(
+                f"| {r['task']} | {r['arm']} | {r['threshold']} | {r['factor']:g} | {r['value']} "
+                f"| {r['intermittent']}/{r['runs']} |"
+            )
     return "\n".join(lines) + "\n"
 
 
 def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
-    """P(X > Y) with its interval, one row per pair (rliable's Fig. 8 style)."""
+    """P(X > Y) over tasks with its interval, one row per pair (rliable's Fig. 8 style)."""
     import matplotlib.pyplot as plt
 
+    rows = [r for r in rows if r.get("task", "all") == "all"]
     if not rows:
         return
     fig, ax = plt.subplots(figsize=(6.5, 0.8 + 0.45 * len(rows)))
@@ -644,7 +747,7 @@ def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
     ax.axvline(0.5, color="k", ls="--", lw=0.8)
     ax.set_yticks(range(len(rows)), [f"P({r['x']} > {r['y']})" for r in rows])
     ax.set_xlim(-0.02, 1.02)
-    ax.set_xlabel("P(X > Y), 95% stratified bootstrap")
+    ax.set_xlabel("P(X > Y), normalised scores, 95% paired crossed bootstrap")
     fig.tight_layout()
     fig.savefig(out / "probability_of_improvement.png", dpi=110)
     plt.close(fig)
@@ -655,29 +758,84 @@ def plot_improvement(out: Path, rows: list[dict[str, Any]]) -> None:
 PROFILE_ARMS = ("ppo", "sac", "lqr", "switch_ga_fit")
 
 
-def plot_profiles(out: Path, scores: dict[str, np.ndarray]) -> None:
-    """Performance profiles: the fraction of runs (over tasks) scoring above τ (rliable). A run
-    that stands in every episode scores about 0.99 and each fall in 20 episodes costs about
-    0.04, so τ spans [0.8, 1]."""
+def plot_profiles(out: Path, mats: dict[str, list[np.ndarray]]) -> None:
+    """Performance profiles over episodes: the fraction of a controller's episodes (all runs,
+    all tasks) whose normalised score exceeds τ (rliable's profile over the crossed design's
+    cells; no band: the intervals are in the tables)."""
     import matplotlib.pyplot as plt
-    from rliable import library as rly
 
-    scores = {a: m for a, m in scores.items() if a.split("@")[0] in PROFILE_ARMS}
-    if not scores:
+    mats = {a: m for a, m in mats.items() if a.split("@")[0] in PROFILE_ARMS}
+    if not mats:
         return
-    taus = np.linspace(0.8, 1.0, 81)
-    with _GlobalSeed():
-        profiles, cis = rly.create_performance_profile(scores, taus, reps=1000)
+    taus = np.linspace(0.0, 1.1, 111)
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
-    for arm in scores:
-        line = ax.plot(taus, profiles[arm], label=arm)[0]
-        ax.fill_between(taus, cis[arm][0], cis[arm][1], color=line.get_color(), alpha=0.2)
-    ax.set_xlabel("score τ (return / T)")
-    ax.set_ylabel("fraction of runs with score > τ")
+    for arm, per_task_mats in mats.items():
+        x = np.concatenate([m.ravel() for m in per_task_mats])
+        ax.plot(taus, [(x > t).mean() for t in taus], label=arm)
+    ax.set_xlabel("normalised score τ (open loop 0, LQR 1)")
+    ax.set_ylabel("fraction of episodes with score > τ")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "performance_profiles.png", dpi=110)
     plt.close(fig)
+
+
+def budgets(plan: Plan, root: Path) -> dict[str, str]:
+    """Each agent arm's training budget, ``"1,015,808 env steps, 181-328 s"``: env steps from
+    each run's ``run.json`` (the timesteps SB3 took) and wall-clock from its ``done.json``."""
+    steps: dict[str, set[int]] = {}
+    walls: dict[str, list[float]] = {}
+    for job in plan.train_jobs():
+        _, _, tag, algo, _ = job.key
+        arm = arm_label(algo, parse_delay_tag(tag))
+        d = root / job.path
+        if (d / "run.json").exists():
+            steps.setdefault(arm, set()).add(
+                int(json.loads((d / "run.json").read_text())["timesteps"])
+            )
+        if (d / DONE).exists():
+            res = json.loads((d / DONE).read_text()).get("result", {})
+            if res.get("train_wall_s") is not None:
+                walls.setdefault(arm, []).append(float(res["train_wall_s"]))
+    out = {}
+    for arm, st in steps.items():
+        text = "/".join(f"{s:,}" for s in sorted(st)) + " env steps"
+        if walls.get(arm):
+            text += f", {min(walls[arm]):.0f}-{max(walls[arm]):.0f} s training"
+        out[arm] = text
+    return out
+
+
+#: Significant digits of the floats in ``episodes.csv`` (the shipped per-episode data).
+EPISODE_DIGITS = 7
+
+
+def episode_rows(runs: list[Run]) -> list[dict[str, Any]]:
+    """Every run's episodes as rows ``task, delay_s, arm, train_seed, eval_seed``, the metrics
+    and the normalised score: the data behind every table of the study."""
+    rows = []
+    for r in runs:
+        e = r.episodes
+        norm = _normalised(e, r.task, r.delay)
+        seeds = r.eval_seeds if r.eval_seeds is not None else range(len(norm))
+        for i in range(len(norm)):
+            row: dict[str, Any] = {
+                "task": r.task,
+                "delay_s": r.delay,
+                "arm": r.controller,
+                "train_seed": "" if r.seed is None else r.seed,
+                "eval_seed": int(seeds[i]),
+                "normalised": float(norm[i]),
+            }
+            for k, v in e.items():
+                row[k] = bool(v[i]) if k == "fall" else float(v[i])
+            rows.append(row)
+    return rows
+
+
+def short_float(v: float) -> str:
+    """A float with :data:`EPISODE_DIGITS` significant digits (``nan`` as is)."""
+    return f"{v:.{EPISODE_DIGITS}g}"
 
 
 def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
@@ -690,6 +848,8 @@ def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
         "aggregate": aggregate(runs, plan.tasks),
         "improvement": probability_of_improvement(runs, plan.tasks),
         "intermittency": intermittency(runs),
+        "intermittency_runs": intermittency_runs(runs),
+        "intermittency_sensitivity": intermittency_sensitivity(runs),
     }
     write_csv(
         out / "runs.csv",
@@ -698,17 +858,18 @@ def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
                 "task": r.task,
                 "arm": arm_label(r.controller, r.delay),
                 "seed": "" if r.seed is None else r.seed,
-                **{k: of(r.episodes) for k, of in RUN_METRICS.items()},
+                **{k: of(r) for k, of in RUN_METRICS.items()},
             }
             for r in runs
         ],
     )
     for name, rows in tables.items():
         write_csv(out / f"{name}.csv", rows)
-    md = markdown(plan, tables, wall_s, job_seconds(plan, out))
+    write_csv(out / "episodes.csv", episode_rows(runs), short_float)
+    md = markdown(plan, tables, wall_s, job_seconds(plan, out), budgets(plan, out))
     (out / "results.md").write_text(md)
     plot_improvement(out, tables["improvement"])
-    plot_profiles(out, score_matrix(runs, plan.tasks))
+    plot_profiles(out, task_matrices(runs, plan.tasks))
     return md
 
 

@@ -11,24 +11,26 @@ interrupted study resumes where it stopped and a study on a cluster gives the sa
 on a laptop. ``python -m baselines.compare`` is the K = 1 case of the same plan, scheduler
 and evaluation.
 
-Protocol: each trained model and each model-based controller runs one episode on each evaluation
-seed 0..E−1 (the same initial states and disturbances for all; :func:`baselines.evaluate.rollout`).
-A run's score is its mean normalised return over those episodes, return / T for T-step episodes,
-which lies in [−0.7, 1] (a step pays at most 1 and costs at most 0.7, ``src/task.rs``); an
-LQR-level balance scores about 0.99 on QuietStanding.
+Protocol (:mod:`swaygym.benchmark`, protocol v1): each trained model and each model-based
+controller runs one episode on each of the protocol's test seeds 10000..10099 (the same initial
+states and disturbances for all; :func:`swaygym.benchmark.evaluate.evaluate`); ``--dev-seeds``
+evaluates on development seeds 0..E−1 instead (tuning only; the published study's old seeds).
+An episode's score is return / T ∈ [−0.7, 1]; its normalised score is open loop 0, LQR 1 at the
+same delay (:func:`swaygym.benchmark.protocol.normalise`), the primary aggregate.
 
-Statistics (Agarwal et al. 2021, ``rliable``), over the K training seeds:
+Statistics (:mod:`swaygym.benchmark.stats`, one engine, one resample count): the K runs of an
+agent are evaluated on the same E seeds, a crossed design, so
 
-- per task and controller, the mean score, fall rate and RMS sway over runs with percentile
-  bootstrap intervals over runs (which cannot leave the metric's range), and the fall rate of the
-  pooled episodes with its Wilson interval;
-- aggregate scores over tasks, IQM and mean, with stratified bootstrap intervals;
-- the probability of improvement P(X > Y) of each pair of controllers, with stratified bootstrap
-  intervals, and performance profiles;
-- the fraction of seeds whose agent controls its MG intermittently
-  (:func:`baselines.compare.intermittent`), with its Wilson interval.
-
-The model-based controllers are deterministic on the shared seeds, so each has one run.
+- per task and controller, every metric (normalised score, score, fall rate, RMS sway, effort)
+  gets the percentile interval of the crossed two-way bootstrap over training seeds × evaluation
+  seeds; a model-based controller (deterministic, one run) gets the evaluation-seed bootstrap;
+- against LQR at the same delay, the normalised score and the fall rate are paired differences on
+  the same evaluation seeds, and P(agent > LQR) has the paired crossed bootstrap;
+- aggregates over tasks (IQM, mean, median of normalised scores) and P(X > Y) over tasks resample
+  runs and evaluation seeds within each task;
+- intermittency (:mod:`swaygym.benchmark.intermittency`): a per-seed table of the eq. 6.1 fit's
+  agreement, Cohen's κ, duty, switches/s and k_p/k_d with each seed's verdict, and the verdicts
+  with each threshold moved by ±20%.
 """
 
 from __future__ import annotations
@@ -40,15 +42,14 @@ from pathlib import Path
 
 from swaygym.options import TASKS as ENV_TASKS
 
-from baselines.arms import ALGOS
+from baselines.arms import ALGOS, DEFAULT_TIMESTEPS, QUICK_TIMESTEPS
 
 # The study's library, importable from here as before.
 from baselines.multiseed import (
     DEFAULT_PLAN,
-    DEFAULT_TIMESTEPS,
     MODEL_FILES,
-    QUICK_TIMESTEPS,
     TASKS,
+    TEST_SEEDS,
     Plan,
     Run,
     aggregate,
@@ -100,7 +101,17 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
         help="comma-separated delays in s (default: PPO and SAC at 0, PPO at 0.058)",
     )
     p.add_argument("--timesteps", type=int, default=None, help="training steps per run")
-    p.add_argument("--eval-seeds", type=int, default=None, help="evaluation seeds (default 20)")
+    p.add_argument(
+        "--eval-seeds",
+        type=int,
+        default=None,
+        help="evaluation episodes per run (default: the protocol's 100 test seeds; 4 with --quick)",
+    )
+    p.add_argument(
+        "--dev-seeds",
+        action="store_true",
+        help="evaluate on development seeds 0..E-1 instead of the test seeds (tuning only)",
+    )
     p.add_argument("--out", default="runs/study", help="study directory (default runs/study)")
     p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     p.add_argument("--cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
@@ -129,9 +140,10 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
         p.error(f"--train-seeds {k} must be at least 2 (claims across seeds need several)")
     if a.timesteps is not None and a.timesteps < 1:
         p.error(f"--timesteps {a.timesteps} must be at least 1")
-    n_eval = a.eval_seeds if a.eval_seeds is not None else (4 if a.quick else 20)
+    n_eval = a.eval_seeds if a.eval_seeds is not None else (4 if a.quick else len(TEST_SEEDS))
     if n_eval < 2:
         p.error(f"--eval-seeds {n_eval} must be at least 2")
+    first = 0 if a.dev_seeds else TEST_SEEDS[0]
     if a.cpus is not None and a.cpus < 1:
         p.error(f"--cpus {a.cpus} must be at least 1")
     if algos or delays:
@@ -145,7 +157,7 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
         arms=arms,
         train_seeds=tuple(range(k)),
         timesteps=timesteps,
-        eval_seeds=tuple(range(n_eval)),
+        eval_seeds=tuple(range(first, first + n_eval)),
     )
     return a, plan
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from swaygym.benchmark import protocol
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT = 300  # seconds per subprocess (subprocess.run kills it past this)
@@ -123,6 +124,8 @@ RANGES = {
     "mg_duty": (0.0, 1.0),
     "mg_switch_rate": (0.0, 1.0 / DT),
     "return": (-0.7 * T, 1.0 * T),
+    "score": (-0.7, 1.0),
+    "fall_vs_lqr": (-1.0, 1.0),
     "settling_time_s": (0.0, T * DT),
     "overshoot_deg": (0.0, math.inf),
 }
@@ -132,10 +135,15 @@ RANGES = {
 def test_every_interval_holds_its_mean_inside_the_metrics_range(quick_run):
     out, _ = quick_run
     rows = list(_results(out / "results.csv").values())
-    assert len(rows) == 8 * 11  # 8 controllers x 11 metrics on QuietStanding
+    # 8 controllers x 13 per-episode metrics on QuietStanding, and the 7 other than LQR x 2
+    # paired differences with LQR.
+    assert len(rows) == 8 * 13 + 7 * 2
+    # The normalised score's range is the return's mapped by (r/T − s_open) / (s_LQR − s_open).
+    nlo, nhi = (float(protocol.normalise(v, "QuietStanding")) for v in (-0.7, 1.0))
+    ranges = RANGES | {"normalised": (nlo, nhi), "vs_lqr": (nlo - nhi, nhi - nlo)}
     for row in rows:
         where = f"{row['controller']} {row['metric']}: {row}"
-        low, high = RANGES[row["metric"]]
+        low, high = ranges[row["metric"]]
         n = int(row["n"])
         mean, lo, hi = (float(row[k]) for k in ("mean", "ci_low", "ci_high"))
         if n == 0:
@@ -150,7 +158,9 @@ def test_every_interval_holds_its_mean_inside_the_metrics_range(quick_run):
     # is (z²/n)/(1 + z²/n) = 0.9604/1.9604 = 0.4899).
     lqr = _results(out / "results.csv")[("QuietStanding", "lqr", "fall")]
     assert (float(lqr["ci_low"]), float(lqr["ci_high"])) == pytest.approx((0.0, 0.4899), abs=1e-4)
-    assert "Wilson for the fall rate, BCa bootstrap of the mean" in (out / "results.md").read_text()
+    md = (out / "results.md").read_text()
+    assert "Wilson for the fall rate, the percentile bootstrap over evaluation seeds" in md
+    assert "the protocol's test seeds 10000..10003" in md
 
 
 def test_summarize_metrics_rejects_a_value_outside_its_range():

@@ -17,6 +17,8 @@ import pytest
 ray = pytest.importorskip("ray")
 pytest.importorskip("rliable")
 
+from swaygym.benchmark import protocol  # noqa: E402
+
 from baselines import study  # noqa: E402
 from baselines.schedule import Job, job_seed, run_jobs  # noqa: E402
 
@@ -76,15 +78,104 @@ def test_intervals_lie_inside_the_metric_ranges():
 
     runs = [run("ppo", k, rng.random(20) < 0.5) for k in range(5)]
     runs.append(run("lqr", None, np.zeros(20, bool)))
+    # The normalised score's range is the score's mapped by (s − s_open) / (s_LQR − s_open).
+    nlo, nhi = (float(protocol.normalise(v, "QuietStanding")) for v in (-0.7, 1.0))
+    ranges = {
+        "score": (-0.7, 1.0),
+        "fall_rate": (0, 1),
+        "normalised": (nlo, nhi),
+        "vs_lqr": (nlo - nhi, nhi - nlo),
+        "fall_vs_lqr": (-1, 1),
+        "p_above_lqr": (0, 1),
+    }
+    metrics = set()
     for row in study.per_task(runs):
-        lo, hi = {"score": (-0.7, 1.0), "fall_rate": (0, 1), "fall_pooled": (0, 1)}.get(
-            row["metric"], (0.0, np.inf)
-        )
+        lo, hi = ranges.get(row["metric"], (0.0, np.inf))
         assert lo <= row["ci_low"] <= row["mean"] <= row["ci_high"] <= hi, row
+        metrics.add(row["metric"])
+    assert set(ranges) <= metrics
     for row in study.aggregate(runs, ["QuietStanding"]):
-        assert -0.7 <= row["ci_low"] <= row["point"] <= row["ci_high"] <= 1.0, row
+        assert nlo <= row["ci_low"] <= row["point"] <= row["ci_high"] <= nhi, row
     for row in study.probability_of_improvement(runs, ["QuietStanding"]):
         assert 0.0 <= row["ci_low"] <= row["point"] <= row["ci_high"] <= 1.0, row
+
+
+def _crossed_runs(falls_on: int = 3, n_runs: int = 5, n_eval: int = 20) -> list:
+    """Five PPO runs that all fall on the same evaluation seed (and only there) and an LQR run
+    that never falls; a standing episode returns 990 and a fall 100 (per-episode values that
+    share the evaluation-seed effect exactly, the study's crossed design)."""
+    falls = np.zeros(n_eval, bool)
+    falls[falls_on] = True
+
+    def run(controller, seed, f):
+        ep = {"return": np.where(f, 100.0, 990.0), "fall": f.copy()}
+        ep["rms_sway_deg"] = np.where(f, np.nan, 0.1)
+        ep["effort"] = np.full(n_eval, 0.05)
+        return study.Run("QuietStanding", 0.0, controller, seed, ep, None)
+
+    runs = [run("ppo", k, falls) for k in range(n_runs)]
+    runs.append(run("lqr", None, np.zeros(n_eval, bool)))
+    return runs
+
+
+def _metric(rows, arm, metric):
+    (row,) = [r for r in rows if r["arm"] == arm and r["metric"] == metric]
+    return row
+
+
+def test_fall_interval_is_the_crossed_one_not_the_per_seed_bootstrap():
+    """Every run falls on evaluation seed 3 of 20. A bootstrap over the five run means sees five
+    equal rates and gives [0.05, 0.05]; the crossed bootstrap redraws the evaluation seeds too,
+    so its resampled rate is K/20 with K ~ Binomial(20, 1/20) copies of seed 3, whatever runs
+    are drawn: the 2.5% and 97.5% quantiles are K = 0 and K = 3 (P(K ≤ 2) = 0.925 < 0.975 <
+    P(K ≤ 3) = 0.984), the interval [0, 0.15]."""
+    from scipy import stats as sps
+
+    k = sps.binom(20, 1 / 20)
+    assert k.ppf(0.025) == 0 and k.ppf(0.975) == 3
+    rows = study.per_task(_crossed_runs())
+    fall = _metric(rows, "ppo", "fall_rate")
+    assert (fall["mean"], fall["ci_low"], fall["ci_high"]) == pytest.approx((0.05, 0.0, 0.15))
+    assert fall["n"] == 5
+    # LQR (one deterministic run) gets the evaluation-seed bootstrap: it never falls.
+    lqr = _metric(rows, "lqr", "fall_rate")
+    assert (lqr["mean"], lqr["ci_low"], lqr["ci_high"]) == (0.0, 0.0, 0.0)
+
+
+def test_differences_with_lqr_are_paired_on_the_evaluation_seeds():
+    """PPO falls on seed 3 where LQR stands. Paired on the seeds, each resample's difference is
+    −(K/20)·Δ with Δ LQR's normalised standing score minus a fall's and K ~ Binomial(20, 1/20)
+    as above, so the interval is [−0.15 Δ, 0]; the fall-rate difference is [0.0, 0.15]."""
+    runs = _crossed_runs()
+    rows = study.per_task(runs)
+    stand, fall = (float(protocol.normalise(v / 1000, "QuietStanding")) for v in (990.0, 100.0))
+    delta = stand - fall
+    diff = _metric(rows, "ppo", "vs_lqr")
+    assert diff["mean"] == pytest.approx(-0.05 * delta)
+    assert (diff["ci_low"], diff["ci_high"]) == pytest.approx((-0.15 * delta, 0.0))
+    falls = _metric(rows, "ppo", "fall_vs_lqr")
+    assert (falls["mean"], falls["ci_low"], falls["ci_high"]) == pytest.approx((0.05, 0.0, 0.15))
+    # With LQR a little better on every seed (995 against 990), every PPO run is below LQR in
+    # every resample: P(PPO > LQR) = 0 with the interval [0, 0].
+    runs[-1].episodes["return"] = np.full(20, 995.0)
+    p = _metric(study.per_task(runs), "ppo", "p_above_lqr")
+    assert (p["mean"], p["ci_low"], p["ci_high"]) == (0.0, 0.0, 0.0)
+    # Identical episodes: the paired difference is exactly 0 with a zero-width interval, which
+    # an unpaired comparison of two 20-seed samples would not give.
+    same = _crossed_runs(n_runs=1)
+    same[0].episodes = same[1].episodes
+    d = _metric(study.per_task(same), "ppo", "vs_lqr")
+    assert (d["mean"], d["ci_low"], d["ci_high"]) == (0.0, 0.0, 0.0)
+
+
+def test_the_study_evaluates_on_the_test_seeds_by_default():
+    from baselines.study import _args
+
+    _, plan = _args([])
+    assert plan.eval_seeds == protocol.TEST_SEEDS and len(plan.eval_seeds) >= 100
+    _, dev = _args(["--dev-seeds", "--eval-seeds", "20"])
+    assert dev.eval_seeds == tuple(range(20))
+    assert not set(dev.eval_seeds) & set(protocol.TEST_SEEDS)
 
 
 def _aggregate_files(out: Path) -> dict[str, bytes]:
