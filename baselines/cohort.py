@@ -53,10 +53,9 @@ import numpy as np
 from swaygym.benchmark import protocol, stats
 from swaygym.cohort import theta_max_deg
 
+from baselines.arms import DEFAULT_TIMESTEPS, QUICK_TIMESTEPS
 from baselines.multiseed import (
-    DEFAULT_TIMESTEPS,
     MODEL_FILES,
-    QUICK_TIMESTEPS,
     cell,
     delay_tag,
     job_seconds,
