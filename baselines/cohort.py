@@ -374,6 +374,18 @@ def difference(
     return float(mean), float(lo), float(hi)
 
 
+def cohort_difference(a: Result, b: Result) -> tuple[float, float, float]:
+    """Fall rate of ``a`` minus ``b`` for two independent cohorts (different subjects): the
+    crossed bootstrap of each drawn independently (runs and subjects), with the engine of
+    :mod:`swaygym.benchmark.stats`."""
+    rng = _rng(a.cohort, b.cohort, a.controller, b.controller, "cohorts")
+    fa, fb = _falls(a), _falls(b)
+    ba, _ = _resampled_rates(fa, None, rng)
+    bb, _ = _resampled_rates(fb, None, rng)
+    lo, hi = np.percentile(ba - bb, [2.5, 97.5])
+    return float(fa.mean() - fb.mean()), float(lo), float(hi)
+
+
 def gap_closed(ppo: Result, dr: Result, oracle: Result) -> tuple[float, float, float]:
     """(F_ppo − F_dr) / (F_ppo − F_oracle): the share of the fall-rate gap between nominal PPO
     and the per-subject LQR oracle that domain randomisation closes, with the paired crossed
@@ -728,7 +740,24 @@ def write_report(plan: Plan, root: Path, wall_s: float) -> str:
     lines += _tendon_tables(claim, tendon)
     md = "\n".join(lines) + "\n"
     (root / "results.md").write_text(md)
+    write_episodes(root / "episodes.csv", plan, root)
     return md
+
+
+def write_episodes(path: Path, plan: Plan, root: Path) -> None:
+    """Every evaluation's episodes in one CSV: ``cohort, controller, train_seed`` and the job's
+    ``episodes.csv`` columns (subject, seed, :data:`EPISODE_METRICS`): the data behind every
+    table of the report."""
+    with open(path, "w", newline="") as out:
+        w = csv.writer(out, lineterminator="\n")
+        w.writerow(["cohort", "controller", "train_seed", "subject", "seed", *EPISODE_METRICS])
+        for job in plan.eval_jobs():
+            _, cohort, name, *seed = job.key
+            train_seed = seed[0].removeprefix("seed") if seed else ""
+            with open(root / job.path / "episodes.csv", newline="") as fh:
+                for r in csv.DictReader(fh):
+                    row = [r["subject"], r["seed"], *(r[k] for k in EPISODE_METRICS)]
+                    w.writerow([cohort, name, train_seed, *row])
 
 
 def _summary_line(plan: Plan, root: Path, cohorts: dict[str, Sequence[Any]], wall_s: float) -> str:
@@ -738,8 +767,12 @@ def _summary_line(plan: Plan, root: Path, cohorts: dict[str, Sequence[Any]], wal
         f"QuietStanding, {plan.episode_steps}-step episodes; {plan.episodes} episodes per subject "
         f"of each cohort ({', '.join(f'{c}: {len(v)} subjects' for c, v in cohorts.items())}) "
         f"and {plan.nominal_episodes} on the nominal subject, on the same seeds for every "
-        f"controller; agents: {k} training seeds of {plan.timesteps:,} steps. Intervals: 95% "
-        "percentile bootstrap over training seeds and subjects. This invocation's wall time "
+        f"controller (episode seeds from {plan.first_seed}); agents: {k} training seeds of "
+        f"{plan.timesteps:,} steps. Intervals: 95% percentile intervals of the crossed two-way "
+        "bootstrap over training seeds × subjects (swaygym.benchmark.stats, "
+        f"{stats.N_RESAMPLES:,} resamples; one run for a model-based controller: the bootstrap "
+        "over subjects); comparisons on one cohort are paired on its subjects. This invocation's "
+        "wall time "
         f"{wall_s:.0f} s; job time (one CPU each): {_job_seconds(plan, root)}."
     )
 
@@ -784,6 +817,14 @@ def _gap_table(plan: Plan, results: dict[tuple[str, str], Result]) -> list[str]:
         )
         dr = difference(results[(c, "ppo_dr")], results[(c, "lqr_oracle")])
         lines.append(f"| {c} | fall rate of PPO-DR minus the LQR oracle | {cell(*dr)} |")
+    pairs = [(a, b) for i, a in enumerate(plan.cohorts) for b in plan.cohorts[i + 1 :]]
+    for a, b in pairs:
+        for name in CONTROLLERS:
+            d = cohort_difference(results[(b, name)], results[(a, name)])
+            lines.append(
+                f"| {b} − {a} | fall rate of {name} on {b} minus on {a} (independent cohorts) "
+                f"| {cell(*d)} |"
+            )
     return lines
 
 

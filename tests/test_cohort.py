@@ -206,3 +206,24 @@ def test_the_quick_protocol_runs_end_to_end(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     assert "### The tendon claim" in md and "9.07" in md
     assert not math.isnan(float(table[1].split(",")[5]))
+
+
+def test_cohort_intervals_are_the_crossed_bootstrap_over_seeds_and_subjects():
+    """Every run falls in every episode of subject 0 of 20 and nowhere else. A bootstrap over
+    the runs alone would give [0.05, 0.05]; the crossed bootstrap redraws the subjects too, so a
+    resample's rate is K/20 with K ~ Binomial(20, 1/20) copies of subject 0: the interval is
+    [0, 0.15] (K's 2.5% and 97.5% quantiles are 0 and 3)."""
+    from scipy import stats as sps
+
+    falls = np.zeros((5, 20, 3))
+    falls[:, 0, :] = 1.0
+    k = sps.binom(20, 1 / 20)
+    want = (0.05, 0.0, 0.05 * k.ppf(0.975))
+    assert protocol.interval(_result(falls), "fall") == pytest.approx(want)
+    assert protocol.any_fall_interval(_result(falls)) == pytest.approx(want)
+    # Two cohorts with the same falls: their difference is 0 and, drawn independently, its
+    # interval is that of the difference of two independent K/20 (±0.15 at most, holding 0).
+    d, lo, hi = protocol.cohort_difference(_result(falls), _result(falls))
+    assert d == 0.0 and -0.15 <= lo < 0.0 < hi <= 0.15
+    # Paired on the same subjects, the same falls differ by exactly 0.
+    assert protocol.difference(_result(falls), _result(falls)) == (0.0, 0.0, 0.0)
