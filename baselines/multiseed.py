@@ -723,12 +723,27 @@ def markdown(
             )
     if tables.get("intermittency_sensitivity"):
         lines += ["", "### Intermittency verdicts with each threshold moved by ±20%", ""]
-        lines += ["| task | arm | threshold | factor | value | intermittent / runs |"]
-        lines += ["|---|---|---|---|---|---|"]
+        lines += [
+            "Each threshold of the criterion moved by ×0.8 and ×1.2 in turn, the others as "
+            "declared (`intermittency_sensitivity.csv` has every row):",
+            "",
+            "| task | arm | intermittent seeds, as declared | range under ±20% | thresholds that "
+            "change the count |",
+            "|---|---|---|---|---|",
+        ]
+        groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
         for r in tables["intermittency_sensitivity"]:
+            groups.setdefault((r["task"], r["arm"]), []).append(r)
+        for (task, arm), rows in groups.items():
+            declared = rows[0]["intermittent"]
+            counts = [r["intermittent"] for r in rows]
+            moved = sorted(
+                {f"{r['threshold']} ×{r['factor']:g}" for r in rows
+                 if r["intermittent"] != declared}
+            )  # fmt: skip
             lines.append(
-                f"| {r['task']} | {r['arm']} | {r['threshold']} | {r['factor']:g} | {r['value']} "
-                f"| {r['intermittent']}/{r['runs']} |"
+                f"| {task} | {arm} | {declared}/{rows[0]['runs']} | {min(counts)}-{max(counts)} "
+                f"| {', '.join(moved) or 'none'} |"
             )
     return "\n".join(lines) + "\n"
 
