@@ -74,12 +74,12 @@ def _published(task: str, arm: str, seed: int) -> dict[str, str]:
 
 @pytest.mark.parametrize(("task", "delay", "algo"), [("PushRecovery", 0.0, "ppo")])
 def test_a_committed_model_reproduces_the_published_run(task: str, delay: float, algo: str) -> None:
-    # The study evaluated each run on development seeds 0..19: the same seeds give its numbers.
-    # It ran on an earlier build of the core, whose trajectories differ from today's in the
-    # ninth digit (the harness's own rollout on today's build equals evaluate() bit for bit).
+    # The published study evaluates each run on the protocol's test seeds: the same seeds give
+    # its numbers (the tolerances allow for a core build whose trajectories differ in the ninth
+    # digit).
     tag = protocol.delay_tag(delay)
     agent = load_sb3(MODELS / task / tag / algo / "seed2" / "model.zip")
-    ev = evaluate(agent, task, delay, seeds=range(20), progress=False)
+    ev = evaluate(agent, task, delay, seeds=protocol.TEST_SEEDS, progress=False)
     row = _published(task, algo if delay == 0 else f"{algo}@{tag}", 2)
     assert float(ev.episodes["score"].mean()) == pytest.approx(float(row["score"]), abs=1e-7)
     assert float(ev.episodes["fall"].mean()) == float(row["fall_rate"])
