@@ -692,8 +692,8 @@ def markdown(
         lines += ["", "### Probability of improvement P(X > Y), normalised scores", ""]
         lines += ["| X | Y | task | P(X > Y) |", "|---|---|---|---|"]
         for row in tables["improvement"]:
-            cells = cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
-            lines.append(f"| {row['x']} | {row['y']} | {row['task']} | {cells} |")
+            p_cell = cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
+            lines.append(f"| {row['x']} | {row['y']} | {row['task']} | {p_cell} |")
     if tables.get("intermittency_runs"):
         lines += [
             "",
