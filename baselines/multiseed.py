@@ -626,39 +626,9 @@ def _seeds_text(seeds: Sequence[int]) -> str:
     return f"{kind} {first}..{last} ({len(seeds)} episodes per run)"
 
 
-def markdown(
-    plan: Plan,
-    tables: dict[str, list[dict[str, Any]]],
-    wall_s: float,
-    jobs: dict[str, tuple[int, float]] | None = None,
-    budgets: dict[str, str] | None = None,
-) -> str:
-    """The study's tables as Markdown."""
-    k = len(plan.train_seeds)
-    cost = ""
-    if jobs:
-        cost = (
-            " Job time (summed over jobs, one CPU each): "
-            + ", ".join(f"{kind} {n} jobs {s:,.0f} s" for kind, (n, s) in jobs.items())
-            + "."
-        )
-    budgets = budgets or {}
-    lines = [
-        f"SwayGym protocol {protocol.VERSION}: {k} training seeds per agent, every run evaluated "
-        f"on {_seeds_text(plan.eval_seeds)}, {plan.episode_steps}-step episodes. Normalised "
-        "score: open loop 0, LQR 1 at the same delay (the protocol's reference scores). "
-        "Intervals: 95% percentile intervals of the crossed two-way bootstrap over training "
-        "seeds × evaluation seeds (swaygym.benchmark.stats, "
-        f"{stats.N_RESAMPLES:,} resamples); a model-based controller (deterministic, one run) "
-        "gets the bootstrap over evaluation seeds; differences with LQR and P(X > Y) are paired "
-        "on the same evaluation seeds. "
-        f"This invocation's wall time {wall_s:.0f} s.{cost}",
-        "",
-        "### Aggregate normalised score over tasks",
-        "",
-        "| arm | runs | budget | IQM | mean | median |",
-        "|---|---|---|---|---|---|",
-    ]
+def _aggregate_lines(tables: dict[str, list[dict[str, Any]]], budgets: dict[str, str]) -> list[str]:
+    """The aggregate table's rows."""
+    lines: list[str] = []
     agg: dict[str, dict[str, dict[str, Any]]] = {}
     for row in tables["aggregate"]:
         agg.setdefault(row["arm"], {})[row["estimator"]] = row
@@ -668,6 +638,12 @@ def markdown(
         lines.append(
             f"| {arm} | {runs} | {budgets.get(arm, 'model')} | " + " | ".join(cells) + " |"
         )
+    return lines
+
+
+def _per_task_lines(tables: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """The per-task table."""
+    lines: list[str] = []
     lines += ["", "### Per task", ""]
     lines += [
         "| task | arm | runs | normalised score | minus LQR (paired) | P(> LQR) | fall rate | "
@@ -688,12 +664,24 @@ def markdown(
             f"| {c('p_above_lqr', '{:.2f}')} | {c('fall_rate', '{:.2f}')} "
             f"| {c('fall_vs_lqr', '{:+.2f}')} | {c('rms_sway_deg')} |"
         )
+    return lines
+
+
+def _improvement_lines(tables: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """The P(X > Y) table."""
+    lines: list[str] = []
     if tables["improvement"]:
         lines += ["", "### Probability of improvement P(X > Y), normalised scores", ""]
         lines += ["| X | Y | task | P(X > Y) |", "|---|---|---|---|"]
         for row in tables["improvement"]:
             p_cell = cell(row["point"], row["ci_low"], row["ci_high"], "{:.2f}")
             lines.append(f"| {row['x']} | {row['y']} | {row['task']} | {p_cell} |")
+    return lines
+
+
+def _intermittency_lines(tables: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """The intermittency tables: per run, per agent, and under ±20% thresholds."""
+    lines: list[str] = []
     if tables.get("intermittency_runs"):
         lines += [
             "",
@@ -745,6 +733,46 @@ def markdown(
                 f"| {task} | {arm} | {declared}/{rows[0]['runs']} | {min(counts)}-{max(counts)} "
                 f"| {', '.join(moved) or 'none'} |"
             )
+    return lines
+
+
+def markdown(
+    plan: Plan,
+    tables: dict[str, list[dict[str, Any]]],
+    wall_s: float,
+    jobs: dict[str, tuple[int, float]] | None = None,
+    budgets: dict[str, str] | None = None,
+) -> str:
+    """The study's tables as Markdown."""
+    k = len(plan.train_seeds)
+    cost = ""
+    if jobs:
+        cost = (
+            " Job time (summed over jobs, one CPU each): "
+            + ", ".join(f"{kind} {n} jobs {s:,.0f} s" for kind, (n, s) in jobs.items())
+            + "."
+        )
+    budgets = budgets or {}
+    lines = [
+        f"SwayGym protocol {protocol.VERSION}: {k} training seeds per agent, every run evaluated "
+        f"on {_seeds_text(plan.eval_seeds)}, {plan.episode_steps}-step episodes. Normalised "
+        "score: open loop 0, LQR 1 at the same delay (the protocol's reference scores). "
+        "Intervals: 95% percentile intervals of the crossed two-way bootstrap over training "
+        "seeds × evaluation seeds (swaygym.benchmark.stats, "
+        f"{stats.N_RESAMPLES:,} resamples); a model-based controller (deterministic, one run) "
+        "gets the bootstrap over evaluation seeds; differences with LQR and P(X > Y) are paired "
+        "on the same evaluation seeds. "
+        f"This invocation's wall time {wall_s:.0f} s.{cost}",
+        "",
+        "### Aggregate normalised score over tasks",
+        "",
+        "| arm | runs | budget | IQM | mean | median |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += _aggregate_lines(tables, budgets)
+    lines += _per_task_lines(tables)
+    lines += _improvement_lines(tables)
+    lines += _intermittency_lines(tables)
     return "\n".join(lines) + "\n"
 
 
