@@ -75,4 +75,3 @@ def lqr_gain(model, eq, branch="activation"):
 
 def max_real_part(matrix):
     return float(np.max(np.linalg.eigvals(matrix).real))
-

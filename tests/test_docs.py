@@ -2,8 +2,8 @@
 against the code.
 
 - README.md: under 12 KB, its first two code blocks are the main and the test command (the
-  markers `.ci/run` reads), the Layout names every module of the tree and nothing that is not
-  there, and its headline table is docs/compare/results.md's numbers;
+  markers `.ci/run` reads), its headline table is docs/compare/results.md's numbers;
+- docs/layout.md names every module of the tree and nothing that is not there;
 - every relative link of README.md and docs/*.md leads to a file;
 - docs/model.md's parameter table is `swaygym.parameter_table()` rendered (``python
   tests/test_docs.py`` rewrites it);
@@ -80,15 +80,21 @@ def test_readme_starts_with_the_main_and_the_test_command():
 
 
 #: The directories whose every module the Layout must name.
-MODULE_DIRS = {"src": "*.rs", "src/python": "*.rs", "envs/swaygym": "*.py*", "baselines": "*.py"}
+MODULE_DIRS = {
+    "src": "*.rs",
+    **{f"src/{d}": "*.rs" for d in ("muscle", "model", "solve", "control", "env", "python")},
+    "envs/swaygym": "*.py*",
+    "envs/swaygym/benchmark": "*.py",
+    "baselines": "*.py",
+}
 
 
 def _layout():
-    """The README's Layout: (directories, (directory, file) pairs) it names. A line starting in
+    """docs/layout.md's tree: (directories, (directory, file) pairs) it names. A line starting in
     the first column with ``dir/`` opens a directory; the files after it (on that line and on
     the indented lines below) are in it; a first-column file is at the root."""
-    text = README.read_text()
-    section = text[text.index("## Layout") :]
+    text = (ROOT / "docs" / "layout.md").read_text()
+    section = text[text.index("# Layout") :]
     (_, block), *_ = _code_blocks(section)
     dirs, files, directory = [], [], ""
     for line in block.splitlines():

@@ -5,6 +5,7 @@ from the module.
 """
 
 import inspect
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -79,10 +80,8 @@ def test_reward_weights_and_score_range_are_the_documented_ones_and_the_batchs()
 
 
 def test_pytest_ignores_exactly_the_version_notice_that_options_declares():
-    # pyproject.toml's filterwarnings repeats swaygym.options.VERSION_NOTICE (TOML cannot import it)
-    import tomllib
-    from pathlib import Path
-
-    config = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
-    filters = config["tool"]["pytest"]["ini_options"]["filterwarnings"]
-    assert f"ignore:{options.VERSION_NOTICE}:DeprecationWarning" in filters
+    # pyproject.toml's filterwarnings repeats swaygym.options.VERSION_NOTICE (TOML cannot import
+    # it); read as text, since tomllib is Python >= 3.11 and the package supports 3.10
+    pyproject = (Path(__file__).parents[1] / "pyproject.toml").read_text()
+    (line,) = [ln for ln in pyproject.splitlines() if ln.startswith("filterwarnings = ")]
+    assert f"'ignore:{options.VERSION_NOTICE}:DeprecationWarning'" in line
