@@ -31,6 +31,7 @@ from gymnasium.vector import VectorEnv
 
 from swaygym._core import Batch
 from swaygym.frame import ReferenceFrame
+from swaygym.options import quiet_versions
 
 __all__ = [
     "FRAME_FILE",
@@ -101,7 +102,8 @@ def env_kwargs_of(run: Mapping[str, Any], framed_default: bool) -> dict[str, Any
 def frame_of(env_id: str, obs_delay: float = 0.0) -> ReferenceFrame:
     """The agents' frame of ``env_id``'s default subject, with symmetric actions: the frame an
     evaluation of raw envs of that subject runs a saved agent in."""
-    env = gym.make(env_id, symmetric=True, reference_frame=True, obs_delay=obs_delay)
+    with quiet_versions():  # an agent saved on PushRecovery-v0 is loaded without v1's notice
+        env = gym.make(env_id, symmetric=True, reference_frame=True, obs_delay=obs_delay)
     frame = cast("ReferenceFrame", env.unwrapped.reference_frame)  # type: ignore[attr-defined]
     env.close()
     return frame
@@ -160,17 +162,20 @@ class SavedAgent:
 
     def make(self, **kwargs: Any) -> gym.Env[Any, Any]:
         """``gym.make(env_id, **env_kwargs, **kwargs)``."""
-        return gym.make(self.env_id, **{**self.env_kwargs, **kwargs})
+        with quiet_versions():  # the agent's own env, whatever version came after it
+            return gym.make(self.env_id, **{**self.env_kwargs, **kwargs})
 
     def make_vec(self, num_envs: int, **kwargs: Any) -> VectorEnv:
         """``gym.make_vec(env_id, num_envs, **env_kwargs, **kwargs)`` (one Rust batch)."""
-        return gym.make_vec(self.env_id, num_envs, **{**self.env_kwargs, **kwargs})
+        with quiet_versions():
+            return gym.make_vec(self.env_id, num_envs, **{**self.env_kwargs, **kwargs})
 
     def make_sb3(self, n_envs: int, seed: int | None = None, **kwargs: Any) -> Any:
         """``swaygym.sb3.make_vec_env(env_id, n_envs, seed, **env_kwargs, **kwargs)``."""
         from swaygym.sb3 import make_vec_env
 
-        return make_vec_env(self.env_id, n_envs, seed, **{**self.env_kwargs, **kwargs})
+        with quiet_versions():
+            return make_vec_env(self.env_id, n_envs, seed, **{**self.env_kwargs, **kwargs})
 
     def predict(
         self,
