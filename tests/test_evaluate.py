@@ -1,4 +1,5 @@
-"""The evaluation protocol (baselines.evaluate) and the switching-law fit (baselines.fit_switching).
+"""The evaluation protocol (baselines.evaluate) and the switching-law fit
+(swaygym.benchmark.intermittency).
 
 Metrics are checked against hand computations on synthetic rollouts; the intervals against the
 Wilson formula's hand values, scipy's percentile bootstrap and the exact bootstrap distribution of a
@@ -18,6 +19,9 @@ from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the baselines package, for pytest
 
+from swaygym.benchmark.intermittency import fit_switching_law  # noqa: E402
+from swaygym.controllers import switching_law  # noqa: E402
+
 from baselines.evaluate import (  # noqa: E402
     Rollout,
     bootstrap_interval,
@@ -28,7 +32,6 @@ from baselines.evaluate import (  # noqa: E402
     summarize,
     wilson_interval,
 )
-from baselines.fit_switching import fit_switching_law, switching_law  # noqa: E402
 
 DT = 0.01
 BODY = {"mass": 69.0, "gravity": 9.81, "leg_share": 0.5}
@@ -277,7 +280,7 @@ def test_fit_recovers_the_ga_law():
     fit = fit_switching_law(theta, omega, on, ref, seed=0)
     assert fit["agreement"] >= 0.99
     assert fit["n"] == 4000
-    assert fit["kd_over_kp"] == pytest.approx(law.kd / law.kp, rel=0.05)
+    assert 1.0 / fit["kp_over_kd"] == pytest.approx(law.kd / law.kp, rel=0.05)
     assert fit["theta0"] == pytest.approx(law.theta0, abs=3e-4)
     assert fit_switching_law(theta, omega, on, ref, seed=0) == fit  # reproducible
 
@@ -288,7 +291,7 @@ def test_fit_recovers_a_switching_controller():
     assert not ro.fell.any()
     fit = fit_switching_law(ro.obs[..., 0], ro.obs[..., 1], ro.switch, ro.theta_ref, seed=0)
     assert fit["agreement"] >= 0.95
-    assert fit["kd_over_kp"] == pytest.approx(ctrl.law.kd / ctrl.law.kp, rel=0.1)
+    assert 1.0 / fit["kp_over_kd"] == pytest.approx(ctrl.law.kd / ctrl.law.kp, rel=0.1)
     m = metrics(ro)
     assert 0.0 < m["mg_duty"].mean() < 1.0
 

@@ -55,7 +55,7 @@ __all__ = [
 ]
 
 #: Search bounds of the fit: k_p, k_d ∈ [0, 5] (1/rad, s/rad; only their ratio is identified),
-#: θ_0 ∈ [−0.02, 0.02] rad (as ``baselines.fit_switching``).
+#: θ_0 ∈ [−0.02, 0.02] rad (the search box of the harness's fits before it used this module).
 BOUNDS = ((0.0, 5.0), (0.0, 5.0), (-0.02, 0.02))
 
 #: The thresholds of intermittent MG control (protocol v1):
