@@ -62,7 +62,7 @@ from baselines.multiseed import (
     train_job,
 )
 from baselines.multiseed import write_csv as study_write_csv
-from baselines.schedule import DONE, Job, job_seed, run_jobs
+from baselines.schedule import DONE, Job, JobsFailed, job_seed, run_jobs
 
 #: The task of the protocol.
 TASK = "QuietStanding"
@@ -986,14 +986,18 @@ def main(argv: list[str] | None = None) -> int:
     args, plan = _args(argv)
     start = time.perf_counter()
     out = Path(args.out)
-    run(
-        plan,
-        out,
-        sources=args.reuse,
-        address=args.address,
-        num_cpus=args.cpus,
-        progress=not args.no_progress,
-    )
+    try:
+        run(
+            plan,
+            out,
+            sources=args.reuse,
+            address=args.address,
+            num_cpus=args.cpus,
+            progress=not args.no_progress,
+        )
+    except JobsFailed as error:  # the other jobs ran; a rerun runs only the failed ones
+        print(error, file=sys.stderr)
+        return 1
     md = write_report(plan, out, time.perf_counter() - start)
     print(md)
     print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)

@@ -204,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     from baselines.evaluate import metric_ranges
     from baselines.multiseed import collect, episode_rows, load_rollout, short_float, write_csv
-    from baselines.schedule import run_jobs
+    from baselines.schedule import JobsFailed, run_jobs
 
     start = time.perf_counter()
     out = Path(args.out)
@@ -230,11 +230,15 @@ def main(argv: list[str] | None = None) -> int:
                 if any(j.kwargs["algo"] == arm[0] for j in train_jobs if j not in missing)
             ),
         )
-    else:
-        run_jobs(train_jobs, out, desc="train", **ray_kw)
-    evaluated = run_jobs(
-        the_plan.eval_jobs(models if args.load else None), out, desc="evaluate", **ray_kw
-    )
+    try:
+        if not args.load:
+            run_jobs(train_jobs, out, desc="train", **ray_kw)
+        evaluated = run_jobs(
+            the_plan.eval_jobs(models if args.load else None), out, desc="evaluate", **ray_kw
+        )
+    except JobsFailed as error:  # the other jobs ran; a rerun runs only the failed ones
+        print(error, file=sys.stderr)
+        return 1
     runs = collect(the_plan, out, evaluated)
 
     results: dict[str, dict[str, dict[str, tuple[float, float, float, int]]]] = {}

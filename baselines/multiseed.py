@@ -26,7 +26,7 @@ from swaygym.benchmark import intermittency as bench_intermittency
 from swaygym.benchmark import protocol, stats
 
 from baselines.arms import DEFAULT_TIMESTEPS
-from baselines.schedule import DONE, Job, job_seed, run_jobs
+from baselines.schedule import DONE, Job, JobsFailed, job_seed, run_jobs
 
 __all__ = [
     "DEFAULT_PLAN",
@@ -169,7 +169,9 @@ def train_job(
     randomize: bool = False,
 ) -> dict[str, Any]:
     """Train one model into ``work`` (:func:`baselines.train.train`; ``randomize`` draws a
-    subject per episode); returns its run facts."""
+    subject per episode), checkpointing through ``report`` when it keeps checkpoints (the
+    scheduler's :class:`baselines.schedule.JobContext` does) and resuming from its latest;
+    returns its run facts."""
     from baselines.train import train
 
     start = time.perf_counter()
@@ -183,6 +185,7 @@ def train_job(
         report=report,
         obs_delay=obs_delay,
         randomize=randomize,
+        checkpoint=report if hasattr(report, "latest") else None,
     )
     run = json.loads((work / "run.json").read_text())
     return {**run, "train_wall_s": time.perf_counter() - start}
@@ -923,12 +926,31 @@ def run_study(
     address: str | None = None,
     num_cpus: int | None = None,
     progress: bool = True,
+    **schedule: Any,
 ) -> list[Run]:
     """Train and evaluate ``plan`` under ``out`` (skipping finished jobs) on the Ray cluster at
-    ``address`` or a local Ray of ``num_cpus``; returns the runs."""
+    ``address`` or a local Ray of ``num_cpus``; returns the runs. ``schedule`` goes to
+    :func:`baselines.schedule.run_jobs` (``fail_fast``, ``max_retries``, ``checkpoint_s``).
+
+    Raises:
+        JobsFailed: Jobs failed; every job that could run did (the evaluations of the models
+            that trained), and the error names all the failed ones.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    ray_kw: dict[str, Any] = {"address": address, "num_cpus": num_cpus, "progress": progress}
-    run_jobs(plan.train_jobs(), out, desc="train", **ray_kw)
-    results = run_jobs(plan.eval_jobs(), out, desc="evaluate", **ray_kw)
+    kw: dict[str, Any] = {"address": address, "num_cpus": num_cpus, "progress": progress}
+    kw |= schedule
+    failures = {}
+    try:
+        run_jobs(plan.train_jobs(), out, desc="train", **kw)
+    except JobsFailed as error:
+        if kw.get("fail_fast"):
+            raise
+        failures |= error.failures
+    try:
+        results = run_jobs(plan.eval_jobs(), out, desc="evaluate", **kw)
+    except JobsFailed as error:
+        raise JobsFailed(failures | error.failures) from error
+    if failures:
+        raise JobsFailed(failures)
     return collect(plan, out, results)

@@ -6,16 +6,35 @@
   (``baselines.train`` does), so that nothing is oversubscribed: Ray runs as many jobs at once as
   there are CPUs.
 - Each job is identified by its :attr:`Job.key` and seeded from it (:func:`job_seed`), so its
-  result does not depend on where or in what order the jobs ran.
+  result does not depend on where, in what order or in which attempt it ran.
 - A job runs in a scratch directory on whichever node it lands on and returns the files it wrote,
   with a small JSON-able result; the driver writes them under ``root / job.path`` and marks the job
-  finished with ``done.json``, written last. :func:`run_jobs` skips the jobs that are finished, so
-  rerunning an interrupted study retrains nothing that had finished. Nothing assumes a file system
-  shared between the nodes: a job's input files (a trained model, for its evaluation) travel with
-  it.
-- Progress: one bar over the jobs and one per running job (fed by a small Ray actor) when standard
-  error is a terminal; otherwise one plain line per finished job, so that a log file gets no
-  interleaved bars.
+  finished with ``done.json``, written last, which holds the SHA-256 of every file. Nothing
+  assumes a file system shared between the nodes: a job's input files (a trained model, for its
+  evaluation) travel with it, and only the driver writes under ``root``.
+
+What survives what (docs/study.md):
+
+- **A lost worker or node** (SIGKILL, OOM kill, preemption): Ray runs the job again, up to
+  ``max_retries`` times (:data:`MAX_RETRIES`); it is seeded from its key, so it gives the same
+  result. A job that checkpoints (training does, through the :class:`JobContext` it is handed)
+  resumes from its latest checkpoint, which the driver also keeps on disk
+  (``root / job.path / checkpoint/``, with SHA-256s) and removes once the job has finished.
+- **A job that raises** is not retried: it is reported with its traceback and the other jobs go
+  on; :func:`run_jobs` then raises :class:`JobsFailed` naming every failed job (``fail_fast``
+  stops at the first instead). A rerun runs only the jobs that have not finished.
+- **Stored results are verified before reuse** (:func:`finished`): a job whose ``done.json`` is
+  missing, unreadable or names a file that is missing or whose SHA-256 differs (truncated,
+  edited) is run again, and the run says why; so is a job whose input files changed (the model
+  it evaluates was retrained). A job stored with other settings is refused, not overwritten.
+- **A killed driver** leaves at most a job whose files were half written, without its
+  ``done.json`` (written last, atomically), or with a ``done.json`` whose hashes no longer match:
+  either way the rerun redoes it. A local Ray started by the driver dies with it; on a cluster,
+  the dead driver's tasks write nothing, since only the driver writes under ``root``.
+
+Progress: one bar over the jobs and one per running job (fed by a small Ray actor) when standard
+error is a terminal; otherwise one plain line per finished job, so that a log file gets no
+interleaved bars.
 
 >>> from baselines.schedule import job_seed
 >>> job_seed("ppo", "QuietStanding", "0ms", "0") == job_seed("ppo", "QuietStanding", "0ms", "0")
@@ -30,6 +49,7 @@ import hashlib
 import json
 import logging
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -41,10 +61,56 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Job", "connect", "job_seed", "run_jobs"]
+__all__ = [
+    "CHECKPOINT_S",
+    "MAX_RETRIES",
+    "Job",
+    "JobContext",
+    "JobsFailed",
+    "connect",
+    "finished",
+    "job_seed",
+    "run_jobs",
+]
 
-#: The file that marks a finished job (its result, wall time and node), written last.
+#: The file that marks a finished job (its result, wall time, node and files' SHA-256), written
+#: last.
 DONE = "done.json"
+#: The directory of a running job's latest checkpoint, beside its output files.
+CHECKPOINT = "checkpoint"
+#: Times Ray runs a job again whose worker or node died (not one that raised): Ray's own
+#: default for tasks.
+MAX_RETRIES = 3
+#: Seconds between a job's checkpoints (at most a minute of training is lost to a dead worker).
+CHECKPOINT_S = 60.0
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _notice(text: str) -> None:
+    """A line on standard error that does not break the progress bars."""
+    from tqdm.auto import tqdm
+
+    tqdm.write(text, file=sys.stderr)
+
+
+class JobsFailed(RuntimeError):
+    """Jobs that failed (raised, lost their worker more than ``max_retries`` times, or missed an
+    input); every other job ran. ``failures`` maps each failed job's name to its error."""
+
+    def __init__(self, failures: Mapping[str, str]) -> None:
+        self.failures = dict(failures)
+        lines = [f"{len(self.failures)} job(s) failed:"]
+        lines += [f"  {name}: {_first_line(err)}" for name, err in self.failures.items()]
+        lines.append("Rerun the same command to run only the jobs that did not finish.")
+        super().__init__("\n".join(lines))
+
+
+def _first_line(error: str) -> str:
+    lines = [line for line in error.strip().splitlines() if line.strip()]
+    return lines[-1].strip() if lines else "(no message)"
 
 
 def job_seed(*key: str) -> int:
@@ -116,39 +182,83 @@ def spec(root: Path, job: Job) -> dict[str, Any]:
     """What determines a job's result: its keyword arguments and the SHA-256 of each input file
     (JSON-normalised, so that it compares with the stored one)."""
     inputs = {
-        name: hashlib.sha256((root / path).read_bytes()).hexdigest()
-        for name, path in sorted(job.inputs.items())
+        name: _sha256((root / path).read_bytes()) for name, path in sorted(job.inputs.items())
     }
     return dict(json.loads(json.dumps({"kwargs": dict(job.kwargs), "inputs": inputs})))
 
 
+def _changed_files(out: Path, hashes: Mapping[str, str]) -> list[str]:
+    """The files of ``hashes`` under ``out`` that are missing or whose SHA-256 differs."""
+    bad = []
+    for name, digest in hashes.items():
+        path = out / name
+        if not path.is_file():
+            bad.append(f"{name} (missing)")
+        elif _sha256(path.read_bytes()) != digest:
+            bad.append(f"{name} (changed: SHA-256 differs)")
+    return bad
+
+
 def finished(root: Path, job: Job) -> dict[str, Any] | None:
-    """The stored result of ``job`` under ``root`` (``None`` if it has not finished).
+    """The stored result of ``job`` under ``root``, verified (``None``: run it, and a notice
+    says why when a stored result is rejected).
+
+    A stored result is rejected when its ``done.json`` is unreadable, when a file it lists is
+    missing or its SHA-256 differs, or when the job's input files differ from those it ran on.
+    A ``done.json`` written before hashes were kept is adopted: its files are hashed as they are.
 
     Raises:
         ValueError: The directory holds a finished job of the same key with other settings (say
-            another ``timesteps``, or another model to evaluate): its result would be wrong for
-            this job, and it is not overwritten either.
+            another ``timesteps``): its result would be wrong for this job, and it is not
+            overwritten either.
     """
-    done = root / job.path / DONE
+    out = root / job.path
+    done = out / DONE
     if not done.exists():
         return None
-    stored = json.loads(done.read_text())
+    try:
+        stored = json.loads(done.read_text())
+        result = dict(stored["result"])
+    except (ValueError, KeyError, TypeError) as error:
+        _notice(f"{job.name}: {done} is unreadable ({error}); running the job again")
+        return None
     want = spec(root, job)
-    if stored.get("spec") != want:
-        old = stored.get("spec", {})
+    old = stored.get("spec", {})
+    if old.get("kwargs") != want["kwargs"]:
         diff = {
             k: (old.get("kwargs", {}).get(k), v)
             for k, v in want["kwargs"].items()
             if old.get("kwargs", {}).get(k) != v
         }
-        if old.get("inputs") != want["inputs"]:
-            diff["inputs"] = ("other files", "these files")
         raise ValueError(
-            f"{root / job.path} holds a finished job with other settings (stored, wanted: "
-            f"{diff}); use another output directory or delete that one"
+            f"{out} holds a finished job with other settings (stored, wanted: {diff}); use "
+            "another output directory or delete that one"
         )
-    return dict(stored["result"])
+    if old.get("inputs") != want["inputs"]:
+        changed = sorted(
+            k for k in want["inputs"] if old.get("inputs", {}).get(k) != want["inputs"][k]
+        )
+        _notice(f"{job.name}: its inputs {changed} changed since it ran; running it again")
+        return None
+    if "files" not in stored:
+        names = [str(p.relative_to(out)) for p in sorted(out.rglob("*")) if p.is_file()]
+        hashes = {n: _sha256((out / n).read_bytes()) for n in names if n != DONE}
+        _write_done(out, {**stored, "files": hashes})
+        _notice(
+            f"{job.name}: stored before files were hashed; adopted {len(hashes)} files as they are"
+        )
+        return result
+    bad = _changed_files(out, stored["files"])
+    if bad:
+        _notice(f"{job.name}: {', '.join(bad)} in {out}; running the job again")
+        return None
+    return result
+
+
+def _write_done(out: Path, done: Mapping[str, Any]) -> None:
+    tmp = out / (DONE + ".tmp")
+    tmp.write_text(json.dumps(done, indent=1) + "\n")
+    tmp.replace(out / DONE)
 
 
 def run_jobs(
@@ -159,17 +269,25 @@ def run_jobs(
     num_cpus: int | None = None,
     progress: bool = True,
     desc: str = "jobs",
+    fail_fast: bool = False,
+    max_retries: int = MAX_RETRIES,
+    checkpoint_s: float = CHECKPOINT_S,
 ) -> dict[tuple[str, ...], dict[str, Any]]:
-    """Run every job that has not finished under ``root``, as Ray tasks of one CPU each, on the
-    cluster at ``address`` or a local Ray of ``num_cpus`` (see :func:`connect`).
+    """Run every job that has not finished under ``root`` (:func:`finished`), as Ray tasks of
+    one CPU each, on the cluster at ``address`` or a local Ray of ``num_cpus`` (see
+    :func:`connect`).
+
+    A job whose worker or node dies is run again up to ``max_retries`` times, from its latest
+    checkpoint if it saved one (every ``checkpoint_s`` s at most). A job that raises, or misses
+    an input file, fails; the others go on unless ``fail_fast``.
 
     Returns:
         Each job's result by key, the finished ones read back from ``done.json``.
 
     Raises:
-        RuntimeError: A job failed (naming it). The jobs that had finished stay finished; the
-            others are cancelled.
-        ValueError: Two jobs share a key.
+        JobsFailed: Jobs failed (naming each), after every other job ran; with ``fail_fast``,
+            at the first failure, the jobs still running cancelled. Finished jobs stay finished.
+        ValueError: Two jobs share a key, or ``max_retries`` or ``checkpoint_s`` is negative.
     """
     root = Path(root)
     jobs = list(jobs)
@@ -177,76 +295,198 @@ def run_jobs(
     if len(set(keys)) != len(keys):
         dup = sorted({k for k in keys if keys.count(k) > 1})
         raise ValueError(f"jobs with the same key {dup}: each job needs its own key")
+    if max_retries < 0 or not checkpoint_s >= 0:
+        raise ValueError(
+            f"max_retries = {max_retries} and checkpoint_s = {checkpoint_s} must be ≥ 0"
+        )
     results: dict[tuple[str, ...], dict[str, Any]] = {}
+    failures: dict[str, str] = {}
     pending = []
     for job in jobs:
+        missing = [str(root / p) for p in job.inputs.values() if not (root / p).is_file()]
+        if missing:
+            failures[job.name] = f"not run: its input files {missing} are missing"
+            continue
         result = finished(root, job)
         if result is None:
             pending.append(job)
         else:
             results[job.key] = result
-    if not pending:
-        return results
-    connect(address, num_cpus)
-    with _Display(len(jobs), len(results), progress, desc) as display:
-        _execute_all(pending, root, results, display)
+    if failures and fail_fast:
+        raise JobsFailed(failures)
+    if pending:
+        connect(address, num_cpus)
+        with _Display(len(jobs), len(results), progress, desc) as display:
+            run = _Run(root, results, failures, display, fail_fast)
+            run.execute(pending, max_retries, checkpoint_s)
+    if failures:
+        raise JobsFailed(failures)
     return results
 
 
-def _execute_all(
-    pending: list[Job],
-    root: Path,
-    results: dict[tuple[str, ...], dict[str, Any]],
-    display: _Display,
-) -> None:
-    import ray
+class _Run:
+    """The driver's side of :func:`run_jobs`: submits the jobs, stores what they return and
+    the checkpoints they send, and collects the failures."""
 
-    tracker = ray.remote(num_cpus=0)(_Tracker).remote()
-    task = ray.remote(num_cpus=1, max_retries=0)(_run_one)
-    refs = {}
-    for job in pending:
-        inputs = {name: (root / path).read_bytes() for name, path in job.inputs.items()}
-        ref = task.remote(job.fn, dict(job.kwargs), inputs, job.key, tracker)
-        refs[ref] = job
-    waiting = list(refs)
-    try:
-        while waiting:
-            ready, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
-            display.update(ray.get(tracker.snapshot.remote()), {j.key: j for j in pending})
-            for ref in ready:
-                job = refs[ref]
-                try:
-                    files, result, wall, node = ray.get(ref)
-                except Exception as error:
-                    raise RuntimeError(f"job {job.name} failed: {error}") from error
-                _store(root / job.path, files, result, wall, node, spec(root, job))
-                results[job.key] = result
-                display.finished(job, wall)
-    except BaseException:
-        for ref in waiting:
-            ray.cancel(ref, force=True)
-        raise
+    def __init__(
+        self,
+        root: Path,
+        results: dict[tuple[str, ...], dict[str, Any]],
+        failures: dict[str, str],
+        display: _Display,
+        fail_fast: bool,
+    ) -> None:
+        self.root, self.results, self.failures = root, results, failures
+        self.display, self.fail_fast = display, fail_fast
+        self.seen_version = 0
+
+    def execute(self, pending: list[Job], max_retries: int, checkpoint_s: float) -> None:
+        import ray
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        # The tracker keeps progress and checkpoints; it lives on the driver's node, so that
+        # losing any other node loses neither.
+        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=True)
+        tracker = ray.remote(num_cpus=0, scheduling_strategy=here)(_Tracker).remote()
+        self.by_key = {job.key: job for job in pending}
+        for job in pending:
+            stored = read_checkpoint(self.root / job.path, spec(self.root, job))
+            if stored is not None:
+                ray.get(tracker.put_checkpoint.remote(job.key, stored))
+                _notice(f"{job.name}: resuming from the checkpoint in {self.root / job.path}")
+        self.seen_version = ray.get(tracker.version.remote())
+        task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_run_one)
+        refs = {}
+        for job in pending:
+            inputs = {name: (self.root / path).read_bytes() for name, path in job.inputs.items()}
+            ref = task.remote(job.fn, dict(job.kwargs), inputs, job.key, tracker, checkpoint_s)
+            refs[ref] = job
+        waiting = list(refs)
+        try:
+            while waiting:
+                ready, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
+                self._poll(tracker)
+                for ref in ready:
+                    self._collect(refs[ref], ref, tracker)
+        except BaseException:
+            for ref in waiting:
+                ray.cancel(ref, force=True)
+            raise
+
+    def _poll(self, tracker: Any) -> None:
+        """Progress bars, and the checkpoints sent since the last poll written to disk."""
+        import ray
+
+        snapshot, version = ray.get(tracker.snapshot.remote())
+        self.display.update(snapshot, self.by_key)
+        if version > self.seen_version:
+            for key, files in ray.get(tracker.checkpoints_since.remote(self.seen_version)).items():
+                job = self.by_key[tuple(key)]
+                write_checkpoint(self.root / job.path, files, spec(self.root, job))
+            self.seen_version = version
+
+    def _collect(self, job: Job, ref: Any, tracker: Any) -> None:
+        import ray
+
+        try:
+            files, result, wall, node = ray.get(ref)
+        except Exception as error:  # the job raised, or its worker died max_retries + 1 times
+            text = str(error)
+            self.failures[job.name] = text
+            _notice(f"job {job.name} failed:\n{text}")
+            self.display.failed(job)
+            if self.fail_fast:
+                raise JobsFailed(self.failures) from error
+            return
+        attempts, resumed = ray.get(tracker.attempts.remote(job.key))
+        tracker.forget.remote(job.key)
+        meta = {"wall_s": wall, "node": node, "attempts": attempts, "resumed": resumed}
+        _store(self.root / job.path, files, result, meta, spec(self.root, job))
+        self.results[job.key] = result
+        self.display.finished(job, wall)
 
 
 def _store(
     out: Path,
     files: Mapping[str, bytes],
     result: dict[str, Any],
-    wall: float,
-    node: str,
+    meta: Mapping[str, Any],
     job_spec: dict[str, Any],
 ) -> None:
     """Write a job's files under ``out``, then ``done.json`` (atomically, last): its result,
-    wall time, node and :func:`spec`."""
+    ``meta`` (wall time, node, attempts), :func:`spec` and each file's SHA-256; then drop its
+    checkpoint."""
     out.mkdir(parents=True, exist_ok=True)
+    (out / DONE).unlink(missing_ok=True)  # a job redone is not finished until it is rewritten
     for name, data in files.items():
         target = out / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes(data)
-    tmp = out / (DONE + ".tmp")
-    done = {"result": result, "wall_s": wall, "node": node, "spec": job_spec}
-    tmp.write_text(json.dumps(done, indent=1) + "\n")
-    tmp.replace(out / DONE)
+    hashes = {name: _sha256(data) for name, data in sorted(files.items())}
+    _write_done(out, {"result": result, **meta, "spec": job_spec, "files": hashes})
+    shutil.rmtree(out / CHECKPOINT, ignore_errors=True)
+
+
+#: The file of a checkpoint that lists its files' SHA-256 and the job's spec, written last.
+MANIFEST = "manifest.json"
+
+
+def write_checkpoint(out: Path, files: Mapping[str, bytes], job_spec: dict[str, Any]) -> None:
+    """Keep ``files`` as the checkpoint of the job in ``out``: its manifest goes first and comes
+    back last, so that a checkpoint half written is never read."""
+    ck = out / CHECKPOINT
+    ck.mkdir(parents=True, exist_ok=True)
+    (ck / MANIFEST).unlink(missing_ok=True)
+    for name, data in files.items():
+        (ck / name).write_bytes(data)
+    manifest = {"spec": job_spec, "files": {n: _sha256(d) for n, d in sorted(files.items())}}
+    tmp = ck / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps(manifest, indent=1) + "\n")
+    tmp.replace(ck / MANIFEST)
+
+
+def read_checkpoint(out: Path, job_spec: dict[str, Any]) -> dict[str, bytes] | None:
+    """The checkpoint of the job in ``out`` if it is whole and of this job's settings."""
+    ck = out / CHECKPOINT
+    try:
+        manifest = json.loads((ck / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    if manifest.get("spec") != job_spec or _changed_files(ck, manifest.get("files", {})):
+        _notice(f"{ck}: incomplete or of other settings; not resumed from")
+        return None
+    return {name: (ck / name).read_bytes() for name in manifest["files"]}
+
+
+class JobContext:
+    """What a running job is handed besides its directory: ``report(done_units)`` for its
+    progress bar, and the checkpoints of :class:`baselines.train.Checkpoints` (``due``,
+    ``save``, ``latest``), kept by the driver so that a retried job resumes."""
+
+    def __init__(self, key: tuple[str, ...], tracker: Any, checkpoint_s: float) -> None:
+        self.key, self.tracker, self.checkpoint_s = key, tracker, float(checkpoint_s)
+        self.last_report = 0.0
+        self.last_save = time.monotonic()
+
+    def __call__(self, done: int) -> None:
+        now = time.monotonic()  # at most a few messages a second
+        if now - self.last_report >= 0.25:
+            self.last_report = now
+            self.tracker.update.remote(self.key, int(done))
+
+    def due(self) -> bool:
+        return time.monotonic() - self.last_save >= self.checkpoint_s
+
+    def save(self, files: Mapping[str, bytes]) -> None:
+        import ray
+
+        ray.get(self.tracker.put_checkpoint.remote(self.key, dict(files)))  # kept once it returns
+        self.last_save = time.monotonic()
+
+    def latest(self) -> dict[str, bytes] | None:
+        import ray
+
+        return ray.get(self.tracker.checkpoint.remote(self.key))
 
 
 def _run_one(
@@ -255,25 +495,19 @@ def _run_one(
     inputs: Mapping[str, bytes],
     key: tuple[str, ...],
     tracker: Any,
+    checkpoint_s: float,
 ) -> tuple[dict[str, bytes], dict[str, Any], float, str]:
     """The Ray task: run ``fn`` in a scratch directory and return the files it wrote."""
     import ray
 
     start = time.perf_counter()
+    tracker.started.remote(key)
     with tempfile.TemporaryDirectory(prefix="swaygym-job-") as tmp:
         work = Path(tmp)
         for name, data in inputs.items():
             (work / name).parent.mkdir(parents=True, exist_ok=True)
             (work / name).write_bytes(data)
-        last = [0.0]
-
-        def report(done: int) -> None:  # at most a few messages a second
-            now = time.perf_counter()
-            if now - last[0] >= 0.25:
-                last[0] = now
-                tracker.update.remote(key, int(done))
-
-        result = fn(work, report, **kwargs)
+        result = fn(work, JobContext(key, tracker, checkpoint_s), **kwargs)
         files = {
             str(p.relative_to(work)): p.read_bytes()
             for p in sorted(work.rglob("*"))
@@ -284,16 +518,46 @@ def _run_one(
 
 
 class _Tracker:
-    """Progress of the running jobs, by key (a Ray actor)."""
+    """The running jobs' progress, attempts and latest checkpoints, by key (a Ray actor)."""
 
     def __init__(self) -> None:
         self.done: dict[tuple[str, ...], int] = {}
+        self.starts: dict[tuple[str, ...], int] = {}
+        self.resumed: set[tuple[str, ...]] = set()
+        self.checkpoints: dict[tuple[str, ...], tuple[int, dict[str, bytes]]] = {}
+        self.counter = 0
 
     def update(self, key: tuple[str, ...], done: int) -> None:
         self.done[tuple(key)] = done
 
-    def snapshot(self) -> dict[tuple[str, ...], int]:
-        return dict(self.done)
+    def started(self, key: tuple[str, ...]) -> None:
+        self.starts[tuple(key)] = self.starts.get(tuple(key), 0) + 1
+
+    def attempts(self, key: tuple[str, ...]) -> tuple[int, bool]:
+        return self.starts.get(tuple(key), 0), tuple(key) in self.resumed
+
+    def put_checkpoint(self, key: tuple[str, ...], files: dict[str, bytes]) -> None:
+        self.counter += 1
+        self.checkpoints[tuple(key)] = (self.counter, files)
+
+    def checkpoint(self, key: tuple[str, ...]) -> dict[str, bytes] | None:
+        entry = self.checkpoints.get(tuple(key))
+        if entry is None:
+            return None
+        self.resumed.add(tuple(key))
+        return entry[1]
+
+    def forget(self, key: tuple[str, ...]) -> None:
+        self.checkpoints.pop(tuple(key), None)
+
+    def version(self) -> int:
+        return self.counter
+
+    def checkpoints_since(self, version: int) -> dict[tuple[str, ...], dict[str, bytes]]:
+        return {k: files for k, (v, files) in self.checkpoints.items() if v > version}
+
+    def snapshot(self) -> tuple[dict[tuple[str, ...], int], int]:
+        return dict(self.done), self.counter
 
 
 class _Display:
@@ -347,13 +611,19 @@ class _Display:
                 self.bars[job.key] = bar
             bar.update(min(n, job.total) - bar.n)
 
-    def finished(self, job: Job, wall: float) -> None:
-        self.done += 1
+    def _close_bar(self, job: Job) -> None:
         bar = self.bars.pop(job.key, None)
         if bar is not None:
             self.free.append(bar.position_)
             self.free.sort()
             bar.close()
+
+    def failed(self, job: Job) -> None:
+        self._close_bar(job)
+
+    def finished(self, job: Job, wall: float) -> None:
+        self.done += 1
+        self._close_bar(job)
         if self.overall is not None:
             self.overall.update(1)
             self.overall.set_postfix_str(f"last: {job.name}", refresh=True)

@@ -4,6 +4,12 @@
     python -m baselines.study --quick         # CI smoke run (QuietStanding, 2 seeds, tiny budgets)
     python -m baselines.study --address auto  # the same study on a running Ray cluster
     python -m baselines.study --train-seeds 10 --tasks QuietStanding --algos ppo --obs-delay 0,0.058
+    python -m baselines.study --fail-fast     # stop at the first failed job
+
+A job whose worker or node dies is run again (``--max-retries``, default 3), training from its
+latest checkpoint (``--checkpoint-every`` s); a job that raises is reported and the rest go on,
+and the study then exits 1 naming the failed jobs. Rerunning the same command runs only what has
+not finished, after checking every stored file against the SHA-256 in its ``done.json``.
 
 Every training run and every evaluation is a job of :mod:`baselines.schedule` (a Ray task of one
 CPU, seeded from its key, stored under ``--out`` and skipped when it has finished), so an
@@ -63,6 +69,7 @@ from baselines.multiseed import (
     train_job,
     write_study,
 )
+from baselines.schedule import CHECKPOINT_S, MAX_RETRIES, JobsFailed
 
 __all__ = [
     "DEFAULT_PLAN",
@@ -86,8 +93,7 @@ __all__ = [
 # --- the command -------------------------------------------------------------------------------
 
 
-def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
-
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m baselines.study", description=__doc__.split("\n")[0]
     )
@@ -116,6 +122,26 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     p.add_argument("--cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--fail-fast", action="store_true", help="stop at the first failed job (default: go on)"
+    )
+    p.add_argument(
+        "--max-retries",
+        type=int,
+        default=MAX_RETRIES,
+        help=f"reruns of a job whose worker or node died (default {MAX_RETRIES})",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=float,
+        default=CHECKPOINT_S,
+        help=f"seconds between a training job's checkpoints (default {CHECKPOINT_S:g})",
+    )
+    return p
+
+
+def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
+    p = _parser()
     a = p.parse_args(argv)
 
     def split(text: str | None) -> list[str]:
@@ -146,6 +172,10 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     first = 0 if a.dev_seeds else TEST_SEEDS[0]
     if a.cpus is not None and a.cpus < 1:
         p.error(f"--cpus {a.cpus} must be at least 1")
+    if a.max_retries < 0:
+        p.error(f"--max-retries {a.max_retries} must be at least 0")
+    if not a.checkpoint_every >= 0:
+        p.error(f"--checkpoint-every {a.checkpoint_every} must be a number of seconds ≥ 0")
     if algos or delays:
         arms = tuple((x, d) for x in (algos or list(ALGOS)) for d in (delays or [0.0]))
     else:
@@ -166,9 +196,20 @@ def main(argv: list[str] | None = None) -> int:
     args, plan = _args(argv)
     start = time.perf_counter()
     out = Path(args.out)
-    runs = run_study(
-        plan, out, address=args.address, num_cpus=args.cpus, progress=not args.no_progress
-    )
+    try:
+        runs = run_study(
+            plan,
+            out,
+            address=args.address,
+            num_cpus=args.cpus,
+            progress=not args.no_progress,
+            fail_fast=args.fail_fast,
+            max_retries=args.max_retries,
+            checkpoint_s=args.checkpoint_every,
+        )
+    except JobsFailed as error:
+        print(error, file=sys.stderr)
+        return 1
     md = write_study(plan, out, runs, time.perf_counter() - start)
     print(md)
     print(f"wrote {out}/ in {time.perf_counter() - start:.0f} s", file=sys.stderr)

@@ -24,6 +24,18 @@ threshold). It writes to the run's directory ``out``:
 - ``learning_curve.csv``: ``timesteps, mean_return, n_episodes``, the mean return of the training
   episodes finished in each of about 50 equal slices of the run.
 
+Checkpoints (``checkpoint=``, any object with ``due()``, ``save(files)`` and ``latest()``, such as
+the job context of :mod:`baselines.schedule`): at the start of a rollout, when ``due()``, the run
+saves everything its future depends on (:func:`snapshot`): the model with its optimizers, SAC's
+replay buffer, the Python, NumPy, torch and action-space RNG states, the learning-curve episodes,
+the CSV log so far, and every action sent to the envs. A run that finds ``latest()`` resumes
+from it (:func:`restore`): it rebuilds the envs from the seed and replays the actions through
+them, which restores their physics, disturbances, RNG and episode counters exactly without a
+state API in the env, checks the replayed observations against the saved ones, and trains on.
+The resumed run's parameters and optimizer states equal an uninterrupted run's bit for bit
+(``tests/test_train.py``); its ``model.zip`` differs only in SB3's wall-clock fields
+(``start_time``, ``_num_timesteps_at_start``, the episodes' ``t``) and the zip's time stamps.
+
 Hyperparameters (:data:`HYPERPARAMS`), chosen for a 10 ms control step and 1000-step (10 s)
 episodes whose per-step reward lies in [0.3, 1] while standing. What decides success is the
 exploration noise: LQR itself falls on 19 of 20 seeds when N(0, 0.1²) is added to its
@@ -46,26 +58,32 @@ start PPO fell on every seed of both).
 from __future__ import annotations
 
 import csv
-from collections.abc import Callable
+import io
+import pickle
+import random
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import swaygym  # noqa: F401  (registers the ids)
 import swaygym.sb3
 import torch
 from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.buffers import NStepReplayBuffer
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import VecMonitor
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 from swaygym.agents import FramedPolicy, load_sb3, write_frame, write_run
 from tqdm.auto import tqdm
 
 __all__ = [
     "ALGOS",
     "HYPERPARAMS",
+    "Checkpoints",
     "LoadedModel",
     "load",
     "make_env",
@@ -174,6 +192,150 @@ class _Progress(BaseCallback):
             self.bar.close()
 
 
+class Checkpoints(Protocol):
+    """Where a run keeps its checkpoints (:class:`baselines.schedule.JobContext` is one)."""
+
+    def due(self) -> bool:
+        """Whether a checkpoint should be saved now."""
+        ...
+
+    def save(self, files: Mapping[str, bytes]) -> None:
+        """Keep ``files`` as the run's latest checkpoint."""
+        ...
+
+    def latest(self) -> Mapping[str, bytes] | None:
+        """The latest checkpoint saved, or ``None``."""
+        ...
+
+
+class _ActionLog(VecEnvWrapper):
+    """Keeps every action the learner sends, so that a resumed run can rebuild its envs' state
+    by replaying them from the seed (:func:`restore`)."""
+
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
+        self.actions: list[np.ndarray] = []
+        self.resets = 0
+
+    def reset(self) -> Any:
+        self.resets += 1
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.actions.append(np.array(actions, copy=True))
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> Any:
+        return self.venv.step_wait()
+
+
+def _npy(array: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, array, allow_pickle=False)
+    return buf.getvalue()
+
+
+def snapshot(model: BaseAlgorithm, log: _ActionLog, progress: _Progress, out: Path) -> dict:
+    """A checkpoint of a run between rollouts: the files of the module docstring."""
+    if log.resets != 1:
+        raise RuntimeError(f"the envs were reset {log.resets} times; a replay needs exactly one")
+    buf = io.BytesIO()
+    model.save(buf)
+    state = {
+        "timesteps": int(model.num_timesteps),
+        "rng": {
+            "python": random.getstate(),
+            "numpy": np.random.get_state(),  # noqa: NPY002  (SB3 draws from the legacy global RNG)
+            "torch": torch.get_rng_state(),
+            "action_space": model.action_space.np_random.bit_generator.state,
+        },
+        "last_obs": model._last_obs,
+        "last_episode_starts": model._last_episode_starts,
+        "episodes": list(progress.episodes),
+        "reported": progress.reported,
+    }
+    files = {"model.zip": buf.getvalue(), "state.pkl": pickle.dumps(state)}
+    files["actions.npy"] = _npy(np.stack(log.actions))
+    if isinstance(model, OffPolicyAlgorithm):
+        files["replay_buffer.pkl"] = pickle.dumps(model.replay_buffer)
+    log_csv = out / "progress.csv"
+    files["progress.csv"] = log_csv.read_bytes() if log_csv.exists() else b""
+    return files
+
+
+def restore(
+    algo: str, files: Mapping[str, bytes], log: _ActionLog, progress: _Progress
+) -> tuple[BaseAlgorithm, bytes]:
+    """The model of checkpoint ``files`` on the envs of ``log`` (fresh, from the run's seed),
+    whose state it rebuilds by replaying the saved actions; returns it with the CSV log so far.
+
+    Raises:
+        RuntimeError: The replayed observations differ from the saved ones (the checkpoint is
+            not this run's, or the env changed).
+    """
+    model = ALGOS[algo].load(
+        io.BytesIO(files["model.zip"]), env=log, device="cpu", force_reset=False
+    )
+    state = pickle.loads(files["state.pkl"])
+    actions = np.load(io.BytesIO(files["actions.npy"]), allow_pickle=False)
+    obs = log.reset()  # consumes the seeds that load's set_random_seed gave the envs, as at first
+    dones = np.ones(log.num_envs, dtype=bool)
+    for a in actions:
+        log.venv.step_async(a)
+        obs, _, dones, _ = log.venv.step_wait()
+    log.actions = list(actions)
+    # (off-policy algorithms leave _last_episode_starts as learn() first set it)
+    on_policy = not isinstance(model, OffPolicyAlgorithm)
+    if not np.array_equal(obs, state["last_obs"]) or (
+        on_policy and not np.array_equal(dones, state["last_episode_starts"])
+    ):
+        raise RuntimeError("replaying the checkpoint's actions did not give its observations")
+    model._last_obs, model._last_episode_starts = obs, state["last_episode_starts"]
+    if isinstance(model, OffPolicyAlgorithm):
+        model.replay_buffer = pickle.loads(files["replay_buffer.pkl"])
+        model.replay_buffer.device = model.device
+    rng = state["rng"]
+    random.setstate(rng["python"])
+    np.random.set_state(rng["numpy"])  # noqa: NPY002
+    torch.set_rng_state(rng["torch"])
+    model.action_space.np_random.bit_generator.state = rng["action_space"]
+    progress.episodes = list(state["episodes"])
+    progress.reported = int(state["reported"])
+    return model, files["progress.csv"]
+
+
+class _Checkpoint(BaseCallback):
+    """Saves a :func:`snapshot` at the start of a rollout whenever ``store.due()``."""
+
+    def __init__(self, store: Checkpoints, log: _ActionLog, progress: _Progress, out: Path):
+        super().__init__()
+        self.store, self.log, self.progress, self.out = store, log, progress, out
+        self.saved_at = -1
+
+    def _on_rollout_start(self) -> None:
+        n = self.model.num_timesteps
+        if n > 0 and n != self.saved_at and self.store.due():
+            self.store.save(snapshot(self.model, self.log, self.progress, self.out))
+            self.saved_at = n
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def _join_logs(before: bytes, path: Path) -> None:
+    """Put the CSV log of the run before its checkpoint in front of the resumed run's."""
+    rows: list[dict[str, str]] = []
+    keys: list[str] = []
+    for text in (before.decode(), path.read_text() if path.exists() else ""):
+        reader = csv.DictReader(io.StringIO(text))
+        keys += [k for k in reader.fieldnames or [] if k not in keys]
+        rows += list(reader)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys, restval="")
+        w.writeheader()
+        w.writerows(rows)
+
+
 def _write_curves(out: Path, episodes: list[tuple[int, float, int]], total: int) -> None:
     with open(out / "monitor.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -202,13 +364,16 @@ def train(
     report: Callable[[int], None] | None = None,
     obs_delay: float = 0.0,
     randomize: bool = False,
+    checkpoint: Checkpoints | None = None,
 ) -> Path:
     """Train ``algo`` (``"ppo"`` or ``"sac"``) on ``task`` for ``timesteps`` env steps, with
     observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058), on the
     default subject or, with ``randomize``, on subjects drawn at every episode.
 
     ``progress`` shows a tqdm bar; ``report(timesteps)``, if given, is called about every 1% of
-    the run instead (for a worker process whose parent shows the bars).
+    the run instead (for a worker process whose parent shows the bars). With ``checkpoint``, the
+    run saves checkpoints when it says they are due and resumes from its latest one (see the
+    module docstring); the result is the same as without.
 
     Returns:
         The path of the saved ``model.zip`` (in ``out``, with the files listed above).
@@ -221,15 +386,32 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     n_envs = N_ENVS[algo] if n_envs is None else int(n_envs)
     env = make_env(task, n_envs, seed, obs_delay, randomize)
-    model = ALGOS[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo])
-    model.set_logger(configure(str(out), ["csv"]))
+    log = _ActionLog(env)
     total = int(timesteps)
     if algo == "ppo":  # PPO always completes its rollouts of n_steps × n_envs
         chunk = HYPERPARAMS["ppo"]["n_steps"] * n_envs
         total = -(-total // chunk) * chunk
     cb = _Progress(total, f"{algo.upper()} {task}", progress and report is None, report)
-    model.learn(total_timesteps=int(timesteps), callback=cb)
+    latest = checkpoint.latest() if checkpoint is not None else None
+    before = None
+    if latest is None:
+        model = ALGOS[algo](
+            "MlpPolicy", log, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo]
+        )
+    else:
+        model, before = restore(algo, latest, log, cb)
+    model.set_logger(configure(str(out), ["csv"]))
+    callback = (
+        cb if checkpoint is None else CallbackList([cb, _Checkpoint(checkpoint, log, cb, out)])
+    )
+    model.learn(
+        total_timesteps=int(timesteps) - model.num_timesteps,
+        callback=callback,
+        reset_num_timesteps=latest is None,
+    )
     model.logger.close()  # flushes and closes progress.csv
+    if before is not None:
+        _join_logs(before, out / "progress.csv")
     path = out / "model.zip"
     model.save(path)
     write_frame(out, env.unwrapped.reference_frame)
