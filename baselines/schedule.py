@@ -49,6 +49,7 @@ import hashlib
 import json
 import logging
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -339,15 +340,16 @@ class _Run:
         self.root, self.results, self.failures = root, results, failures
         self.display, self.fail_fast = display, fail_fast
         self.seen_version = 0
+        self.starts: dict[tuple[str, ...], int] = {}
+        self.max_retries = 0
 
     def execute(self, pending: list[Job], max_retries: int, checkpoint_s: float) -> None:
         import ray
-        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
-        # The tracker keeps progress and checkpoints; it lives on the driver's node, so that
-        # losing any other node loses neither.
-        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=True)
-        tracker = ray.remote(num_cpus=0, scheduling_strategy=here)(_Tracker).remote()
+        # The tracker keeps progress and checkpoints; it lives on the head node (Ray gives the
+        # head the resource below), so that losing any other node loses neither.
+        head = {"node:__internal_head__": 0.001}
+        tracker = ray.remote(num_cpus=0, resources=head)(_Tracker).remote()
         self.by_key = {job.key: job for job in pending}
         for job in pending:
             stored = read_checkpoint(self.root / job.path, spec(self.root, job))
@@ -355,11 +357,15 @@ class _Run:
                 ray.get(tracker.put_checkpoint.remote(job.key, stored))
                 _notice(f"{job.name}: resuming from the checkpoint in {self.root / job.path}")
         self.seen_version = ray.get(tracker.version.remote())
+        self.max_retries = max_retries
         task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_run_one)
         refs = {}
         for job in pending:
             inputs = {name: (self.root / path).read_bytes() for name, path in job.inputs.items()}
-            ref = task.remote(job.fn, dict(job.kwargs), inputs, job.key, tracker, checkpoint_s)
+            # The task's name is its worker's process title: `ps` shows "ray::<job name>".
+            ref = task.options(name=job.name).remote(
+                job.fn, dict(job.kwargs), inputs, job.key, tracker, checkpoint_s
+            )
             refs[ref] = job
         waiting = list(refs)
         try:
@@ -377,8 +383,16 @@ class _Run:
         """Progress bars, and the checkpoints sent since the last poll written to disk."""
         import ray
 
-        snapshot, version = ray.get(tracker.snapshot.remote())
+        snapshot, version, starts = ray.get(tracker.snapshot.remote())
         self.display.update(snapshot, self.by_key)
+        for key, n in starts.items():
+            if n > self.starts.get(key, 1):
+                job = self.by_key[tuple(key)]
+                _notice(
+                    f"{job.name}: its worker or node was lost; attempt {n} of "
+                    f"{self.max_retries + 1} (from its latest checkpoint, if it saved one)"
+                )
+            self.starts[key] = n
         if version > self.seen_version:
             for key, files in ray.get(tracker.checkpoints_since.remote(self.seen_version)).items():
                 job = self.by_key[tuple(key)]
@@ -391,7 +405,7 @@ class _Run:
         try:
             files, result, wall, node = ray.get(ref)
         except Exception as error:  # the job raised, or its worker died max_retries + 1 times
-            text = str(error)
+            text = re.sub(r"\x1b\[[0-9;]*m", "", str(error))  # Ray colours the task's name
             self.failures[job.name] = text
             _notice(f"job {job.name} failed:\n{text}")
             self.display.failed(job)
@@ -556,8 +570,8 @@ class _Tracker:
     def checkpoints_since(self, version: int) -> dict[tuple[str, ...], dict[str, bytes]]:
         return {k: files for k, (v, files) in self.checkpoints.items() if v > version}
 
-    def snapshot(self) -> tuple[dict[tuple[str, ...], int], int]:
-        return dict(self.done), self.counter
+    def snapshot(self) -> tuple[dict[tuple[str, ...], int], int, dict[tuple[str, ...], int]]:
+        return dict(self.done), self.counter, dict(self.starts)
 
 
 class _Display:
