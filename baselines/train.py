@@ -235,13 +235,17 @@ def _npy(array: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def snapshot(model: BaseAlgorithm, log: _ActionLog, progress: _Progress, out: Path) -> dict:
-    """A checkpoint of a run between rollouts: the files of the module docstring."""
+def snapshot(
+    model: BaseAlgorithm, log: _ActionLog, progress: _Progress, out: Path, run: Mapping
+) -> dict:
+    """A checkpoint of ``run`` (its settings) between rollouts: the files of the module
+    docstring."""
     if log.resets != 1:
         raise RuntimeError(f"the envs were reset {log.resets} times; a replay needs exactly one")
     buf = io.BytesIO()
     model.save(buf)
     state = {
+        "run": dict(run),
         "timesteps": int(model.num_timesteps),
         "rng": {
             "python": random.getstate(),
@@ -264,19 +268,23 @@ def snapshot(model: BaseAlgorithm, log: _ActionLog, progress: _Progress, out: Pa
 
 
 def restore(
-    algo: str, files: Mapping[str, bytes], log: _ActionLog, progress: _Progress
+    run: Mapping, files: Mapping[str, bytes], log: _ActionLog, progress: _Progress
 ) -> tuple[BaseAlgorithm, bytes]:
-    """The model of checkpoint ``files`` on the envs of ``log`` (fresh, from the run's seed),
-    whose state it rebuilds by replaying the saved actions; returns it with the CSV log so far.
+    """The model of checkpoint ``files`` of ``run`` (its settings) on the envs of ``log``
+    (fresh, from the run's seed), whose state it rebuilds by replaying the saved actions;
+    returns it with the CSV log so far.
 
     Raises:
-        RuntimeError: The replayed observations differ from the saved ones (the checkpoint is
-            not this run's, or the env changed).
+        ValueError: The checkpoint is of a run with other settings.
+        RuntimeError: The replayed observations differ from the saved ones (the env changed
+            since the checkpoint was saved).
     """
-    model = ALGOS[algo].load(
+    state = pickle.loads(files["state.pkl"])
+    if state.get("run") != dict(run):
+        raise ValueError(f"the checkpoint is of another run ({state.get('run')}, not {dict(run)})")
+    model = ALGOS[run["algo"]].load(
         io.BytesIO(files["model.zip"]), env=log, device="cpu", force_reset=False
     )
-    state = pickle.loads(files["state.pkl"])
     actions = np.load(io.BytesIO(files["actions.npy"]), allow_pickle=False)
     obs = log.reset()  # consumes the seeds that load's set_random_seed gave the envs, as at first
     dones = np.ones(log.num_envs, dtype=bool)
@@ -307,15 +315,18 @@ def restore(
 class _Checkpoint(BaseCallback):
     """Saves a :func:`snapshot` at the start of a rollout whenever ``store.due()``."""
 
-    def __init__(self, store: Checkpoints, log: _ActionLog, progress: _Progress, out: Path):
+    def __init__(
+        self, store: Checkpoints, log: _ActionLog, progress: _Progress, out: Path, run: Mapping
+    ):
         super().__init__()
         self.store, self.log, self.progress, self.out = store, log, progress, out
+        self.run = run
         self.saved_at = -1
 
     def _on_rollout_start(self) -> None:
         n = self.model.num_timesteps
         if n > 0 and n != self.saved_at and self.store.due():
-            self.store.save(snapshot(self.model, self.log, self.progress, self.out))
+            self.store.save(snapshot(self.model, self.log, self.progress, self.out, self.run))
             self.saved_at = n
 
     def _on_step(self) -> bool:
@@ -392,6 +403,8 @@ def train(
         chunk = HYPERPARAMS["ppo"]["n_steps"] * n_envs
         total = -(-total // chunk) * chunk
     cb = _Progress(total, f"{algo.upper()} {task}", progress and report is None, report)
+    settings = {"algo": algo, "task": task, "timesteps": int(timesteps), "seed": seed}
+    settings |= {"n_envs": n_envs, "obs_delay": float(obs_delay), "randomize": bool(randomize)}
     latest = checkpoint.latest() if checkpoint is not None else None
     before = None
     if latest is None:
@@ -399,17 +412,19 @@ def train(
             "MlpPolicy", log, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo]
         )
     else:
-        model, before = restore(algo, latest, log, cb)
+        model, before = restore(settings, latest, log, cb)
     model.set_logger(configure(str(out), ["csv"]))
-    callback = (
-        cb if checkpoint is None else CallbackList([cb, _Checkpoint(checkpoint, log, cb, out)])
-    )
-    model.learn(
-        total_timesteps=int(timesteps) - model.num_timesteps,
-        callback=callback,
-        reset_num_timesteps=latest is None,
-    )
-    model.logger.close()  # flushes and closes progress.csv
+    callback: BaseCallback = cb
+    if checkpoint is not None:
+        callback = CallbackList([cb, _Checkpoint(checkpoint, log, cb, out, settings)])
+    try:
+        model.learn(
+            total_timesteps=int(timesteps) - model.num_timesteps,
+            callback=callback,
+            reset_num_timesteps=latest is None,
+        )
+    finally:  # also when the run dies: a worker that is not killed keeps no open files
+        model.logger.close()  # flushes and closes progress.csv
     if before is not None:
         _join_logs(before, out / "progress.csv")
     path = out / "model.zip"

@@ -1,15 +1,8 @@
-"""The multi-seed study and its scheduler: seeds from keys, resuming, and the same files on a local
-Ray and on a two-node cluster."""
+"""The multi-seed study and its scheduler: seeds from keys, the crossed statistics and the test
+seeds. What it survives (lost workers and nodes, a killed driver, failed jobs, damaged files, and
+a two-node cluster against a local Ray) is tests/test_study_faults.py."""
 
 from __future__ import annotations
-
-import json
-import os
-import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,8 +15,6 @@ from swaygym.benchmark import protocol  # noqa: E402
 from baselines import study  # noqa: E402
 from baselines.schedule import Job, job_seed, run_jobs  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
-
 #: A small plan: PPO on QuietStanding, two training seeds, a few hundred steps, four episodes.
 SMALL = study.Plan(
     tasks=("QuietStanding",),
@@ -33,13 +24,6 @@ SMALL = study.Plan(
     eval_seeds=(0, 1, 2, 3),
     episode_steps=200,
 )
-
-
-@pytest.fixture
-def no_ray():
-    """Leave no Ray connection behind (each test starts its own)."""
-    yield
-    ray.shutdown()
 
 
 def test_job_seed_depends_on_the_key_alone():
@@ -176,77 +160,3 @@ def test_the_study_evaluates_on_the_test_seeds_by_default():
     _, dev = _args(["--dev-seeds", "--eval-seeds", "20"])
     assert dev.eval_seeds == tuple(range(20))
     assert not set(dev.eval_seeds) & set(protocol.TEST_SEEDS)
-
-
-def _aggregate_files(out: Path) -> dict[str, bytes]:
-    return {name: (out / name).read_bytes() for name in ("aggregate.csv", "per_task.csv")}
-
-
-@pytest.mark.slow
-def test_two_node_cluster_gives_the_local_files(tmp_path, no_ray):
-    """The same plan on a local Ray and on a two-node cluster (one CPU each) writes byte-identical
-    aggregate tables."""
-    from ray.cluster_utils import Cluster
-
-    local = tmp_path / "local"
-    runs = study.run_study(SMALL, local, progress=False)
-    study.write_study(SMALL, local, runs, wall_s=0.0)
-    ray.shutdown()
-
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
-    cluster.add_node(num_cpus=1)
-    try:
-        remote = tmp_path / "cluster"
-        runs = study.run_study(SMALL, remote, address=cluster.address, progress=False)
-        nodes = {json.loads(p.read_text())["node"] for p in remote.rglob("done.json")}
-        study.write_study(SMALL, remote, runs, wall_s=0.0)
-        assert len(nodes) == 2, "the jobs should have run on both nodes"
-    finally:
-        ray.shutdown()
-        cluster.shutdown()
-    assert _aggregate_files(remote) == _aggregate_files(local)
-
-
-@pytest.mark.slow
-def test_an_interrupted_study_resumes_without_retraining(tmp_path):
-    """Kill a study after its first training job finishes; the rerun keeps that job's files
-    untouched and trains only the others."""
-    out = tmp_path / "study"
-    cmd = [sys.executable, "-m", "baselines.study", "--tasks", "QuietStanding", "--algos", "ppo"]
-    cmd += ["--train-seeds", "3", "--timesteps", "2048", "--eval-seeds", "2", "--out", str(out)]
-    cmd += ["--no-progress"]
-    env = {**os.environ, "RAY_ADDRESS": ""}
-    # One CPU, so the three training jobs run one after the other.
-    # A shell that started the suite in the background ignores SIGINT, and a Python started
-    # with SIGINT ignored installs no KeyboardInterrupt handler: restore it for the child.
-    first = subprocess.Popen(
-        [*cmd[:3], "--cpus", "1", *cmd[3:]],
-        cwd=ROOT,
-        env=env,
-        stderr=subprocess.DEVNULL,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    models = out / "models" / "QuietStanding" / "0ms" / "ppo"
-    deadline = time.monotonic() + 240
-    while not any(models.glob("seed*/done.json")):
-        assert first.poll() is None, "the study ended before any job finished"
-        assert time.monotonic() < deadline, "no training job finished in time"
-        time.sleep(0.2)
-    first.send_signal(signal.SIGINT)  # Ctrl-C: the driver cancels its jobs and stops Ray
-    try:
-        first.wait(timeout=60)
-    except subprocess.TimeoutExpired:
-        first.kill()
-        first.wait()
-    done = {
-        p.parent.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in models.glob("*/done.json")
-    }
-    zips = {p.parent.name: p.read_bytes() for p in models.glob("*/model.zip")}
-    assert 1 <= len(done) < 3
-    subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
-    for seed, (data, mtime) in done.items():
-        p = models / seed / "done.json"
-        assert p.read_bytes() == data and p.stat().st_mtime_ns == mtime, f"{seed} was retrained"
-        assert (models / seed / "model.zip").read_bytes() == zips[seed]
-    assert sorted(p.parent.name for p in models.glob("*/done.json")) == ["seed0", "seed1", "seed2"]
-    assert (out / "aggregate.csv").exists()

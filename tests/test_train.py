@@ -10,6 +10,7 @@ model's own predictions, not from printed output.
 
 import json
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -107,3 +108,77 @@ def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, algo, step
     )
     changed = cls.load(other, device="cpu").policy.state_dict()
     assert any(not torch.equal(weights[0][k], changed[k]) for k in changed)
+
+
+class _Crash(Exception):
+    pass
+
+
+class _MemoryCheckpoints:
+    """Checkpoints in memory (``baselines.train.Checkpoints``): one due every ``every`` calls
+    of ``due``; with ``crash``, the run dies right after saving its first."""
+
+    def __init__(self, every: int, crash: bool) -> None:
+        self.every, self.crash, self.calls = every, crash, 0
+        self.files: dict | None = None
+
+    def due(self) -> bool:
+        self.calls += 1
+        return self.calls % self.every == 0
+
+    def save(self, files) -> None:
+        self.files = dict(files)
+        if self.crash:
+            raise _Crash
+
+    def latest(self):
+        return self.files
+
+
+def _saved(path):
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    _, params, _ = load_from_zip_file(path, device="cpu")
+    return params  # the policy's and the optimizers' state dicts
+
+
+def _same(a, b) -> bool:
+    import torch
+
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return torch.equal(a, b) if torch.is_tensor(a) else a == b
+
+
+@pytest.mark.parametrize(
+    "algo, steps, every",
+    # PPO: rollouts of 2 × 1024 steps, a checkpoint at the second's start; SAC: one at step
+    # 2 × 1200, after its 2000 learning_starts, so the optimizers and replay buffer are in use.
+    [("ppo", 6144, 2), ("sac", 2600, 1200)],
+)
+def test_a_resumed_run_ends_as_an_uninterrupted_one(tmp_path, algo, steps, every):
+    kw = {"seed": 4, "n_envs": 2, "progress": False}
+    whole = train(algo, "QuietStanding", steps, out=tmp_path / "whole", **kw)
+    store = _MemoryCheckpoints(every, crash=True)
+    with pytest.raises(_Crash):
+        train(algo, "QuietStanding", steps, out=tmp_path / "crashed", checkpoint=store, **kw)
+    assert 0 < pickle.loads(store.files["state.pkl"])["timesteps"] < steps
+    store.crash = False
+    resumed = train(algo, "QuietStanding", steps, out=tmp_path / "resumed", checkpoint=store, **kw)
+    assert _same(_saved(resumed), _saved(whole))
+    for name in ("monitor.csv", "learning_curve.csv", "run.json"):
+        assert (resumed.parent / name).read_bytes() == (whole.parent / name).read_bytes(), name
+    rows = (resumed.parent / "progress.csv").read_text().splitlines()
+    assert len(rows) == len((whole.parent / "progress.csv").read_text().splitlines())
+
+
+def test_a_checkpoint_of_another_run_is_refused(tmp_path):
+    store = _MemoryCheckpoints(2, crash=True)
+    kw = {"n_envs": 2, "progress": False, "checkpoint": store}
+    with pytest.raises(_Crash):
+        train("ppo", "QuietStanding", 6144, seed=4, out=tmp_path / "a", **kw)
+    store.crash = False
+    with pytest.raises(ValueError, match="checkpoint is of another run"):
+        train("ppo", "QuietStanding", 6144, seed=5, out=tmp_path / "b", **kw)
