@@ -26,10 +26,12 @@ __all__ = [
     "force_length_params",
     "force_length_names",
     "DEFAULT_DISTURBANCE_STD",
+    "DEFAULT_DISTURBANCE_TAU",
     "END_REASONS",
 ]
 
 DEFAULT_DISTURBANCE_STD: float
+DEFAULT_DISTURBANCE_TAU: float
 END_REASONS: tuple[str, ...]
 
 @final

@@ -15,6 +15,16 @@ them and learned agents (``stable_baselines3.common.evaluation.evaluate_policy``
   (``"table_b3"``). MG+SOL tasks only.
 - :class:`ConstantController`: the reference equilibrium's excitation held open loop (§7.2.1);
   the equilibrium is unstable, so it falls.
+- :class:`DelayCompensatedLQRController`: the LQR gain applied to the state predicted over the
+  observation delay from the linearised model and the excitations already sent (finite-spectrum
+  assignment, Manitius & Olbrot 1979; a Smith predictor's prediction, Smith 1957).
+- :class:`LQGController`: the LQR gain applied to a steady-state Kalman filter's estimate of the
+  current state, on the linearised model with the delay's states, the disturbance torque and
+  the observation noise (Kalman 1960; Anderson & Moore 1979).
+
+The last two remember the episode (the excitations sent, the estimate): their ``predict`` takes
+``episode_start`` and returns its memory as ``state``, as SB3's recurrent policies do
+(:class:`ControllerMemory`; :mod:`swaygym.estimation` holds their model and equations).
 
 The reference equilibria are those of the tasks (:data:`TASK_REFERENCE`): a_MG = 0.13 for
 QuietStanding and PushRecovery, a_SOL = 0.23 for QuietStandingSoleus (SOL model), a_MG = 0.52 for
@@ -36,18 +46,30 @@ back by (a + 1)/2. Actions are float32.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from swaygym._core import Model, SwitchingLaw, task_facts
+from swaygym._core import (
+    DEFAULT_DISTURBANCE_TAU,
+    Model,
+    SwitchingLaw,
+    batch_defaults,
+    task_facts,
+)
+from swaygym.estimation import DelayedModel, KalmanFilter, kalman_filter, resolution
+from swaygym.frame import scale_of
 from swaygym.gains import lqr_at, mask_gain, state_matches
 
 __all__ = [
     "TASK_REFERENCE",
     "ConstantController",
+    "ControllerMemory",
+    "DelayCompensatedLQRController",
+    "LQGController",
     "LQRController",
     "SwitchingController",
     "reference_equilibrium",
@@ -526,3 +548,537 @@ class ConstantController(_Controller):
 
     def _excitation(self, x: FloatArray) -> FloatArray:
         return np.tile(self.u, (x.shape[0], 1))
+
+
+# --- controllers with memory: the delay compensation and the LQG -------------------------------
+
+#: The env settings the stateful controllers read (:func:`swaygym._core.batch_defaults`: ``dt``
+#: (s), ``obs_delay`` (s), ``obs_noise`` (SI), ``disturbance_std`` (N m)).
+_BATCH_DEFAULTS = batch_defaults()
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerMemory:
+    """What a :class:`DelayCompensatedLQRController` or :class:`LQGController` carries from one
+    control step to the next, per env: its ``predict`` state.
+
+    Attributes:
+        steps: Control steps since each env's episode start, ``(n_envs,)``.
+        estimate: The delay compensation's open-loop δx from the episode start (used until the
+            delay is spanned), or the LQG's filtered delay state ẑ_{k|k}, ``(n_envs, size)``.
+        sent: The last max(D, 1) excitations sent, u − u_e as the env applies them, oldest
+            first, ``(n_envs, max(D, 1), n_muscles)``.
+    """
+
+    steps: npt.NDArray[np.int64]
+    estimate: FloatArray
+    sent: FloatArray
+
+    @property
+    def n_envs(self) -> int:
+        """Number of envs remembered."""
+        return int(self.steps.shape[0])
+
+
+def _env_batch(env: Any) -> Any:
+    """The :class:`swaygym._core.Batch` of a swaygym env, vector env or SB3 VecEnv (through
+    Gymnasium wrappers, ``unwrapped``, and SB3 VecEnv wrappers, ``venv``)."""
+    seen = env
+    for _ in range(64):
+        batch = getattr(seen, "batch", None)
+        if batch is not None and hasattr(batch, "init_kwargs"):
+            if getattr(seen, "reference_frame", None) is not None:
+                raise ValueError(
+                    f"{env} is in the reference frame: the controllers act on the env's own "
+                    "observations and excitations (make it with reference_frame=False)"
+                )
+            return batch
+        inner = getattr(seen, "venv", None) or getattr(seen, "unwrapped", None)
+        if inner is None or inner is seen:
+            break
+        seen = inner
+    raise TypeError(f"{type(env).__name__} is not a swaygym env (it has no swaygym Batch)")
+
+
+def _noise_vector(obs_noise: Any, n_states: int, obs_dim: int) -> FloatArray:
+    """The per-state sensor-noise std of ``obs_noise`` (a scalar, or one per observation
+    component, of which the states are the first ``n_states``), checked."""
+    noise = np.asarray(0.0 if obs_noise is None else obs_noise, dtype=np.float64)
+    if noise.ndim == 0:
+        noise = np.full(n_states, float(noise))
+    elif noise.shape in ((n_states,), (obs_dim,)):
+        noise = noise[:n_states].copy()
+    else:
+        raise ValueError(
+            f"obs_noise has shape {noise.shape}, expected a scalar or ({obs_dim},) (one per "
+            "observation component)"
+        )
+    if not np.all(np.isfinite(noise) & (noise >= 0.0)):
+        raise ValueError(f"obs_noise = {noise} must be finite and >= 0")
+    return noise
+
+
+def _nonnegative(name: str, value: float, unit: str) -> float:
+    v = float(value)
+    if not (np.isfinite(v) and v >= 0.0):
+        raise ValueError(f"{name} = {value} {unit} must be finite and >= 0")
+    return v
+
+
+class _MemoryController(_Controller):
+    """``predict`` with an episode's memory for a linear law u = clip(u_e − K δx̂, 0, 1) on an
+    estimate δx̂ of the current state from delayed observations of :class:`DelayedModel` ``model``.
+
+    The memory is the controller's own (:attr:`memory`) unless ``predict`` is given a
+    ``state`` (:class:`ControllerMemory`, the one it returned), as SB3's ``evaluate_policy``
+    passes; ``episode_start`` (``(n_envs,)`` bools) starts an env's episode afresh from its
+    observation, and the first call, or :meth:`reset`, starts every env. Pass ``episode_start``
+    after every reset (SB3 VecEnvs: the last step's ``dones``), or use a new controller for each
+    rollout (as :func:`swaygym.benchmark.evaluate.evaluate`, which passes none).
+    """
+
+    def __init__(
+        self,
+        x_e: npt.ArrayLike,
+        u_e: npt.ArrayLike,
+        k: npt.ArrayLike,
+        model: DelayedModel,
+        *,
+        symmetric: bool = False,
+        action_space: Any = None,
+        obs_dim: int | None = None,
+    ) -> None:
+        x = _vector("x_e", x_e, model.n)
+        u = _vector("u_e", u_e, model.m)
+        if np.any((u < 0.0) | (u > 1.0)):
+            raise ValueError(f"u_e = {u} is outside [0, 1]")
+        gain = np.array(k, dtype=np.float64, copy=True)
+        if gain.shape != (model.m, model.n) or not np.all(np.isfinite(gain)):
+            raise ValueError(
+                f"K of shape {gain.shape} is not a finite (n_muscles, n_states) = "
+                f"({model.m}, {model.n}) gain"
+            )
+        super().__init__(
+            model.p, model.m, symmetric=symmetric, action_space=action_space, obs_dim=obs_dim
+        )
+        #: Reference state x_e (n_states,) and excitation u_e (n_muscles,).
+        self.x_e, self.u_e = x, u
+        #: The LQR gain K (n_muscles, n_states).
+        self.k = gain
+        #: The delayed, discretised linear model the estimate runs on.
+        self.model = model
+        #: The observations at the reference, y_e = C x_e (the leading ``n_channels`` components).
+        self.y_e = x.copy() if self._identity else model.c @ x
+        #: The memory of the last call (``None`` before the first).
+        self.memory: ControllerMemory | None = None
+        #: Q = q I and R = r I of the LQR design (``None`` for an explicit K).
+        self.q: float | None = None
+        self.r: float | None = None
+        self._c_pinv = np.linalg.pinv(model.c)
+
+    @property
+    def _identity(self) -> bool:
+        c = self.model.c
+        return c.shape[0] == c.shape[1] and bool(np.array_equal(c, np.eye(c.shape[0])))
+
+    @property
+    def _size(self) -> int:
+        """Length of :attr:`ControllerMemory.estimate`."""
+        return self.model.n
+
+    def reset(self) -> None:
+        """Forget every episode: the next ``predict`` starts all envs afresh."""
+        self.memory = None
+
+    def _fresh(self, n: int) -> ControllerMemory:
+        depth = max(self.model.depth, 1)
+        return ControllerMemory(
+            np.zeros(n, np.int64),
+            np.zeros((n, self._size)),
+            np.zeros((n, depth, self.n_muscles)),
+        )
+
+    def _start(self, dy: FloatArray) -> FloatArray:
+        """δx̂_0 of the first observations of episodes (δy = y − y_e): the least-squares state of
+        C δx = δy (the whole delay line holds x_0 at a reset)."""
+        return dy.copy() if self._identity else dy @ self._c_pinv.T
+
+    def _estimate(
+        self, dy: FloatArray, start: npt.NDArray[np.bool_], mem: ControllerMemory
+    ) -> tuple[FloatArray, FloatArray]:
+        """(δx̂_k, the new ``estimate``) from δy_k and the memory of step k − 1."""
+        raise NotImplementedError
+
+    def _starts(
+        self, episode_start: Any, n: int, mem: ControllerMemory | None
+    ) -> tuple[npt.NDArray[np.bool_], ControllerMemory]:
+        if episode_start is None:
+            start = np.zeros(n, dtype=np.bool_)
+        else:
+            start = np.asarray(episode_start, dtype=np.bool_).reshape(-1)
+            if start.shape != (n,):
+                raise ValueError(
+                    f"episode_start has shape {np.shape(episode_start)}, expected ({n},)"
+                )
+        if mem is None:
+            return np.ones(n, dtype=np.bool_), self._fresh(n)
+        if mem.n_envs != n:
+            if start.all():
+                return start, self._fresh(n)
+            raise ValueError(
+                f"observation of {n} envs, the memory has {mem.n_envs}: pass episode_start "
+                "true for every env, or call reset(), to start afresh"
+            )
+        return start, mem
+
+    def _applied(self, action: npt.NDArray[np.float32]) -> FloatArray:
+        """The excitations the env applies for ``action``: (a + 1)/2 if symmetric, clipped to
+        [0, 1], from the float32 action (``src/env/environment.rs``)."""
+        a = action.astype(np.float64)
+        u = 0.5 * (a + 1.0) if self.symmetric else a
+        return np.clip(u, 0.0, 1.0)
+
+    def predict(
+        self,
+        observation: npt.ArrayLike,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[npt.NDArray[np.float32], Any]:
+        """Actions for ``observation``, as SB3's ``BasePolicy.predict`` (a recurrent one's).
+
+        Args:
+            observation: ``(n_envs, obs_dim)``, or ``(obs_dim,)`` for one env; the first
+                ``n_channels`` components are the channels.
+            state: A :class:`ControllerMemory` this controller returned (``None``: its own
+                :attr:`memory`).
+            episode_start: ``(n_envs,)`` bools, true where ``observation`` is the first of an
+                episode (``None``: none is, except at the first call).
+            deterministic: Ignored (the controller is deterministic).
+
+        Returns:
+            ``(actions, state)``: float32 actions, ``(n_envs, n_muscles)`` or ``(n_muscles,)``,
+            in the env's action space, and the new :class:`ControllerMemory`.
+        """
+        if state is not None and not isinstance(state, ControllerMemory):
+            raise TypeError(
+                f"state = {type(state).__name__}: pass None or the ControllerMemory that "
+                "predict returned"
+            )
+        y, single = self._states(observation)
+        mem = self.memory if state is None else state
+        start, mem = self._starts(episode_start, y.shape[0], mem)
+        dx, estimate = self._estimate(y - self.y_e, start, mem)
+        u = np.clip(self.u_e - dx @ self.k.T, 0.0, 1.0)
+        action = (2.0 * u - 1.0 if self.symmetric else u).astype(np.float32)
+        sent = np.where(start[:, None, None], 0.0, mem.sent)
+        sent = np.concatenate([sent[:, 1:], (self._applied(action) - self.u_e)[:, None]], axis=1)
+        steps = np.where(start, 0, mem.steps + 1)
+        self.memory = ControllerMemory(steps, estimate, sent)
+        return (action[0] if single else action), self.memory
+
+    def excitation(self, observation: npt.ArrayLike) -> FloatArray:
+        """Not defined: the excitation depends on the episode so far (use ``predict``)."""
+        raise TypeError(f"{type(self).__name__} remembers the episode: call predict")
+
+
+def _design(
+    task: str,
+    q: float,
+    r: float,
+    params: Mapping[str, float] | None,
+    force_length: str | Sequence[str] | None,
+) -> tuple[str, Any, Any, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``(task, model, eq, A, B, E, K)`` of ``task``'s reference equilibrium: the linearisation
+    (activation branch, as the LQR), E = ∂ẋ/∂T_d = e_θ̇ / I_a (T_d enters eq. 5.9's row, whose
+    ẏ coefficient is I_a, alone) and the LQR gain with Q = q I, R = r I."""
+    name = task_name(task)
+    if not (np.isfinite(q) and q > 0.0 and np.isfinite(r) and r > 0.0):
+        raise ValueError(f"q = {q} and r = {r} must be finite and > 0")
+    model, eq = reference_equilibrium(name, params, force_length)
+    a, b = model.linearize(eq.state, eq.excitation, branch="activation")
+    e = np.zeros((a.shape[0], 1))
+    e[model.state_names.index("omega"), 0] = 1.0 / model.inertia
+    return name, model, eq, a, b, e, lqr_at(model, eq, q, r)
+
+
+def _env_settings(env: Any) -> dict[str, Any]:
+    """The task and the settings of a swaygym env the controllers are designed for."""
+    kw = _env_batch(env).init_kwargs
+    if kw.get("randomize"):
+        raise ValueError(
+            f"randomize = {kw['randomize']!r}: each env has a subject of its own, and these "
+            "controllers hold one model (make the env without randomize)"
+        )
+    return kw
+
+
+class DelayCompensatedLQRController(_MemoryController):
+    """LQR on the state predicted over the observation delay: u_k = clip(u_e − K δx̂_k, 0, 1).
+
+    The prediction is finite-spectrum assignment's (Manitius & Olbrot 1979, *IEEE Trans. Autom.
+    Control* 24: 541-552; in discrete time the Smith predictor's model of the delayed plant,
+    Smith 1957): δx̂_k = P_y δy_k + P_u [δu_{k−D}, ..., δu_{k−1}] reconstructs the current state
+    from the delayed observation δy_k = y_k − y_e and the D excitations sent since, on the
+    discretised linearisation (:meth:`swaygym.estimation.DelayedModel.predictor`; eq. 7.1's
+    feedback with K of §7.1.3). It is exact on the linear model without disturbance, so there
+    the delayed closed loop is the undelayed one's; with ``obs_delay = 0`` it is
+    :class:`LQRController`. For the first D steps of an episode the env's delay line still holds
+    the initial state, so the estimate runs the model open loop from the first observation.
+    The disturbance and the noise are not modelled (the LQG models them).
+
+    Args:
+        x_e, u_e, k: Reference state (n_states,), excitation (n_muscles,) in [0, 1] and LQR
+            gain (n_muscles, n_states).
+        model: The :class:`swaygym.estimation.DelayedModel` observed (its C must determine the
+            state).
+        symmetric, action_space, obs_dim: As for :class:`LQRController`.
+    """
+
+    def __init__(
+        self,
+        x_e: npt.ArrayLike,
+        u_e: npt.ArrayLike,
+        k: npt.ArrayLike,
+        model: DelayedModel,
+        *,
+        symmetric: bool = False,
+        action_space: Any = None,
+        obs_dim: int | None = None,
+    ) -> None:
+        super().__init__(
+            x_e, u_e, k, model, symmetric=symmetric, action_space=action_space, obs_dim=obs_dim
+        )
+        #: The reconstruction's P_y (n_states, n_channels) and P_u (n_states, D·n_muscles).
+        self.p_y, self.p_u = model.predictor()
+
+    @classmethod
+    def for_task(
+        cls,
+        task: str,
+        q: float = 1.0,
+        r: float = 1.0,
+        symmetric: bool = False,
+        *,
+        obs_delay: float = _BATCH_DEFAULTS["obs_delay"],
+        dt: float = _BATCH_DEFAULTS["dt"],
+        action_space: Any = None,
+        params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] | None = None,
+    ) -> DelayCompensatedLQRController:
+        """The delay compensation of :meth:`LQRController.for_task`'s LQR.
+
+        Args:
+            task, q, r, symmetric, action_space, params, force_length: As for
+                :meth:`LQRController.for_task`.
+            obs_delay: The env's observation delay (s; default the env's, 0; the thesis's
+                feedback delay is 0.058, §7.2.4).
+            dt: The env's control step (s; default the env's, 0.01).
+        """
+        name, _, eq, a, b, e, k = _design(task, q, r, params, force_length)
+        model = DelayedModel.of(a, b, e, dt, _nonnegative("obs_delay", obs_delay, "s"))
+        ctrl = cls(
+            eq.state,
+            eq.excitation,
+            k,
+            model,
+            symmetric=symmetric,
+            action_space=action_space,
+            obs_dim=len(_TASK_FACTS[name]["obs_names"]),
+        )
+        ctrl.task, ctrl.q, ctrl.r = name, float(q), float(r)
+        return ctrl
+
+    @classmethod
+    def for_env(cls, env: Any, q: float = 1.0, r: float = 1.0) -> DelayCompensatedLQRController:
+        """:meth:`for_task` with the task, delay, control step, action range and subject of the
+        swaygym env ``env`` (a Gymnasium env, vector env or SB3 VecEnv)."""
+        kw = _env_settings(env)
+        return cls.for_task(
+            kw["task"],
+            q,
+            r,
+            bool(kw["symmetric"]),
+            obs_delay=kw["obs_delay"],
+            dt=kw["dt"],
+            params=kw.get("params"),
+            force_length=kw.get("force_length"),
+        )
+
+    def _estimate(
+        self, dy: FloatArray, start: npt.NDArray[np.bool_], mem: ControllerMemory
+    ) -> tuple[FloatArray, FloatArray]:
+        x0 = self._start(dy)
+        depth = self.model.depth
+        if depth == 0:
+            return (x0 if self._identity else dy @ self.p_y.T), x0
+        # open loop from the episode's first observation: δx_k = A_d δx_{k−1} + B_d δu_{k−1}
+        rolled = mem.estimate @ self.model.ad.T + mem.sent[:, -1] @ self.model.bd.T
+        rolled = np.where(start[:, None], x0, rolled)
+        sent = mem.sent.reshape(mem.n_envs, -1)
+        exact = dy @ self.p_y.T + sent @ self.p_u.T
+        spanned = (mem.steps + 1 >= depth) & ~start
+        return np.where(spanned[:, None], exact, rolled), rolled
+
+
+class LQGController(_MemoryController):
+    """LQR on a steady-state Kalman filter's estimate of the current state (LQG):
+    u_k = clip(u_e − K δx̂_{k|k}, 0, 1).
+
+    The filter (:class:`swaygym.estimation.KalmanFilter`; Kalman 1960; Anderson & Moore,
+    *Optimal Filtering*, 1979) runs on the delay-state model z_k = [δx_k, ..., δx_{k−D}, T_k] of
+    :meth:`swaygym.estimation.DelayedModel.augmented`: the discretised linearisation with the
+    disturbance torque T_d as a state (the env's Ornstein-Uhlenbeck process, §7.2.4: pole φ =
+    exp(−Δ/τ_n), process noise W = σ_d²(1 − φ²) on T alone) and each channel read through its
+    delay, with R = diag(σ_i² + ρ_i²): the channel's sensor-noise std σ_i and the float32
+    rounding ρ_i of the observation (:func:`swaygym.estimation.resolution`). By the separation
+    principle the LQR gain K (§7.1.3) acts on ẑ_{k|k}'s current state. An episode starts from
+    its first observation, the delay line holding it (the env fills its line with the initial
+    state) and T̂ = 0; it is exact on the linear model without noise or disturbance.
+
+    Args:
+        x_e, u_e, k: Reference state (n_states,), excitation (n_muscles,) in [0, 1] and LQR
+            gain (n_muscles, n_states).
+        model: The :class:`swaygym.estimation.DelayedModel` observed.
+        obs_noise: Each channel's sensor-noise std σ_i (the channel's unit; a scalar for all).
+        disturbance_std: Stationary std σ_d of the disturbance torque (N m).
+        disturbance_tau: Its time constant τ_n (s; the env's, 0.2, §7.2.4).
+        scale: Each channel's typical excursion about y_e (its unit; default |y_e|, or 1 where
+            y_e = 0): the float32 rounding ρ_i is taken there
+            (:func:`swaygym.estimation.resolution`), and the Riccati equation is solved in these
+            units.
+        symmetric, action_space, obs_dim: As for :class:`LQRController`.
+    """
+
+    def __init__(
+        self,
+        x_e: npt.ArrayLike,
+        u_e: npt.ArrayLike,
+        k: npt.ArrayLike,
+        model: DelayedModel,
+        obs_noise: float | npt.ArrayLike,
+        disturbance_std: float,
+        disturbance_tau: float = DEFAULT_DISTURBANCE_TAU,
+        *,
+        scale: npt.ArrayLike | None = None,
+        symmetric: bool = False,
+        action_space: Any = None,
+        obs_dim: int | None = None,
+    ) -> None:
+        super().__init__(
+            x_e, u_e, k, model, symmetric=symmetric, action_space=action_space, obs_dim=obs_dim
+        )
+        noise = _noise_vector(obs_noise, model.p, model.p)
+        sigma_d = _nonnegative("disturbance_std", disturbance_std, "N m")
+        tau = float(disturbance_tau)
+        if not (np.isfinite(tau) and tau > 0.0):
+            raise ValueError(f"disturbance_tau = {disturbance_tau} s must be finite and > 0")
+        if scale is None:
+            typical = np.where(self.y_e != 0.0, np.abs(self.y_e), 1.0)
+        else:
+            typical = _vector("scale", scale, model.p)
+            if np.any(typical <= 0.0):
+                raise ValueError(f"scale = {typical} must be > 0")
+        floor = resolution(self.y_e, typical)
+        phi = float(np.exp(-model.dt / tau))
+        f, g, h = model.augmented(phi)
+        w = np.zeros_like(f)
+        w[-1, -1] = sigma_d**2 * (1.0 - phi**2)
+        r_cov = np.diag(noise**2 + floor**2)
+        n = model.n
+        scale = np.ones(f.shape[0])
+        state_scale = np.abs(self._c_pinv) @ typical
+        scale[:-1] = np.tile(np.where(state_scale > 0.0, state_scale, 1.0), model.depth + 1)
+        scale[-1] = sigma_d if sigma_d > 0.0 else 1.0
+        #: The steady-state Kalman filter of the delay-state model.
+        self.filter: KalmanFilter = kalman_filter(f, g, h, w, r_cov, scale)
+        #: Each channel's sensor-noise std σ_i, the disturbance's σ_d (N m) and τ_n (s).
+        self.obs_noise, self.disturbance_std, self.disturbance_tau = noise, sigma_d, tau
+        #: Each channel's float32 rounding std ρ_i.
+        self.resolution = floor
+        self._n = n
+
+    @property
+    def _size(self) -> int:
+        return self.model.n * (self.model.depth + 1) + 1
+
+    @classmethod
+    def for_task(
+        cls,
+        task: str,
+        q: float = 1.0,
+        r: float = 1.0,
+        symmetric: bool = False,
+        *,
+        obs_delay: float = _BATCH_DEFAULTS["obs_delay"],
+        obs_noise: float | Sequence[float] = _BATCH_DEFAULTS["obs_noise"],
+        disturbance_std: float = _BATCH_DEFAULTS["disturbance_std"],
+        disturbance_tau: float = DEFAULT_DISTURBANCE_TAU,
+        dt: float = _BATCH_DEFAULTS["dt"],
+        action_space: Any = None,
+        params: Mapping[str, float] | None = None,
+        force_length: str | Sequence[str] | None = None,
+    ) -> LQGController:
+        """The LQG of :meth:`LQRController.for_task`'s LQR for an env with these settings
+        (defaults: the env's).
+
+        Args:
+            task, q, r, symmetric, action_space, params, force_length: As for
+                :meth:`LQRController.for_task`.
+            obs_delay: Observation delay (s; default 0).
+            obs_noise: Sensor-noise std, for all components or one per observation component
+                (SI units; default 0, when the filter assumes the float32 rounding alone).
+            disturbance_std: Stationary std of the disturbance torque (N m; default 0.64).
+            disturbance_tau: Its time constant (s; default 0.2, §7.2.4).
+            dt: Control step (s; default 0.01).
+        """
+        name, model_, eq, a, b, e, k = _design(task, q, r, params, force_length)
+        n = a.shape[0]
+        obs_dim = len(_TASK_FACTS[name]["obs_names"])
+        model = DelayedModel.of(a, b, e, dt, _nonnegative("obs_delay", obs_delay, "s"))
+        ctrl = cls(
+            eq.state,
+            eq.excitation,
+            k,
+            model,
+            _noise_vector(obs_noise, n, obs_dim),
+            disturbance_std,
+            disturbance_tau,
+            scale=[scale_of(s) for s in model_.state_names],
+            symmetric=symmetric,
+            action_space=action_space,
+            obs_dim=obs_dim,
+        )
+        ctrl.task, ctrl.q, ctrl.r = name, float(q), float(r)
+        return ctrl
+
+    @classmethod
+    def for_env(cls, env: Any, q: float = 1.0, r: float = 1.0) -> LQGController:
+        """:meth:`for_task` with the task, delay, noise, disturbance, control step, action range
+        and subject of the swaygym env ``env`` (a Gymnasium env, vector env or SB3 VecEnv)."""
+        kw = _env_settings(env)
+        return cls.for_task(
+            kw["task"],
+            q,
+            r,
+            bool(kw["symmetric"]),
+            obs_delay=kw["obs_delay"],
+            obs_noise=kw["obs_noise"],
+            disturbance_std=kw["disturbance_std"],
+            dt=kw["dt"],
+            params=kw.get("params"),
+            force_length=kw.get("force_length"),
+        )
+
+    def _estimate(
+        self, dy: FloatArray, start: npt.NDArray[np.bool_], mem: ControllerMemory
+    ) -> tuple[FloatArray, FloatArray]:
+        kf = self.filter
+        x0 = self._start(dy)
+        z0 = np.concatenate(
+            [np.tile(x0, (1, self.model.depth + 1)), np.zeros((x0.shape[0], 1))], axis=1
+        )
+        prior = mem.estimate @ kf.f.T + mem.sent[:, -1] @ kf.g.T
+        z = prior + (dy - prior @ kf.h.T) @ kf.gain.T
+        z = np.where(start[:, None], z0, z)
+        return z[:, : self._n].copy(), z

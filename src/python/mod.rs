@@ -192,6 +192,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "DEFAULT_DISTURBANCE_STD",
         crate::env::DEFAULT_DISTURBANCE_STD,
     )?;
+    m.add("DEFAULT_DISTURBANCE_TAU", crate::control::DEFAULT_TAU)?;
     m.add(
         "END_REASONS",
         pyo3::types::PyTuple::new(m.py(), crate::env::END_REASONS)?,
