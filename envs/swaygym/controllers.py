@@ -931,7 +931,9 @@ class LQGController(_MemoryController):
     disturbance torque T_d as a state (the env's Ornstein-Uhlenbeck process, §7.2.4: pole φ =
     exp(−Δ/τ_n), process noise W = σ_d²(1 − φ²) on T alone) and each channel read through its
     delay, with R = diag(σ_i² + ρ_i²): the channel's sensor-noise std σ_i and the float32
-    rounding ρ_i of the observation (:func:`swaygym.estimation.resolution`). By the separation
+    rounding ρ_i of the observation (:func:`swaygym.estimation.resolution`), which also drives
+    each state (W's state block diag(|C⁺| ρ)², so that every unstable mode is driven by some
+    noise and the filter corrects it even without disturbance). By the separation
     principle the LQR gain K (§7.1.3) acts on ẑ_{k|k}'s current state. An episode starts from
     its first observation, the delay line holding it (the env fills its line with the initial
     state) and T̂ = 0; it is exact on the linear model without noise or disturbance.
@@ -984,8 +986,11 @@ class LQGController(_MemoryController):
         f, g, h = model.augmented(phi)
         w = np.zeros_like(f)
         w[-1, -1] = sigma_d**2 * (1.0 - phi**2)
-        r_cov = np.diag(noise**2 + floor**2)
         n = model.n
+        # The rounding enters each state's step too: without it, an unstable mode that no noise
+        # drives leaves the filter open loop there (W = 0 on it: P = 0 solves the equation).
+        w[:n, :n] = np.diag((np.abs(self._c_pinv) @ floor) ** 2)
+        r_cov = np.diag(noise**2 + floor**2)
         scale = np.ones(f.shape[0])
         state_scale = np.abs(self._c_pinv) @ typical
         scale[:-1] = np.tile(np.where(state_scale > 0.0, state_scale, 1.0), model.depth + 1)
