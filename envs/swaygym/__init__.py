@@ -77,11 +77,19 @@ __all__ += [
 
 from swaygym.controllers import (  # noqa: E402 (after the core, which the controllers import)
     ConstantController,
+    DelayCompensatedLQRController,
+    LQGController,
     LQRController,
     SwitchingController,
 )
 
-__all__ += ["ConstantController", "LQRController", "SwitchingController"]
+__all__ += [
+    "ConstantController",
+    "DelayCompensatedLQRController",
+    "LQGController",
+    "LQRController",
+    "SwitchingController",
+]
 
 # The wrappers and the saved agents were first written in swaygym.frame, whose names users import
 # (``from swaygym.frame import load_sb3``). The frame module now holds the frame's equations alone

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
+import scipy.linalg  # type: ignore[import-untyped]
 
 __all__ = [
     "DelayedModel",
@@ -205,7 +205,9 @@ class DelayedModel:
                 power = np.linalg.matrix_power(self.ad, depth - j - 1 - lag)
                 block[:, n + lag * m : n + (lag + 1) * m] = power @ self.bd
             phi.append(block)
-        out = sum(w @ phi[j] for j, w in self._rows())
+        out = np.zeros((self.p, n + depth * m))
+        for j, w in self._rows():
+            out += w @ phi[j]
         h_d, j_u = out[:, :n], out[:, n:]
         if np.linalg.matrix_rank(h_d) < n:
             raise ValueError(
@@ -240,6 +242,11 @@ class DelayedModel:
 def _positive(name: str, value: float) -> None:
     if not (math.isfinite(value) and value > 0.0):
         raise ValueError(f"{name} = {value} must be finite and > 0")
+
+
+def _change(new: FloatArray, old: FloatArray) -> float:
+    """‖new − old‖ / ‖new‖ (Frobenius)."""
+    return float(np.linalg.norm(new - old)) / max(float(np.linalg.norm(new)), 1e-300)
 
 
 def _riccati_step(
@@ -285,14 +292,14 @@ def filter_riccati(
         g_k = g_k + a_k @ mg @ a_k.T
         a_k = a_k @ ma
         g_k, q_next = 0.5 * (g_k + g_k.T), 0.5 * (q_next + q_next.T)
-        change = np.linalg.norm(q_next - q_k) / max(np.linalg.norm(q_next), 1e-300)
+        change = _change(q_next, q_k)
         q_k = q_next
         if change < RICCATI_TOL:
             break
     p = q_k
     for _ in range(REFINE_STEPS):
         nxt = _riccati_step(p, fs, hs, ws, r)
-        change = np.linalg.norm(nxt - p) / max(np.linalg.norm(nxt), 1e-300)
+        change = _change(nxt, p)
         p = nxt
         if change < RICCATI_TOL:
             break
@@ -361,6 +368,6 @@ def kalman_filter(
     if np.linalg.eigvalsh(0.5 * (w + w.T)).min() < -1e-12 * max(np.abs(w).max(), 1e-300):
         raise ValueError("W must be positive semi-definite")
     p = filter_riccati(f, h, w, r, scale)
-    gain = np.linalg.solve(h @ p @ h.T + r, h @ p).T
-    sigma = (np.eye(size) - gain @ h) @ p
+    gain = np.asarray(np.linalg.solve(h @ p @ h.T + r, h @ p).T, dtype=np.float64)
+    sigma = np.asarray((np.eye(size) - gain @ h) @ p, dtype=np.float64)
     return KalmanFilter(f, g, h, w, r, p, 0.5 * (sigma + sigma.T), gain)
