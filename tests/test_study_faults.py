@@ -223,6 +223,27 @@ def test_a_job_that_raises_fails_alone_and_a_rerun_runs_only_it(tmp_path, refere
     assert {n: (root / "toy" / n / "done.json").stat().st_mtime_ns for n in "ac"} == kept
 
 
+def _sleeper(work: Path, report, *, seconds: float, fail: bool) -> dict:
+    if fail:
+        raise ValueError("the bug")
+    time.sleep(seconds)
+    return {}
+
+
+def test_fail_fast_stops_at_the_first_failure(tmp_path, reference):
+    """With ``fail_fast`` the first failure ends the run and cancels the jobs still running."""
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    jobs = [
+        Job(key=("slow", n), fn=_sleeper, kwargs={"seconds": 60.0, "fail": False}) for n in "ac"
+    ]
+    jobs.insert(1, Job(key=("slow", "b"), fn=_sleeper, kwargs={"seconds": 0.0, "fail": True}))
+    start = time.monotonic()
+    with pytest.raises(JobsFailed, match="slow/b: ValueError: the bug"):
+        run_jobs(jobs, tmp_path, progress=False, fail_fast=True)
+    assert time.monotonic() - start < 30, "the run waited for the jobs it should have cancelled"
+    assert not list(tmp_path.rglob("done.json"))
+
+
 def test_a_failed_study_exits_non_zero_naming_the_jobs(monkeypatch, capsys):
     def failing(*args, **kwargs):
         raise JobsFailed({"PPO QuietStanding 0ms seed 1": "Traceback ...\nValueError: boom"})
@@ -233,7 +254,7 @@ def test_a_failed_study_exits_non_zero_naming_the_jobs(monkeypatch, capsys):
     assert "PPO QuietStanding 0ms seed 1: ValueError: boom" in err and "Rerun" in err
 
 
-def test_a_killed_driver_and_a_rerun_give_the_same_tables(tmp_path, reference):
+def test_a_killed_driver_and_a_rerun_give_the_same_tables(tmp_path, reference, capsys):
     """SIGKILL the driver mid-training: its local Ray goes with it, and the rerun resumes the
     training jobs from their checkpoints on disk and writes the undisturbed run's files."""
     out = tmp_path / "study"
@@ -255,9 +276,8 @@ def test_a_killed_driver_and_a_rerun_give_the_same_tables(tmp_path, reference):
     while _processes("ray::PPO QuietStanding") and time.monotonic() < deadline:
         time.sleep(0.5)
     assert not _processes("ray::PPO QuietStanding"), "the dead driver's workers live on"
-    rerun = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
-    assert rerun.returncode == 0, rerun.stderr
-    assert "resuming from the checkpoint" in rerun.stderr
+    _run(out)  # the rerun, in this process (the same command but for its progress bars)
+    assert "resuming from the checkpoint" in capsys.readouterr().err
     assert _outputs(out) == _outputs(reference)
     for seed in PLAN.train_seeds:
         ours, theirs = _model(out, seed) / "model.zip", _model(reference, seed) / "model.zip"
