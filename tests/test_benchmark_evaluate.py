@@ -101,3 +101,33 @@ def test_evaluation_is_deterministic_per_seed() -> None:
     assert {"settling_time_s", "overshoot_deg"} <= set(a.episodes)
     with pytest.raises(ValueError, match="consecutive"):
         evaluate(ctrl, "ForwardSway", seeds=[1, 3], progress=False)
+
+
+class _Counting:
+    """A policy with memory: the steps since its episode started, per env (SB3's ``state``)."""
+
+    def __init__(self) -> None:
+        self.seen: list[np.ndarray] = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        n = len(observation)
+        steps = np.zeros(n, int) if state is None else np.asarray(state).copy()
+        steps[np.asarray(episode_start, bool)] = 0
+        self.seen.append(steps.copy())
+        return np.full((n, 2), 0.3), steps + 1
+
+
+def test_a_policy_with_memory_gets_its_state_and_episode_starts():
+    policy = _Counting()
+    evaluate(policy, "QuietStanding", seeds=[0, 1, 2], episode_steps=5, progress=False)
+    # reset at the first step (no state yet), then carried over: 0, 1, 2, ... for every env
+    assert [s.tolist() for s in policy.seen] == [[k, k, k] for k in range(5)]
+
+
+def test_a_policy_without_memory_is_called_as_before():
+    class Plain:
+        def predict(self, observation, deterministic=True):
+            return np.full((len(observation), 2), 0.3), None
+
+    ev = evaluate(Plain(), "QuietStanding", seeds=[0, 1], episode_steps=5, progress=False)
+    assert len(ev.episodes["seed"]) == 2

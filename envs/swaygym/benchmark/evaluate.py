@@ -3,7 +3,9 @@
 :func:`evaluate` runs anything with stable-baselines3's ``predict(obs, deterministic=True)`` on
 batched observations (an SB3 model, a :class:`swaygym.frame.SavedAgent` from
 :func:`swaygym.frame.load_sb3`, a :mod:`swaygym.controllers` controller) on one Rust batch of
-``len(seeds)`` envs (``gymnasium.make_vec``, autoreset disabled), and returns an
+``len(seeds)`` envs (``gymnasium.make_vec``, autoreset disabled); a ``predict`` that takes SB3's
+``state`` and ``episode_start`` (a recurrent policy, the LQG's filter) gets them, with
+``episode_start`` true at each episode's first step. It returns an
 :class:`Evaluation`: per-episode records (seed, return, score, normalised score, fall, sway,
 centre of pressure, effort, MG duty and switching rate) and the MG trace that the intermittency
 criterion reads (:meth:`Evaluation.intermittency`).
@@ -38,6 +40,7 @@ default subject (as the study harness does), and torch is set to one thread
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -153,6 +156,21 @@ def _make(task: str, n: int, steps: int, delay: float, policy: Any, **kw: Any) -
         )
 
 
+def _stateful(policy: Any) -> Any:
+    """``act(obs, state, episode_start) -> (actions, state)`` of ``policy``: SB3's
+    ``predict(obs, state, episode_start, deterministic=True)`` where ``predict`` takes them (a
+    recurrent policy, a controller with memory), else ``predict(obs, deterministic=True)``."""
+    params = inspect.signature(policy.predict).parameters
+    takes = {"state", "episode_start"} <= params.keys() or any(
+        p.kind is p.VAR_KEYWORD for p in params.values()
+    )
+    if takes:
+        return lambda obs, state, starts: policy.predict(
+            obs, state=state, episode_start=starts, deterministic=True
+        )
+    return lambda obs, state, starts: policy.predict(obs, deterministic=True)
+
+
 class _Recorder:
     """Per-step arrays ``(n, steps[, m])``, NaN until written."""
 
@@ -176,9 +194,12 @@ def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -
     active, fell = np.ones(n, bool), np.zeros(n, bool)
     length = np.zeros(n, np.int64)
     obs, _ = envs.reset(seed=seeds[0])
+    act = _stateful(policy)
+    memory, starts = None, np.ones(n, bool)
     for k in _steps(steps, progress):
         idx = np.flatnonzero(active)
-        actions, _ = policy.predict(obs, deterministic=True)
+        actions, memory = act(obs, memory, starts)
+        starts = np.zeros(n, bool)
         if has_switch:
             rec.data["switch"][idx, k] = np.asarray(policy.switch(obs), np.float64)[idx]
         rec.data["obs_theta"][idx, k] = obs[idx, i_th]
@@ -198,6 +219,7 @@ def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -
         ended = np.asarray(term | trunc, dtype=np.bool_)
         if ended.any():  # autoreset is disabled: reset what ended, recorded or not
             obs, _ = envs.reset(options={"reset_mask": ended})
+            starts = ended
     u_ref = [base.params(i)["reference_excitation"] for i in range(n)]
     return {"rec": rec, "fell": fell, "length": length, "has_switch": has_switch, "u_ref": u_ref}
 
