@@ -175,7 +175,7 @@ LAYERS = [
     ["swaygym.envs"],
     ["swaygym.vector"],
     ["swaygym.wrappers"],
-    ["swaygym.sb3"],
+    ["swaygym.sb3", "swaygym.history"],
     ["swaygym.agents"],
 ]
 
