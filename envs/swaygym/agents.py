@@ -208,10 +208,14 @@ class SavedAgent:
 def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
     """Load a stable-baselines3 ``model.zip`` saved with a ``run.json`` beside it.
 
-    ``run.json`` names the ``algo`` (``"ppo"``, ``"sac"``, or another SB3 class), the ``task``
-    (or ``env_id``), ``obs_delay``, ``symmetric`` and ``reference_frame`` (absent: true where a
-    ``frame.json`` lies beside the model, as the first saved models have). A ``frame.json`` is
-    checked against this package's frame (:meth:`ReferenceFrame.check_json`).
+    ``run.json`` names the ``algo`` (``"ppo"``, ``"sac"``, or another SB3 class) or the class
+    itself (``sb3_class``, e.g. ``"RecurrentPPO"``, from stable-baselines3 or sb3-contrib), the
+    ``task`` (or ``env_id``), ``obs_delay``, ``symmetric`` and ``reference_frame`` (absent: true
+    where a ``frame.json`` lies beside the model, as the first saved models have), and
+    ``history`` where the model was trained on a stack of its past k observations and actions
+    (:class:`swaygym.history.VecHistory`): the agent's ``predict`` then takes plain
+    observations and keeps the stack in SB3's ``state`` (:class:`swaygym.history.HistoryPolicy`).
+    A ``frame.json`` is checked against this package's frame (:meth:`ReferenceFrame.check_json`).
 
     Args:
         path: The ``model.zip`` (or its directory).
@@ -221,8 +225,6 @@ def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
         FileNotFoundError: The model or its ``run.json`` is missing.
         ValueError: ``run.json`` names an unknown algorithm or task, or the frame differs.
     """
-    import stable_baselines3
-
     path = Path(path)
     if path.is_dir():
         path = path / "model.zip"
@@ -230,12 +232,7 @@ def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
         raise FileNotFoundError(f"{path} does not exist")
     frame_path = path.parent / FRAME_FILE
     run = read_run(path.parent, what=str(path))
-    algo = str(run.get("algo", ""))
-    cls = getattr(stable_baselines3, algo.upper(), None)
-    if not algo or cls is None:
-        raise ValueError(
-            f"{path.parent / RUN_FILE}: algo = {algo!r} is not a stable-baselines3 algorithm"
-        )
+    cls = _algorithm(run, path.parent / RUN_FILE)
     env_id = env_id_of(run)
     spec = gym.spec(env_id)  # raises NameNotFound for an unknown task
     env_kwargs = env_kwargs_of(run, framed_default=frame_path.exists())
@@ -243,4 +240,33 @@ def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
         frame = ReferenceFrame(Batch(spec.kwargs["task"], 1))
         frame.check_json(json.loads(frame_path.read_text()))
     model = cls.load(path, device=device)
+    if run.get("history"):
+        from swaygym.history import HistoryPolicy
+
+        model = HistoryPolicy(model, int(run["history"]))
     return SavedAgent(model, env_id, env_kwargs, run)
+
+
+def _algorithm(run: Mapping[str, Any], where: Path) -> Any:
+    """The SB3 class a ``run.json`` names: its ``sb3_class`` in stable-baselines3 or
+    sb3-contrib, else its ``algo`` upper-cased in stable-baselines3."""
+    import stable_baselines3
+
+    name = str(run.get("sb3_class") or run.get("algo", "")).strip()
+    candidates = [stable_baselines3]
+    if run.get("sb3_class"):
+        try:
+            import sb3_contrib
+
+            candidates.append(sb3_contrib)
+        except ImportError:
+            pass
+    else:
+        name = name.upper()
+    for module in candidates:
+        cls = getattr(module, name, None)
+        if name and isinstance(cls, type):
+            return cls
+    raise ValueError(
+        f"{where}: {name!r} is not a stable-baselines3 (or installed sb3-contrib) algorithm"
+    )
