@@ -200,7 +200,7 @@ class Batch:
         self, mask: ArrayLike, seed: int | None = None, params: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(
-        self, actions: ArrayLike
+        self, actions: ArrayLike, info: bool = True
     ) -> tuple[
         npt.NDArray[np.float32],
         FloatArray,

@@ -11,7 +11,8 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 use crate::control::DEFAULT_STD;
-use crate::env::{check_ranges, obs_table, Env, Range, Subject, Task, DEFAULT_RECOVERABLE_STARTS};
+use crate::env::DEFAULT_RECOVERABLE_STARTS;
+use crate::env::{check_ranges, obs_table, Env, EnvInfo, Range, Subject, Task};
 use crate::error::ModelError;
 use crate::model::{Model, ModelConfig, ModelSize};
 use crate::solve::{IntegratorOptions, StepStats};
@@ -360,10 +361,10 @@ where
         self.envs[index].set_state_for_test(y, &self.cfg);
     }
 
-    /// Step every env with its row of `actions` (n × M, already checked finite).
-    pub fn step(&mut self, actions: &[f64]) {
-        // The pool is rebuilt when the process id changed (after a fork). Below
-        // `SERIAL_BELOW` envs a pool costs more in dispatch than it saves.
+    /// Whether this batch steps in parallel (`num_threads` > 1 and at least
+    /// [`SERIAL_BELOW`] envs); the pool is built, or rebuilt when the process id changed (after a fork).
+    fn ensure_pool(&mut self) -> bool {
+        // Below `SERIAL_BELOW` envs a pool costs more in dispatch than it saves.
         let parallel = self.cfg.num_threads > 1 && self.cfg.num_envs >= SERIAL_BELOW;
         if parallel && self.pool.as_ref().map(|(p, _)| *p) != Some(std::process::id()) {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -372,11 +373,21 @@ where
                 .expect("rayon pool");
             self.pool = Some((std::process::id(), pool));
         }
+        parallel
+    }
+
+    /// Enough envs per task to amortise scheduling, few enough tasks to balance the threads.
+    fn min_len(&self) -> usize {
+        (self.cfg.num_envs / (4 * self.cfg.num_threads.max(1))).max(16)
+    }
+
+    /// Step every env with its row of `actions` (n × M, already checked finite).
+    pub fn step(&mut self, actions: &[f64]) {
+        let min_len = self.min_len();
+        let parallel = self.ensure_pool();
+        let pool = self.pool.as_ref().filter(|_| parallel).map(|(_, p)| p);
         let (cfg, base) = (&self.cfg, &self.base);
         let work = |(env, u): (&mut Env<M, N>, &[f64])| env.step(cfg, base, u);
-        let pool = self.pool.as_ref().filter(|_| parallel).map(|(_, p)| p);
-        // Enough envs per task to amortise scheduling, few enough tasks to balance the threads.
-        let min_len = (cfg.num_envs / (4 * cfg.num_threads.max(1))).max(16);
         let envs = &mut self.envs;
         match pool {
             Some(pool) => pool.install(|| {
@@ -385,6 +396,24 @@ where
                     .for_each(work)
             }),
             None => envs.iter_mut().zip(actions.chunks(M)).for_each(work),
+        }
+    }
+
+    /// Every env's info of the last call (`Env::info`), evaluated now, on the pool when the
+    /// batch steps in parallel.
+    pub fn infos(&mut self) -> Vec<EnvInfo<M>> {
+        let min_len = self.min_len();
+        let parallel = self.ensure_pool();
+        let pool = self.pool.as_ref().filter(|_| parallel).map(|(_, p)| p);
+        let envs = &self.envs;
+        match pool {
+            Some(pool) => pool.install(|| {
+                envs.par_iter()
+                    .with_min_len(min_len)
+                    .map(Env::info)
+                    .collect()
+            }),
+            None => envs.iter().map(Env::info).collect(),
         }
     }
 }

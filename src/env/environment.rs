@@ -64,6 +64,28 @@ impl<const M: usize> Default for EnvInfo<M> {
     }
 }
 
+/// What `info` reports of the last call that the env's current state does not give: the applied
+/// excitations, the reward terms and the end reason. The rest of [`EnvInfo`] (the torques,
+/// tendon forces, moment arms and tendon lengths of `Model::report`, the disturbance, θ_ref and
+/// the episode) is read from the env only when asked for ([`Env::info`]), so a step whose info
+/// nobody reads does not evaluate it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InfoTerms<const M: usize> {
+    pub excitation: [f64; M],
+    pub reward: Reward,
+    pub end_reason: EndReason,
+}
+
+impl<const M: usize> Default for InfoTerms<M> {
+    fn default() -> Self {
+        InfoTerms {
+            excitation: [0.0; M],
+            reward: Reward::default(),
+            end_reason: EndReason::Running,
+        }
+    }
+}
+
 /// One env's outputs of the last call.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EnvOut<const M: usize> {
@@ -71,7 +93,8 @@ pub struct EnvOut<const M: usize> {
     pub reward: f64,
     pub terminated: bool,
     pub truncated: bool,
-    pub info: EnvInfo<M>,
+    /// The terms of this call's info ([`Env::info`] gives the whole of it).
+    pub info_terms: InfoTerms<M>,
     /// Same-step autoreset: whether the episode ended in this step, with its last obs and info.
     pub ended: bool,
     pub final_obs: [f32; MAX_OBS],
@@ -81,13 +104,13 @@ pub struct EnvOut<const M: usize> {
 /// One env.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Env<const M: usize, const N: usize> {
-    subject: Subject<M, N>,
-    plant: Plant<N>,
-    rng: ChaCha8Rng,
+    pub(super) subject: Subject<M, N>,
+    pub(super) plant: Plant<N>,
+    pub(super) rng: ChaCha8Rng,
     /// Sensor-noise stream, separate from `rng` so that noise never changes the dynamics.
-    noise: ChaCha8Rng,
-    episode: Episode,
-    needs_reset: bool,
+    pub(super) noise: ChaCha8Rng,
+    pub(super) episode: Episode,
+    pub(super) needs_reset: bool,
     out: EnvOut<M>,
     stats: StepStats,
 }
@@ -134,6 +157,14 @@ where
         &self.out
     }
 
+    /// The info of the last reset or step, evaluated now from the env's state and the call's
+    /// [`InfoTerms`]: the same numbers as at the end of that call, since nothing moves the state,
+    /// the subject, the disturbance or the episode between calls.
+    pub fn info(&self) -> EnvInfo<M> {
+        let t = &self.out.info_terms;
+        self.info_at(&t.excitation, t.reward, t.end_reason)
+    }
+
     /// Integrator work since construction.
     pub fn stats(&self) -> &StepStats {
         &self.stats
@@ -174,7 +205,7 @@ where
         };
         self.needs_reset = false;
         self.out.obs = self.observe(cfg);
-        self.out.info = self.info(&[0.0; M], Reward::default(), EndReason::Running);
+        self.out.info_terms = InfoTerms::default();
         self.out.reward = 0.0;
         self.out.terminated = false;
         self.out.truncated = false;
@@ -213,7 +244,7 @@ where
     }
 
     /// The (delayed, noisy, clipped) observation.
-    fn observe(&mut self, cfg: &BatchConfig) -> [f32; MAX_OBS] {
+    pub(super) fn observe(&mut self, cfg: &BatchConfig) -> [f32; MAX_OBS] {
         let x = self.plant.line.delayed();
         let mut o = [0.0f32; MAX_OBS];
         let dim = N + usize::from(cfg.task.observes_target());
@@ -232,7 +263,12 @@ where
         o
     }
 
-    fn info(&self, u: &[f64; M], reward: Reward, end_reason: EndReason) -> EnvInfo<M> {
+    pub(super) fn info_at(
+        &self,
+        u: &[f64; M],
+        reward: Reward,
+        end_reason: EndReason,
+    ) -> EnvInfo<M> {
         let y = &self.plant.z.y;
         let r = self.subject.model.report(y);
         EnvInfo::<M> {
@@ -251,7 +287,7 @@ where
     }
 
     /// The excitation of `action` (mapped from [−1, 1] when `symmetric`), clipped to [0, 1].
-    fn excitation(action: &[f64], symmetric: bool) -> [f64; M] {
+    pub(super) fn excitation(action: &[f64], symmetric: bool) -> [f64; M] {
         std::array::from_fn(|i| {
             let a = if symmetric {
                 0.5 * (action[i] + 1.0)
@@ -292,7 +328,11 @@ where
         self.out.terminated = fallen;
         self.out.truncated = truncated;
         self.out.obs = self.observe(cfg);
-        self.out.info = self.info(&u, reward, end);
+        self.out.info_terms = InfoTerms {
+            excitation: u,
+            reward,
+            end_reason: end,
+        };
         self.out.ended = false;
         if fallen || truncated {
             self.end_episode(cfg, base);
@@ -306,7 +346,7 @@ where
             Autoreset::NextStep => self.needs_reset = true,
             Autoreset::SameStep => {
                 self.out.final_obs = self.out.obs;
-                self.out.final_info = self.out.info;
+                self.out.final_info = self.info();
                 let keep = (self.out.reward, self.out.terminated, self.out.truncated);
                 self.reset(cfg, base);
                 (self.out.reward, self.out.terminated, self.out.truncated) = keep;

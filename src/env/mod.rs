@@ -5,6 +5,7 @@
 mod batch;
 mod environment;
 mod observation;
+pub mod profile;
 mod recovery;
 mod subject;
 mod task;

@@ -36,8 +36,9 @@ trait AnyBatch: Send + Sync {
     ) -> Result<(), ModelError>;
     fn step(&mut self, actions: &[f64]);
     fn stats(&self) -> StepStats;
-    /// (obs, reward, terminated, truncated, info) of the last call.
-    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<StepOutputs<'py>>;
+    /// (obs, reward, terminated, truncated, info) of the last call; with `info` false, an
+    /// empty info dict, and the info is not evaluated.
+    fn outputs<'py>(&mut self, py: Python<'py>, info: bool) -> PyResult<StepOutputs<'py>>;
     fn render<'py>(
         &self,
         py: Python<'py>,
@@ -88,8 +89,8 @@ where
     fn stats(&self) -> StepStats {
         Batch::stats(self)
     }
-    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<StepOutputs<'py>> {
-        outputs(py, self)
+    fn outputs<'py>(&mut self, py: Python<'py>, info: bool) -> PyResult<StepOutputs<'py>> {
+        outputs(py, self, info)
     }
     fn render<'py>(
         &self,
@@ -244,19 +245,33 @@ type StepOutputs<'py> = (
 
 fn outputs<'py, const M: usize, const N: usize>(
     py: Python<'py>,
-    b: &Batch<M, N>,
+    b: &mut Batch<M, N>,
+    info: bool,
 ) -> PyResult<StepOutputs<'py>>
 where
     Model<M, N>: ModelSize<M, N>,
 {
+    let infos = if info {
+        py.detach(|| b.infos())
+    } else {
+        vec![]
+    };
     let outs: Vec<&EnvOut<M>> = b.envs().iter().map(Env::out).collect();
     let (n, dim) = (outs.len(), b.obs_dim());
     let obs = Array2::from_shape_fn((n, dim), |(i, j)| outs[i].obs[j]).into_pyarray(py);
     let rew = Array1::from_iter(outs.iter().map(|o| o.reward)).into_pyarray(py);
     let term = Array1::from_iter(outs.iter().map(|o| o.terminated)).into_pyarray(py);
     let trunc = Array1::from_iter(outs.iter().map(|o| o.truncated)).into_pyarray(py);
-    let infos: Vec<&EnvInfo<M>> = outs.iter().map(|o| &o.info).collect();
-    let info = info_dict(py, &infos)?;
+    if !info {
+        return Ok((
+            obs.into_any(),
+            rew.into_any(),
+            term.into_any(),
+            trunc.into_any(),
+            PyDict::new(py),
+        ));
+    }
+    let info = info_dict(py, &infos.iter().collect::<Vec<_>>())?;
     if b.config().autoreset == Autoreset::SameStep {
         let mask = Array1::from_iter(outs.iter().map(|o| o.ended)).into_pyarray(py);
         let fobs = Array2::from_shape_fn((n, dim), |(i, j)| outs[i].final_obs[j]).into_pyarray(py);
@@ -574,7 +589,7 @@ impl PyBatch {
         // The core checks everything first: a bad option raises and changes nothing.
         py.detach(|| b.reset(None, seed, fixed.as_ref()))
             .map_err(to_py)?;
-        let (obs, _, _, _, info) = b.outputs(py)?;
+        let (obs, _, _, _, info) = b.outputs(py, true)?;
         Ok((obs, info))
     }
 
@@ -597,17 +612,25 @@ impl PyBatch {
         let fixed = self.fixed_config(params, "params")?;
         let b = &mut self.inner;
         b.reset(Some(&m), seed, fixed.as_ref()).map_err(to_py)?;
-        let (obs, _, _, _, info) = b.outputs(py)?;
+        let (obs, _, _, _, info) = b.outputs(py, true)?;
         Ok((obs, info))
     }
 
-    /// Step every env; returns (obs, reward, terminated, truncated, info).
-    fn step<'py>(&mut self, py: Python<'py>, actions: In<'py>) -> PyResult<StepOutputs<'py>> {
+    /// Step every env; returns (obs, reward, terminated, truncated, info). With info=False the
+    /// info dict is empty (no "final_obs" either) and is not evaluated, for callers that never
+    /// read it (random search, evaluation sweeps).
+    #[pyo3(signature = (actions, info=true))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: In<'py>,
+        info: bool,
+    ) -> PyResult<StepOutputs<'py>> {
         let m = self.muscles.len();
         let b = &mut self.inner;
         let a = check_actions(&actions, b.config().num_envs, m)?;
         py.detach(|| b.step(&a));
-        b.outputs(py)
+        b.outputs(py, info)
     }
 
     /// What a renderer needs for env `index`.
