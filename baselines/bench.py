@@ -479,6 +479,97 @@ def goal_table(cases: list[Case], two_procs: dict[int, tuple[float, float, float
     return lines
 
 
+def boundary_ns(n: int, kind: str, seconds: float, repeats: int) -> tuple[float, float, float]:
+    """ns per env-step at N = n, 1 thread, of ``_core.Batch.step(a, info=False)``,
+    ``_core.Batch.step(a)`` and the Gymnasium VectorEnv's ``step``, timed in alternation."""
+    batch = swaygym.Batch("QuietStanding", n, num_threads=1)
+    batch.reset(seed=0)
+    act64 = action_source(n, kind, np.float64)
+    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", num_threads=1)
+    venv.reset(seed=0)
+    act32 = action_source(n, kind, np.float32)
+    steps: list[Step] = [
+        lambda: batch.step(act64(), info=False),
+        lambda: batch.step(act64()),
+        lambda: venv.step(act32()),
+    ]
+    rates: list[list[float]] = [[], [], []]
+    for step in steps:
+        timed(step, n, 0.2 * seconds, 2)
+    for _ in range(repeats):
+        for rate, step in zip(rates, steps, strict=True):
+            rate.append(timed(step, n, seconds, 2))
+    venv.close()
+    return tuple(1e9 / statistics.median(r) for r in rates)  # type: ignore[return-value]
+
+
+def profile_table(seconds: float, repeats: int, quick: bool) -> list[str]:
+    """Where one env-step's time goes at N = 4096 on one thread (``swaygym._core.profile``),
+    and the Python boundary above it: NumPy gather (``Batch.step(a, info=False)`` less the core
+    step), the info dict (``Batch.step(a)`` less that) and Gymnasium's VectorEnv (its ``step``
+    less ``Batch.step``). Each column is its own measurement, so the boundary rows carry the
+    noise of two (and can come out negative)."""
+    from swaygym import _core
+
+    n = 256 if quick else 4096
+    warmup, steps = (5, 10) if quick else (20, 200)
+    cols = {}
+    for kind in ("random", "constant"):
+        prof = _core.profile("QuietStanding", n, kind, warmup, steps, 0)
+        noinfo, info, vec = boundary_ns(n, kind, seconds, repeats)
+        core = dict(prof["rows"])["whole env-step"]
+        rows = list(prof["rows"])
+        rows += [
+            ("Python: gather into NumPy (step(a, info=False) less the core step)", noinfo - core),
+            ("Python: info dict (step(a) less step(a, info=False))", info - noinfo),
+            ("Python: Gymnasium VectorEnv (make_vec step less Batch.step)", vec - info),
+            ("whole VectorEnv step", vec),
+        ]
+        work = f"{prof['residuals']:.2f} / {prof['jacobians']:.2f}"
+        cols[kind] = (rows, work)
+    lines = [
+        f"| part (ns per env-step, N = {n}, 1 thread) | random | constant |",
+        "|---|---:|---:|",
+    ]
+    for (name, r), (_, c) in zip(cols["random"][0], cols["constant"][0], strict=True):
+        lines.append(f"| {name} | {r:.0f} | {c:.0f} |")
+    lines.append(
+        f"| residuals / Jacobians per env-step | {cols['random'][1]} | {cols['constant'][1]} |"
+    )
+    return lines
+
+
+def issue20_goals(cases: list[Case]) -> list[str]:
+    """Issue 20's speed goals from this run's medians."""
+    by = {c.key: c.median for c in cases}
+    rust = next((c.impl for c in cases if c.group == "a"), "")
+    lines = ["| measure (issue 20) | goal | measured | met |", "|---|---|---|---|"]
+    rnd2 = by.get((rust, 4096, 2, "random"))
+    pend = [by.get(("EnvPool Pendulum-v1", 4096, t, "random")) for t in THREADS]
+    best = max((p for p in pend if p), default=None)
+    if rnd2:
+        vs = f"; {rnd2 / best:.2f}x EnvPool Pendulum-v1 ({fmt_rate(best)})" if best else ""
+        met = rnd2 >= 1e6 and (best is None or rnd2 >= 2 * best)
+        lines.append(
+            "| env-steps/s, N = 4096, 2 threads, random | >= 1,000,000 and >= 2x EnvPool "
+            f"Pendulum-v1 at its best thread count | {fmt_rate(rnd2)}{vs} | {yes(met)} |"
+        )
+    rnd1 = by.get((rust, 4096, 1, "random"))
+    if rnd1:
+        us = 1e6 / rnd1
+        lines.append(
+            f"| µs per env-step, N = 4096, 1 thread, random | <= 2.0 | {us:.2f} "
+            f"| {yes(us <= 2.0)} |"
+        )
+    cst2 = by.get((rust, 4096, 2, "constant"))
+    if cst2:
+        lines.append(
+            f"| env-steps/s, N = 4096, 2 threads, constant | >= 2,000,000 | {fmt_rate(cst2)} "
+            f"| {yes(cst2 >= 2e6)} |"
+        )
+    return lines
+
+
 def accuracy_rows(method: str | None, starts: int) -> list[str]:
     """The accuracy goals, against Radau (baselines.accuracy)."""
     from baselines.accuracy import lqr_closed_loop, random_excitations
@@ -534,6 +625,7 @@ def main(argv: list[str] | None = None) -> int:
         "--method", default=None, help="integrator of the Rust rows (default: the core's)"
     )
     ap.add_argument("--no-accuracy", action="store_true", help="skip the accuracy rows")
+    ap.add_argument("--no-profile", action="store_true", help="skip the profile of one step")
     ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--threads", type=int, default=1, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -577,6 +669,11 @@ def main(argv: list[str] | None = None) -> int:
         )
     print()
     goals = goal_table(cases, two_procs)
+    print("\n".join(issue20_goals(cases)))
+    print()
+    if not args.no_profile and have_vector():
+        print("\n".join(profile_table(seconds, repeats, args.quick)))
+        print()
     if not args.no_accuracy:
         goals += accuracy_rows(args.method, 2 if args.quick else 6)
     print("\n".join(goals))

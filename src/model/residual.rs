@@ -41,12 +41,16 @@ impl<const M: usize, const N: usize> Model<M, N> {
         Model { body, units }
     }
 
-    /// Evaluate every unit at (y, ẏ).
-    #[inline]
+    /// Evaluate every unit at (y, ẏ). Always inlined, as `MuscleTendonUnit::eval` is, so that the
+    /// residual alone computes no partial derivative.
+    #[inline(always)]
     pub fn units_at(&self, k: &SVector<f64, N>, y: &SVector<f64, N>) -> [UnitEval; M] {
-        std::array::from_fn(|i| {
-            self.units[i].eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)])
-        })
+        // A loop rather than `std::array::from_fn`, which the optimiser keeps as a call.
+        let mut ev = [UnitEval::default(); M];
+        for (i, e) in ev.iter_mut().enumerate() {
+            *e = self.units[i].eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)]);
+        }
+        ev
     }
 
     /// F(ẏ, y, u) only (the Newton iterations' right-hand side).

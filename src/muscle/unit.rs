@@ -77,7 +77,11 @@ impl MuscleTendonUnit {
     }
 
     /// Full evaluation at ankle angle θ, fibre length l_m, fibre velocity v = l̇_m and activation a.
-    #[inline]
+    ///
+    /// Always inlined: the residual alone (`Model::residual`, Newton's right-hand side) reads
+    /// only `residual` and `torque`, and inlined the optimiser drops the partial derivatives it
+    /// does not read (they are pure arithmetic), where a call would compute them all.
+    #[inline(always)]
     pub fn eval(&self, theta: f64, lm: f64, v: f64, a: f64) -> UnitEval {
         let p = &self.p;
         let lever = self.geometry.lever(theta);

@@ -188,6 +188,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(force_length::force_length_names, m)?)?;
     m.add_function(wrap_pyfunction!(batch::batch_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(batch::task_facts, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::profile, m)?)?;
     m.add(
         "DEFAULT_DISTURBANCE_STD",
         crate::env::DEFAULT_DISTURBANCE_STD,
