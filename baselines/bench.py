@@ -539,6 +539,17 @@ def profile_table(seconds: float, repeats: int, quick: bool) -> list[str]:
     return lines
 
 
+def print_issue20(
+    cases: list[Case], seconds: float, repeats: int, quick: bool, profile: bool
+) -> None:
+    """Issue 20's goal table and, with ``profile``, the profile of one step."""
+    print("\n".join(issue20_goals(cases)))
+    print()
+    if profile and have_vector():
+        print("\n".join(profile_table(seconds, repeats, quick)))
+        print()
+
+
 def issue20_goals(cases: list[Case]) -> list[str]:
     """Issue 20's speed goals from this run's medians."""
     by = {c.key: c.median for c in cases}
@@ -669,11 +680,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     print()
     goals = goal_table(cases, two_procs)
-    print("\n".join(issue20_goals(cases)))
-    print()
-    if not args.no_profile and have_vector():
-        print("\n".join(profile_table(seconds, repeats, args.quick)))
-        print()
+    print_issue20(cases, seconds, repeats, args.quick, not args.no_profile)
     if not args.no_accuracy:
         goals += accuracy_rows(args.method, 2 if args.quick else 6)
     print("\n".join(goals))

@@ -1,7 +1,8 @@
 //! Where an env-step's time goes: the step of a batch on one thread, split into the integrator's
 //! residuals, Jacobians, LU factorisations and linear solves, the rest of the integrator, the
-//! disturbance's random draws, the delay line, the observation, the reward, the info, the
-//! autoresets and the rest of the step (the Python boundary is timed by `baselines.bench`).
+//! disturbance's random draws, the delay line, the observation, the reward, the autoresets and
+//! the rest of the step, and what reading the info costs (the Python boundary is timed by
+//! `baselines.bench`).
 //!
 //! Each timed control step is run twice from the same envs: once whole, as `Batch::step` runs it
 //! on one thread, and once in parts on a copy, each part timed over a chunk of 16 envs (so that,
@@ -33,9 +34,11 @@ pub enum Excitation {
 }
 
 /// The rows of the profile, in order: ns per env-step each, and the work counts per env-step.
+/// The parts add up to the whole step, but for the info, which the step does not evaluate
+/// (`Env::info` does, when it is read): its row is what reading it costs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
-    /// (part, ns per env-step); the parts add up to the last row, the whole step.
+    /// (part, ns per env-step).
     pub rows: Vec<(&'static str, f64)>,
     /// Residuals, Jacobians (= LU factorisations) and linear solves per env-step.
     pub residuals: f64,
@@ -322,14 +325,8 @@ impl Parts {
         let ns = |d: Duration| d.as_secs_f64() * 1e9 / env_steps;
         let newton = self.residual + self.jacobian + self.lu + self.solve;
         let integrator = ns(self.integrator);
-        let outputs = [
-            self.rng,
-            self.delay,
-            self.observe,
-            self.reward,
-            self.info,
-            self.reset,
-        ];
+        // The info is not part of the step: it is evaluated when read (`Env::info`).
+        let outputs = [self.rng, self.delay, self.observe, self.reward, self.reset];
         let parts = integrator + outputs.iter().map(|d| ns(*d)).sum::<f64>();
         Profile {
             rows: vec![
@@ -342,7 +339,7 @@ impl Parts {
                 ("delay line (push)", ns(self.delay)),
                 ("observation (delayed read, noise, clip)", ns(self.observe)),
                 ("reward and episode end", ns(self.reward)),
-                ("info", ns(self.info)),
+                ("info, when read (not in the step)", ns(self.info)),
                 ("autoresets", ns(self.reset)),
                 ("rest of the step", ns(self.whole) - parts),
                 ("whole env-step", ns(self.whole)),
