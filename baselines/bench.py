@@ -26,7 +26,11 @@ the median of ``--repeats`` (5) timed repeats of at least ``--seconds`` each, af
     threads, and two independent 1-thread processes at once. The last, summed, over the first
     is what the two cores give without any threading, the yardstick of the 2-thread speed-up.
 
-After the table it prints the issue's goal table (throughput, cost of random against constant
+After the table it prints issue 20's goal table and, unless ``--no-profile``, the profile of one
+env-step at N = 4096 on one thread (``swaygym._core.profile``: the integrator's residuals,
+Jacobians, LU and solves, its rest, RNG, delay line, observation, reward, info, autoresets) with
+the Python boundary above it (the gather into NumPy, the info dict, Gymnasium's VectorEnv); then
+issue 11's goal table (throughput, cost of random against constant
 excitations, growth of the per-env cost with N, the 1 -> 2 thread speed-up) from this run's
 medians, and, unless ``--no-accuracy``, the integrator's error against scipy's Radau from
 :mod:`baselines.accuracy` (smooth LQR closed loops, random excitations).
