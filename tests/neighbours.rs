@@ -5,6 +5,9 @@
 
 use swaygym::env::{Batch, BatchConfig, Task};
 
+/// The neighbours' actions at (step, index into the action array).
+type Others<'a> = &'a dyn Fn(usize, usize) -> f64;
+
 /// A deterministic action in [0, 1] for env-step (`step`, `key`).
 fn action(step: usize, key: usize) -> f64 {
     ((step * 7919 + key * 104_729 + 17) % 1000) as f64 / 999.0
@@ -18,7 +21,7 @@ fn trajectory(
     threads: usize,
     seed: u64,
     steps: usize,
-    other: &dyn Fn(usize, usize) -> f64,
+    other: Others<'_>,
 ) -> Vec<[u64; 6]> {
     let mut cfg = BatchConfig::new(Task::QuietStanding, n);
     cfg.num_threads = threads;
@@ -49,7 +52,7 @@ fn an_env_steps_the_same_beside_any_neighbours() {
     let steps = 200; // through at least one episode end (max_steps 150) and its reset
     let alone = trajectory(1, 0, 1, 1000, steps, &|_, _| 0.0);
     let random = |s: usize, j: usize| action(s, j + 3);
-    let cases: [(usize, usize, usize, &dyn Fn(usize, usize) -> f64); 5] = [
+    let cases: [(usize, usize, usize, Others<'_>); 5] = [
         (8, 3, 1, &random),
         (8, 7, 1, &|_, _| 1.0),
         (70, 0, 1, &random),
