@@ -21,6 +21,7 @@ __all__ = [
     "parameter_table",
     "batch_defaults",
     "task_facts",
+    "profile",
     "force_length",
     "force_length_optimum",
     "force_length_params",
