@@ -21,6 +21,7 @@ __all__ = [
     "parameter_table",
     "batch_defaults",
     "task_facts",
+    "profile",
     "force_length",
     "force_length_optimum",
     "force_length_params",
@@ -136,6 +137,14 @@ def controllability_rank(a: FloatArray, b: FloatArray) -> int: ...
 def parameter_table() -> list[dict[str, Any]]: ...
 def batch_defaults() -> dict[str, Any]: ...
 def task_facts() -> dict[str, dict[str, Any]]: ...
+def profile(
+    task: str = "QuietStanding",
+    num_envs: int = 4096,
+    excitation: str = "random",
+    warmup: int = 20,
+    steps: int = 200,
+    seed: int = 0,
+) -> dict[str, Any]: ...
 def force_length(
     name: str, l: ArrayLike, params: ArrayLike | None = None
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
@@ -202,7 +211,7 @@ class Batch:
         self, mask: ArrayLike, seed: int | None = None, params: dict[str, Any] | None = None
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]: ...
     def step(
-        self, actions: ArrayLike
+        self, actions: ArrayLike, info: bool = True
     ) -> tuple[
         npt.NDArray[np.float32],
         FloatArray,
