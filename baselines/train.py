@@ -1,4 +1,5 @@
-"""Train stable-baselines3 PPO and SAC on the swaygym tasks, and load the saved models.
+"""Train stable-baselines3 PPO and SAC (and sb3-contrib's ARS) on the swaygym tasks, and load the
+saved models.
 
     from baselines.train import train, load
     path = train("ppo", "QuietStanding", 100_000, seed=0, out="runs/ppo")
@@ -53,6 +54,15 @@ start PPO fell on every seed of both).
   coefficient learned from 0.1 towards the target entropy −4, i.e. −2 per muscle: σ ≈ 0.03
   once converged, where SB3's −dim(A) would leave σ ≈ 0.09 and topple the body. SAC starts
   from σ ≈ 1 and narrows, so it explores broadly early on.
+- ARS (Augmented Random Search, Mania et al. 2018: sb3-contrib's ``ARS`` with its candidates
+  stepped in one batch, :class:`baselines.ars.BatchedARS`; not an arm of the published study):
+  a linear policy b = W z without bias (z the frame's observation, b its excitation offset; W
+  starts at 0, the reference excitation); 8 directions (sb3-contrib's default), the best 4
+  kept (Mania et al.'s b < N), step α = 0.02 and exploration ν = 0.05 (sb3-contrib's defaults;
+  ν is 0.05 of an excitation per frame unit, about a third of the W that LQR's gain gives for
+  θ); each of the 16 candidates W ± νδ on 8 episodes, so 128 envs in one batch. Its
+  evaluations reset the envs, so it keeps no checkpoints. ``python -m baselines.random_search``
+  measures its time to a standing policy.
 """
 
 from __future__ import annotations
@@ -80,6 +90,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 from swaygym.agents import FramedPolicy, load_sb3, write_frame, write_run
 from tqdm.auto import tqdm
 
+from baselines.ars import BatchedARS
+
 __all__ = [
     "ALGOS",
     "HYPERPARAMS",
@@ -87,10 +99,14 @@ __all__ = [
     "LoadedModel",
     "load",
     "make_env",
+    "new_model",
     "train",
 ]
 
-ALGOS: dict[str, type[PPO] | type[SAC]] = {"ppo": PPO, "sac": SAC}
+ALGOS: dict[str, type[PPO] | type[SAC] | type[BatchedARS]] = {"ppo": PPO, "sac": SAC}
+ALGOS["ars"] = BatchedARS
+#: The policy class of each algorithm (SB3's name; ``"MlpPolicy"`` where not listed).
+POLICIES = {"ars": "LinearPolicy"}
 
 #: Keyword arguments of each algorithm (see the module docstring for the reasons).
 HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -121,10 +137,18 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "target_entropy": -4.0,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
+    "ars": {
+        "n_delta": 8,
+        "n_top": 4,
+        "learning_rate": 0.02,
+        "delta_std": 0.05,
+        "n_eval_episodes": 8,  # N_ENVS["ars"] = 2 · 8 directions · 8 episodes
+        "zero_policy": True,
+    },
 }
 
 #: Envs per training run.
-N_ENVS = {"ppo": 16, "sac": 8}
+N_ENVS = {"ppo": 16, "sac": 8, "ars": 128}
 
 #: Slices of a run's learning curve.
 CURVE_POINTS = 50
@@ -364,6 +388,12 @@ def _write_curves(out: Path, episodes: list[tuple[int, float, int]], total: int)
                 w.writerow([int(hi), f"{returns[sel].mean():.6g}", int(sel.sum())])
 
 
+def new_model(algo: str, env: VecEnv, seed: int) -> BaseAlgorithm:
+    """An untrained ``algo`` model on ``env`` with :data:`HYPERPARAMS` (CPU, seeded)."""
+    policy = POLICIES.get(algo, "MlpPolicy")
+    return ALGOS[algo](policy, env, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo])
+
+
 def train(
     algo: str,
     task: str,
@@ -377,9 +407,9 @@ def train(
     randomize: bool = False,
     checkpoint: Checkpoints | None = None,
 ) -> Path:
-    """Train ``algo`` (``"ppo"`` or ``"sac"``) on ``task`` for ``timesteps`` env steps, with
-    observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058), on the
-    default subject or, with ``randomize``, on subjects drawn at every episode.
+    """Train ``algo`` (``"ppo"``, ``"sac"`` or ``"ars"``) on ``task`` for ``timesteps`` env
+    steps, with observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058),
+    on the default subject or, with ``randomize``, on subjects drawn at every episode.
 
     ``progress`` shows a tqdm bar; ``report(timesteps)``, if given, is called about every 1% of
     the run instead (for a worker process whose parent shows the bars). With ``checkpoint``, the
@@ -391,6 +421,8 @@ def train(
     """
     if algo not in ALGOS:
         raise ValueError(f"algo = {algo!r} is not one of {list(ALGOS)}")
+    if algo == "ars" and checkpoint is not None:
+        raise ValueError("ARS keeps no checkpoints (its evaluations reset the envs)")
     torch.set_num_threads(1)
     set_random_seed(seed)
     out = Path(out)
@@ -408,9 +440,7 @@ def train(
     latest = checkpoint.latest() if checkpoint is not None else None
     before = None
     if latest is None:
-        model = ALGOS[algo](
-            "MlpPolicy", log, seed=seed, device="cpu", verbose=0, **HYPERPARAMS[algo]
-        )
+        model = new_model(algo, log, seed)
     else:
         model, before = restore(settings, latest, log, cb)
     model.set_logger(configure(str(out), ["csv"]))

@@ -1,0 +1,177 @@
+"""Time to a standing linear policy by Augmented Random Search (python -m baselines.random_search).
+
+ARS (Mania et al. 2018; sb3-contrib's ``ARS`` with :mod:`baselines.train`'s hyperparameters, on
+:func:`baselines.train.make_env`'s SB3 VecEnv in the agents' frame) trains a linear policy
+b = W z (z the frame's observation, b the excitation offset from the reference excitation),
+one update at a time. After each update the current W is evaluated deterministically on the
+protocol's development seeds 0..19 (:func:`swaygym.benchmark.evaluate.evaluate`); the first W
+with no fall there is the standing policy, and it is then evaluated once on the first 20 test
+seeds (nothing is tuned on them). Reported: the updates, env steps and wall time to that W
+(training alone, and with the development evaluations), its falls and score on the test
+seeds, and W as a gain in the units of swaygym's LQR gain K (:func:`baselines.ars.gain`)
+beside K.
+
+Writes under ``--out`` (default ``docs/random_search``): ``curve_<task>.csv`` (per update: env
+steps, wall time, development falls and score), ``gain_<task>.csv`` (K_ARS and K_LQR entry by
+entry) and ``results.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from swaygym.benchmark import protocol
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The development seeds a policy is selected on (the protocol's first 20).
+DEV_SEEDS = tuple(protocol.DEVELOPMENT_SEEDS[:20])
+#: The test seeds of the report (the protocol's first 20).
+TEST_SEEDS = tuple(protocol.TEST_SEEDS[:20])
+#: Updates before a run gives up (default 150; each steps 16 candidates × 8 episodes).
+MAX_UPDATES = 150
+
+
+@dataclass
+class Result:
+    """One run's time to a standing policy."""
+
+    task: str
+    seed: int
+    n_envs: int
+    #: Per update: (update, env steps, training wall s, total wall s, dev falls, dev score).
+    curve: list[tuple[int, int, float, float, int, float]] = field(default_factory=list)
+    stood: bool = False
+    test_falls: int = -1
+    test_score: float = float("nan")
+    test_normalised: float = float("nan")
+    k_ars: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    k_lqr: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    names: list[str] = field(default_factory=list)
+
+
+def _evaluate(policy: Any, task: str, seeds: tuple[int, ...]) -> tuple[int, float, float]:
+    from swaygym.benchmark.evaluate import evaluate
+
+    ev = evaluate(policy, task, 0.0, seeds, progress=False)
+    e = ev.episodes
+    return int(e["fall"].sum()), float(e["score"].mean()), float(np.mean(e["normalised"]))
+
+
+def time_to_stand(
+    task: str, seed: int = 0, max_updates: int = MAX_UPDATES, progress: bool = True
+) -> Result:
+    """Train ARS on ``task`` until its W stands on every development seed (or ``max_updates``)
+    and evaluate that W on the test seeds."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+    from swaygym.agents import FramedPolicy, frame_of
+    from swaygym.controllers import LQRController
+    from tqdm.auto import tqdm
+
+    from baselines.ars import gain
+    from baselines.train import N_ENVS, env_id, make_env, new_model
+
+    torch.set_num_threads(1)
+    set_random_seed(seed)
+    n_envs = N_ENVS["ars"]
+    env = make_env(task, n_envs, seed)
+    model = new_model("ars", env, seed)
+    frame = frame_of(env_id(task))
+    policy = FramedPolicy(model, frame)
+    result = Result(task, seed, n_envs, names=list(frame.obs_names))
+    train_s, start = 0.0, time.perf_counter()
+    bar = tqdm(range(1, max_updates + 1), desc=f"ARS {task}", disable=not progress)
+    for update in bar:
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=1, reset_num_timesteps=update == 1)  # one update
+        train_s += time.perf_counter() - t0
+        falls, score, _ = _evaluate(policy, task, DEV_SEEDS)
+        total_s = time.perf_counter() - start
+        result.curve.append((update, int(model.num_timesteps), train_s, total_s, falls, score))
+        bar.set_postfix(steps=model.num_timesteps, dev_falls=falls, score=f"{score:.3f}")
+        if falls == 0:
+            result.stood = True
+            break
+    bar.close()
+    env.close()
+    result.test_falls, result.test_score, result.test_normalised = _evaluate(
+        policy, task, TEST_SEEDS
+    )
+    weights = model.policy.action_net[0].weight.detach().cpu().numpy()
+    result.k_ars = gain(weights, frame.scale)
+    result.k_lqr = np.asarray(LQRController.for_task(task, symmetric=True).k, float)
+    return result
+
+
+def write(out: Path, results: list[Result], load: str) -> str:
+    """The CSV files and the Markdown of ``results``; returns the Markdown."""
+    from baselines.multiseed import write_csv
+
+    out.mkdir(parents=True, exist_ok=True)
+    lines = [
+        f"ARS (sb3-contrib's, candidates batched: baselines.ars; linear policy, "
+        f"{results[0].n_envs} envs; load average {load}). "
+        f"Standing: no fall on development seeds {DEV_SEEDS[0]}..{DEV_SEEDS[-1]}; then once on "
+        f"test seeds {TEST_SEEDS[0]}..{TEST_SEEDS[-1]}.",
+        "",
+        "| task | seed | stood on dev | updates | env steps | training wall (s) | "
+        "with dev evaluations (s) | test falls | test score | test normalised |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        keys = ("update", "env_steps", "train_wall_s", "total_wall_s", "dev_falls", "dev_score")
+        write_csv(out / f"curve_{r.task}.csv", [dict(zip(keys, c, strict=True)) for c in r.curve])
+        rows = [
+            {"muscle": m, "state": n, "k_ars": float(r.k_ars[i, j]), "k_lqr": float(r.k_lqr[i, j])}
+            | {"ratio": float(r.k_ars[i, j] / r.k_lqr[i, j]) if r.k_lqr[i, j] else float("nan")}
+            for i, m in enumerate(_muscles(r))
+            for j, n in enumerate(r.names)
+        ]
+        write_csv(out / f"gain_{r.task}.csv", rows)
+        update, steps, train_s, total_s, _, _ = r.curve[-1]
+        lines.append(
+            f"| {r.task} | {r.seed} | {'yes' if r.stood else 'no'} | {update} | {steps:,} | "
+            f"{train_s:.0f} | {total_s:.0f} | {r.test_falls}/{len(TEST_SEEDS)} | "
+            f"{r.test_score:.4f} | {r.test_normalised:.3f} |"
+        )
+    for r in results:
+        lines += ["", f"K on {r.task} (excitation per unit state: rad, rad/s, m, activation):", ""]
+        lines += ["| muscle | " + " | ".join(r.names) + " |", "|---" * (len(r.names) + 1) + "|"]
+        for i, m in enumerate(_muscles(r)):
+            lines.append(f"| {m} ARS | " + " | ".join(f"{v:.4g}" for v in r.k_ars[i]) + " |")
+            lines.append(f"| {m} LQR | " + " | ".join(f"{v:.4g}" for v in r.k_lqr[i]) + " |")
+    md = "\n".join(lines) + "\n"
+    (out / "results.md").write_text(md)
+    return md
+
+
+def _muscles(r: Result) -> list[str]:
+    return [n.removeprefix("a_") for n in r.names if n.startswith("a_")]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m baselines.random_search", description=__doc__.split(
+        "\n\n")[0])  # fmt: skip
+    p.add_argument("--tasks", default="QuietStanding,PushRecovery", help="comma-separated")
+    p.add_argument("--seed", type=int, default=0, help="training seed")
+    p.add_argument("--max-updates", type=int, default=MAX_UPDATES)
+    p.add_argument("--out", type=Path, default=ROOT / "docs" / "random_search")
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    results = [
+        time_to_stand(t, args.seed, args.max_updates, progress=not args.no_progress)
+        for t in args.tasks.split(",")
+    ]
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(write(args.out, results, load))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
