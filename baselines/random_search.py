@@ -4,9 +4,11 @@ ARS (Mania et al. 2018; sb3-contrib's ``ARS`` with :mod:`baselines.train`'s hype
 :func:`baselines.train.make_env`'s SB3 VecEnv in the agents' frame) trains a linear policy
 b = W z (z the frame's observation, b the excitation offset from the reference excitation),
 one update at a time. After each update the current W is evaluated deterministically on the
-protocol's development seeds 0..19 (:func:`swaygym.benchmark.evaluate.evaluate`); the first W
-with no fall there is the standing policy, and it is then evaluated once on the first 20 test
-seeds (nothing is tuned on them). Reported: the updates, env steps and wall time to that W
+protocol's development seeds 0..99 (:func:`swaygym.benchmark.evaluate.evaluate`); the first W
+that falls there no more often than LQR does (never on QuietStanding; PushRecovery-v0 pushes
+some starts past what any controller recovers, and LQR falls on 21 of the 100) is the standing
+policy, and it is then evaluated once on the first 20 test seeds, beside LQR on the same seeds
+(nothing is tuned on them). Reported: the updates, env steps and wall time to that W
 (training alone, and with the development evaluations), its falls and score on the test
 seeds, and W as a gain in the units of swaygym's LQR gain K (:func:`baselines.ars.gain`)
 beside K.
@@ -29,8 +31,9 @@ import numpy as np
 from swaygym.benchmark import protocol
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The development seeds a policy is selected on (the protocol's first 20).
-DEV_SEEDS = tuple(protocol.DEVELOPMENT_SEEDS[:20])
+#: The development seeds a policy is selected on (the protocol's first 100: on the first 20
+#: alone, the first W to stand on QuietStanding fell on 1 of the 20 test seeds).
+DEV_SEEDS = tuple(protocol.DEVELOPMENT_SEEDS[:100])
 #: The test seeds of the report (the protocol's first 20).
 TEST_SEEDS = tuple(protocol.TEST_SEEDS[:20])
 #: Updates before a run gives up (default 150; each steps 16 candidates × 8 episodes).
@@ -50,6 +53,9 @@ class Result:
     test_falls: int = -1
     test_score: float = float("nan")
     test_normalised: float = float("nan")
+    lqr_dev_falls: int = -1
+    lqr_test_falls: int = -1
+    lqr_test_score: float = float("nan")
     k_ars: np.ndarray = field(default_factory=lambda: np.zeros(0))
     k_lqr: np.ndarray = field(default_factory=lambda: np.zeros(0))
     names: list[str] = field(default_factory=list)
@@ -66,8 +72,8 @@ def _evaluate(policy: Any, task: str, seeds: tuple[int, ...]) -> tuple[int, floa
 def time_to_stand(
     task: str, seed: int = 0, max_updates: int = MAX_UPDATES, progress: bool = True
 ) -> Result:
-    """Train ARS on ``task`` until its W stands on every development seed (or ``max_updates``)
-    and evaluate that W on the test seeds."""
+    """Train ARS on ``task`` until its W falls on the development seeds no more often than LQR
+    (or ``max_updates``) and evaluate that W and LQR on the test seeds."""
     import torch
     from stable_baselines3.common.utils import set_random_seed
     from swaygym.agents import FramedPolicy, frame_of
@@ -85,6 +91,9 @@ def time_to_stand(
     frame = frame_of(env_id(task))
     policy = FramedPolicy(model, frame)
     result = Result(task, seed, n_envs, names=list(frame.obs_names))
+    lqr = LQRController.for_task(task, symmetric=True)
+    result.lqr_dev_falls = _evaluate(lqr, task, DEV_SEEDS)[0]
+    result.lqr_test_falls, result.lqr_test_score, _ = _evaluate(lqr, task, TEST_SEEDS)
     train_s, start = 0.0, time.perf_counter()
     bar = tqdm(range(1, max_updates + 1), desc=f"ARS {task}", disable=not progress)
     for update in bar:
@@ -95,7 +104,7 @@ def time_to_stand(
         total_s = time.perf_counter() - start
         result.curve.append((update, int(model.num_timesteps), train_s, total_s, falls, score))
         bar.set_postfix(steps=model.num_timesteps, dev_falls=falls, score=f"{score:.3f}")
-        if falls == 0:
+        if falls <= result.lqr_dev_falls:
             result.stood = True
             break
     bar.close()
@@ -105,7 +114,7 @@ def time_to_stand(
     )
     weights = model.policy.action_net[0].weight.detach().cpu().numpy()
     result.k_ars = gain(weights, frame.scale)
-    result.k_lqr = np.asarray(LQRController.for_task(task, symmetric=True).k, float)
+    result.k_lqr = np.asarray(lqr.k, float)
     return result
 
 
@@ -117,11 +126,11 @@ def write(out: Path, results: list[Result], load: str) -> str:
     lines = [
         f"ARS (sb3-contrib's, candidates batched: baselines.ars; linear policy, "
         f"{results[0].n_envs} envs; load average {load}). "
-        f"Standing: no fall on development seeds {DEV_SEEDS[0]}..{DEV_SEEDS[-1]}; then once on "
-        f"test seeds {TEST_SEEDS[0]}..{TEST_SEEDS[-1]}.",
+        f"Standing: no more falls than LQR on development seeds {DEV_SEEDS[0]}..{DEV_SEEDS[-1]}; "
+        f"then once on test seeds {TEST_SEEDS[0]}..{TEST_SEEDS[-1]}, beside LQR.",
         "",
-        "| task | seed | stood on dev | updates | env steps | training wall (s) | "
-        "with dev evaluations (s) | test falls | test score | test normalised |",
+        "| task | seed | stood on dev (LQR's dev falls) | updates | env steps | training wall (s) "
+        "| with dev evaluations (s) | test falls (LQR's) | test score (LQR's) | test normalised |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
@@ -136,9 +145,10 @@ def write(out: Path, results: list[Result], load: str) -> str:
         write_csv(out / f"gain_{r.task}.csv", rows)
         update, steps, train_s, total_s, _, _ = r.curve[-1]
         lines.append(
-            f"| {r.task} | {r.seed} | {'yes' if r.stood else 'no'} | {update} | {steps:,} | "
-            f"{train_s:.0f} | {total_s:.0f} | {r.test_falls}/{len(TEST_SEEDS)} | "
-            f"{r.test_score:.4f} | {r.test_normalised:.3f} |"
+            f"| {r.task} | {r.seed} | {'yes' if r.stood else 'no'} ({r.lqr_dev_falls}) | {update} "
+            f"| {steps:,} | {train_s:.0f} | {total_s:.0f} | {r.test_falls}/{len(TEST_SEEDS)} "
+            f"({r.lqr_test_falls}) | {r.test_score:.4f} ({r.lqr_test_score:.4f}) "
+            f"| {r.test_normalised:.3f} |"
         )
     for r in results:
         lines += ["", f"K on {r.task} (excitation per unit state: rad, rad/s, m, activation):", ""]

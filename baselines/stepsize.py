@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
+import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -127,6 +129,26 @@ def published_episodes(path: Path) -> dict[tuple[str, str, str, int], dict[str, 
     return out
 
 
+def read_runs(path: Path) -> list[Run]:
+    """The runs of an ``episodes_*.csv`` of this command (the metrics the comparison reads)."""
+    groups: dict[tuple[str, str, str, str], list[dict[str, str]]] = {}
+    for r in read_csv(path):
+        groups.setdefault((r["task"], r["delay_s"], r["arm"], r["train_seed"]), []).append(r)
+    runs = []
+    for (task, delay, arm, train), rows in groups.items():
+        episodes = {k: np.array([float(r[k]) for r in rows]) for k in READ_METRICS}
+        episodes["fall"] = np.array([r["fall"] == "True" for r in rows])
+        runs.append(
+            Run(task, float(delay), arm, int(train) if train else None, episodes, None,
+                eval_seeds=tuple(int(r["eval_seed"]) for r in rows))
+        )  # fmt: skip
+    return runs
+
+
+#: The per-episode metrics :func:`read_runs` reads back (``fall`` besides).
+READ_METRICS = ("return", "score", "normalised", "rms_sway_deg", "effort")
+
+
 def reproduction(runs: Sequence[Run], published: dict[tuple, dict[str, float]]) -> dict[str, Any]:
     """How the default step's re-evaluation matches the published episodes: the episodes found,
     the fall flags that differ and the largest relative difference of the return."""
@@ -174,6 +196,7 @@ def compare_per_task(
                 task, arm, metric) in pub else "re-evaluated"))  # fmt: skip
             if metric == "fall_rate":
                 rows[-1] |= {"falls_default": int(np.nansum(y)), "falls_fine": int(np.nansum(x))}
+                rows[-1]["flips"] = int(np.sum(x != y))
                 rows[-1]["episodes"] = int(x.size)
     return rows
 
@@ -190,7 +213,7 @@ def _comparison_row(
         "fine_mean": mean, "fine_low": float(f["ci_low"]), "fine_high": float(f["ci_high"]),
         "diff_mean": float(diff.point), "diff_low": float(diff.low), "diff_high": float(diff.high),
         "agrees": bool(lo - tol <= mean <= hi + tol),
-        "falls_default": "", "falls_fine": "", "episodes": "",
+        "falls_default": "", "falls_fine": "", "episodes": "", "flips": "",
     }  # fmt: skip
 
 
@@ -240,7 +263,8 @@ def markdown(rows: list[dict[str, Any]], agg: list[dict[str, Any]], meta: dict[s
         f"differ, largest relative return difference {meta['repro']['max_rel_return_diff']:.1e}. "
         f"Wall time {meta['wall_s']:.0f} s (load average {meta['load']}).",
         "",
-        "| task | arm | falls default → fine | fall rate, default | fall rate, fine | Δ falls "
+        "| task | arm | falls default → fine (episodes whose fall flips) | fall rate, default "
+        "| fall rate, fine | Δ falls "
         "| normalised, default | normalised, fine | Δ normalised | agrees |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -259,7 +283,10 @@ def markdown(rows: list[dict[str, Any]], agg: list[dict[str, Any]], meta: dict[s
                 _cell(r["diff_mean"], r["diff_low"], r["diff_high"], "{:+.3f}"),
             ]
         agree = all(r["agrees"] for r in (fr, nr) if r is not None)
-        counts = f"{fr['falls_default']} → {fr['falls_fine']} / {fr['episodes']}" if fr else "–"
+        counts = "–"
+        if fr:
+            counts = f"{fr['falls_default']} → {fr['falls_fine']} / {fr['episodes']}"
+            counts += f" ({fr['flips']} flip{'s' * (fr['flips'] != 1)})" if fr["flips"] else ""
         lines.append(f"| {task} | {arm} | {counts} | " + " | ".join(cells)
                      + f" | {'yes' if agree else '**no**'} |")  # fmt: skip
     lines += ["", "| arm | estimator | default | fine | agrees |", "|---|---|---|---|---|"]
@@ -296,13 +323,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--fine-step", type=float, default=FINE_STEP, help="fine max_step (s)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--rerender", action="store_true",
+        help="recompute the tables from --out's episodes_*.csv and meta.json, evaluating nothing",
+    )  # fmt: skip
     return p
 
 
 def run(args: argparse.Namespace) -> str:
-    """Evaluate, compare and write; returns the Markdown."""
-    import os
-
+    """Evaluate (or, with ``--rerender``, read the episodes back), compare and write; returns
+    the Markdown."""
     plan = Plan(
         tasks=tuple(args.tasks.split(",")),
         arms=tuple(_arm(a) for a in args.arms.split(",") if a),
@@ -311,10 +341,17 @@ def run(args: argparse.Namespace) -> str:
     )
     names = args.controllers.split(",") if args.controllers else None
     jobs = eval_jobs(plan, args.study, names)
-    start = time.perf_counter()
-    runs = evaluate_all(jobs, (DEFAULT_STEP, args.fine_step), progress=not args.no_progress)
-    wall = time.perf_counter() - start
-    default, fine = runs[DEFAULT_STEP], runs[args.fine_step]
+    if args.rerender:
+        default, fine = (read_runs(args.out / f"episodes_{w}.csv") for w in ("default", "fine"))
+        saved = json.loads((args.out / "meta.json").read_text())
+        wall, load, repro = saved["wall_s"], saved["load"], saved["repro"]
+    else:
+        start = time.perf_counter()
+        runs = evaluate_all(jobs, (DEFAULT_STEP, args.fine_step), progress=not args.no_progress)
+        wall = time.perf_counter() - start
+        default, fine = runs[DEFAULT_STEP], runs[args.fine_step]
+        load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+        repro = reproduction(default, published_episodes(args.study / "episodes.csv"))
     full = args.seeds == len(multiseed.TEST_SEEDS) and args.train_seeds == len(
         DEFAULT_PLAN.train_seeds)  # fmt: skip
     rows = compare_per_task(default, fine, args.study / "per_task.csv" if full else None)
@@ -322,7 +359,6 @@ def run(args: argparse.Namespace) -> str:
     agg = compare_aggregate(
         default, fine, plan.tasks, args.study / "aggregate.csv" if complete else None
     )
-    repro = reproduction(default, published_episodes(args.study / "episodes.csv"))
     args.out.mkdir(parents=True, exist_ok=True)
     write = multiseed.write_csv
     write(args.out / "episodes_default.csv", multiseed.episode_rows(default), multiseed.short_float)
@@ -331,7 +367,9 @@ def run(args: argparse.Namespace) -> str:
     write(args.out / "aggregate.csv", agg)
     meta = {"default_ms": DEFAULT_STEP * 1e3, "fine_ms": args.fine_step * 1e3, "repro": repro}
     meta |= {"runs": len(jobs), "seeds": args.seeds, "wall_s": wall}
-    meta["load"] = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    meta["load"] = load
+    saved = {"wall_s": wall, "load": load, "repro": repro}
+    (args.out / "meta.json").write_text(json.dumps(saved) + "\n")
     md = markdown(rows, agg, meta)
     (args.out / "results.md").write_text(md)
     return md

@@ -51,3 +51,20 @@ def test_each_candidate_returns_what_its_policy_scores_alone():
 def test_the_env_count_must_match_the_candidates():
     with pytest.raises(ValueError, match="needs 2 n_delta n_eval_episodes = 4 envs, not 3"):
         _model(3, 2)
+
+
+def test_random_search_writes_its_run(tmp_path):
+    from baselines import random_search
+
+    k_lqr = LQRController.for_task(TASK, symmetric=True).k
+    names = ["theta", "omega", "l_mg", "l_sol", "a_mg", "a_sol"]
+    r = random_search.Result(TASK, 0, 128, names=names)
+    r.curve = [(1, 1280, 0.5, 1.0, 100, 0.15), (2, 2560, 1.0, 2.0, 0, 0.99)]
+    r.stood, r.test_falls, r.test_score, r.test_normalised = True, 0, 0.99, 0.98
+    r.lqr_dev_falls, r.lqr_test_falls, r.lqr_test_score = 0, 0, 0.993
+    r.k_ars, r.k_lqr = 0.5 * k_lqr, k_lqr
+    md = random_search.write(tmp_path, [r], "1.00, 1.00, 1.00")
+    assert f"| {TASK} | 0 | yes (0) | 2 | 2,560 | 1 | 2 | 0/20 (0) | 0.9900 (0.9930) |" in md
+    rows = (tmp_path / f"gain_{TASK}.csv").read_text().splitlines()
+    assert rows[0] == "muscle,state,k_ars,k_lqr,ratio"
+    assert len(rows) == 1 + 2 * 6 and rows[1].startswith("mg,theta,") and rows[1].endswith(",0.5")

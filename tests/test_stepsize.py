@@ -35,7 +35,12 @@ def test_an_unchanged_figure_agrees_and_a_moved_one_does_not():
     moved = [_run(0, [990.0, 300.0], [False, True]), _run(1, [980.0, 980.0], [False, False])]
     rows = {r["metric"]: r for r in stepsize.compare_per_task(default, moved)}
     fall = rows["fall_rate"]
-    assert (fall["falls_default"], fall["falls_fine"], fall["episodes"]) == (0, 1, 4)
+    assert (fall["falls_default"], fall["falls_fine"], fall["episodes"], fall["flips"]) == (
+        0,
+        1,
+        4,
+        1,
+    )
     assert fall["diff_mean"] == 0.25 and fall["fine_mean"] == 0.25
     assert not fall["agrees"]
     assert rows["score"]["diff_mean"] == (300.0 - 990.0) / 4 / protocol.EPISODE_STEPS
@@ -78,3 +83,6 @@ def test_command_on_one_model_and_lqr(tmp_path):
     moved = float(rows[("lqr", "score")]["diff_mean"])
     assert moved != 0.0 and abs(moved) < 1e-3
     assert len(fine) == len(default)
+    # --rerender reads the episodes back and writes the same tables
+    (tmp_path / "results.md").unlink()
+    assert stepsize.run(stepsize._parser().parse_args([*argv, "--rerender"])) == md
