@@ -325,7 +325,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.add_argument(
         "--rerender", action="store_true",
-        help="recompute the tables from --out's episodes_*.csv and meta.json, evaluating nothing",
+        help="recompute the tables from --out's episodes_*.csv (7 digits: paired differences "
+        "below ~1e-7 are lost) and meta.json, evaluating nothing",
     )  # fmt: skip
     return p
 

@@ -83,6 +83,12 @@ def test_command_on_one_model_and_lqr(tmp_path):
     moved = float(rows[("lqr", "score")]["diff_mean"])
     assert moved != 0.0 and abs(moved) < 1e-3
     assert len(fine) == len(default)
-    # --rerender reads the episodes back and writes the same tables
+    # --rerender reads the episodes back (7 digits) and gives the same counts and verdicts
     (tmp_path / "results.md").unlink()
-    assert stepsize.run(stepsize._parser().parse_args([*argv, "--rerender"])) == md
+    again = stepsize.run(stepsize._parser().parse_args([*argv, "--rerender"]))
+
+    def counts(text: str) -> list[list[str]]:
+        rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| Quiet")]
+        return [r[:3] + r[-1:] for r in rows]
+
+    assert counts(again) == counts(md) and len(counts(md)) == 2
