@@ -325,8 +325,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true")
     p.add_argument(
         "--rerender", action="store_true",
-        help="recompute the tables from --out's episodes_*.csv (7 digits: paired differences "
-        "below ~1e-7 are lost) and meta.json, evaluating nothing",
+        help="recompute the tables from --out's episodes_*.csv and meta.json, evaluating nothing "
+        "(the episodes have 7 digits: differences below ~1e-7 are lost, and a zero-width "
+        "interval may no longer hold its rounded mean)",
     )  # fmt: skip
     return p
 
