@@ -17,11 +17,15 @@ from swaygym.benchmark.intermittency import intermittent as bench_intermittent
 from swaygym.controllers import switching_law
 
 TASKS = protocol.TASKS
-ALGOS = ("ppo", "sac")
+#: The learned arms of the published runs (compare's and the study's default).
+DEFAULT_ALGOS = ("ppo", "sac")
+#: Every learned arm: also the agents with memory (``baselines.train``: RecurrentPPO, and PPO on
+#: a stack of past observations and actions), for ``--algos``.
+ALGOS = (*DEFAULT_ALGOS, "rppo", "ppo_stack")
 #: Training timesteps per algorithm in the default run. Two runs at a time on the 2-core
 #: machine, PPO takes ~6,500 env-steps/s and SAC ~420, so each run takes about 2.5 minutes
-#: and the six about 8 (measured; see docs/results.md).
-DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000}
+#: and the six about 8 (measured; see docs/results.md). The memory agents get PPO's budget.
+DEFAULT_TIMESTEPS = {"ppo": 1_000_000, "sac": 60_000, "rppo": 1_000_000, "ppo_stack": 1_000_000}
 QUICK_TIMESTEPS = 2_000
 EPISODE_STEPS = protocol.EPISODE_STEPS
 

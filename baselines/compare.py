@@ -54,6 +54,7 @@ from typing import Any
 # The benchmark's arms and report, importable from here as before.
 from baselines.arms import (
     ALGOS,
+    DEFAULT_ALGOS,
     DEFAULT_TIMESTEPS,
     EPISODE_STEPS,
     QUICK_TIMESTEPS,
@@ -106,7 +107,11 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
         action="store_true",
         help="evaluate on development seeds 0..K-1 instead of the test seeds (tuning only)",
     )
-    p.add_argument("--algos", default=",".join(ALGOS), help="comma-separated: ppo,sac")
+    p.add_argument(
+        "--algos",
+        default=",".join(DEFAULT_ALGOS),
+        help="comma-separated: ppo,sac (default), rppo, ppo_stack",
+    )
     p.add_argument("--load", default=None, help="evaluate the models saved under DIR")
     p.add_argument("--out", default="runs/compare", help="output directory")
     p.add_argument("--train-seed", type=int, default=0, help="training seed")

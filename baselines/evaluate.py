@@ -43,6 +43,7 @@ import numpy.typing as npt
 import swaygym  # noqa: F401 (registers the envs)
 from swaygym._core import task_facts
 from swaygym.benchmark import stats as bench_stats
+from swaygym.benchmark.evaluate import stateful
 from swaygym.options import SCORE_RANGE
 
 __all__ = [
@@ -292,9 +293,12 @@ def _record(
     active = np.ones(n, dtype=np.bool_)
     fell = np.zeros(n, dtype=np.bool_)
     length = np.zeros(n, dtype=np.int64)
+    act = stateful(policy)  # a policy with memory gets SB3's state and episode starts
+    memory, starts = None, np.ones(n, dtype=np.bool_)
     for k in range(steps):
         idx = np.flatnonzero(active)
-        actions, _ = policy.predict(obs, deterministic=True)
+        actions, memory = act(obs, memory, starts)
+        starts = np.zeros(n, dtype=np.bool_)
         if has_switch:
             rec["switch"][idx, k] = np.asarray(policy.switch(obs), dtype=np.float64)[idx]
         rec["obs"][idx, k] = obs[idx]
@@ -318,6 +322,7 @@ def _record(
         just_ended = np.asarray(terminated | truncated, dtype=np.bool_)
         if just_ended.any():
             obs, _ = envs.reset(options={"reset_mask": just_ended})
+            starts = just_ended
     return rec, fell, length
 
 

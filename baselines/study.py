@@ -48,7 +48,7 @@ from pathlib import Path
 
 from swaygym.options import TASKS as ENV_TASKS
 
-from baselines.arms import ALGOS, DEFAULT_TIMESTEPS, QUICK_TIMESTEPS
+from baselines.arms import ALGOS, DEFAULT_ALGOS, DEFAULT_TIMESTEPS, QUICK_TIMESTEPS
 
 # The study's library, importable from here as before.
 from baselines.multiseed import (
@@ -100,7 +100,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="CI smoke run: QuietStanding, 2 seeds")
     p.add_argument("--train-seeds", type=int, default=None, help="K training seeds (default 5)")
     p.add_argument("--tasks", default=None, help="comma-separated (default: all three)")
-    p.add_argument("--algos", default=None, help="comma-separated: ppo,sac")
+    p.add_argument(
+        "--algos", default=None, help="comma-separated: ppo,sac (default), rppo, ppo_stack"
+    )
     p.add_argument(
         "--obs-delay",
         default=None,
@@ -177,7 +179,7 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     if not a.checkpoint_every >= 0:
         p.error(f"--checkpoint-every {a.checkpoint_every} must be a number of seconds ≥ 0")
     if algos or delays:
-        arms = tuple((x, d) for x in (algos or list(ALGOS)) for d in (delays or [0.0]))
+        arms = tuple((x, d) for x in (algos or list(DEFAULT_ALGOS)) for d in (delays or [0.0]))
     else:
         arms = (("ppo", 0.0), ("sac", 0.0)) if a.quick else DEFAULT_PLAN.arms
     steps = a.timesteps or (QUICK_TIMESTEPS if a.quick else None)

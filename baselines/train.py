@@ -54,6 +54,10 @@ start PPO fell on every seed of both).
   coefficient learned from 0.1 towards the target entropy −4, i.e. −2 per muscle: σ ≈ 0.03
   once converged, where SB3's −dim(A) would leave σ ≈ 0.09 and topple the body. SAC starts
   from σ ≈ 1 and narrows, so it explores broadly early on.
+- Agents with memory, for a delayed or partial observation: ``rppo``, sb3-contrib's
+  RecurrentPPO (PPO's settings, an LSTM of 64 units), and ``ppo_stack``, PPO on the stack of
+  the last 6 observations and actions (:mod:`swaygym.history`; 60 ms, the thesis's 58 ms
+  delay). ``run.json`` records ``sb3_class`` and ``history`` for ``swaygym.agents.load_sb3``.
 - ARS (Augmented Random Search, Mania et al. 2018: sb3-contrib's ``ARS`` with its candidates
   stepped in one batch, :class:`baselines.ars.BatchedARS`; not an arm of the published study):
   a linear policy b = W z without bias (z the frame's observation, b its excitation offset; W
@@ -79,6 +83,7 @@ import numpy as np
 import swaygym  # noqa: F401  (registers the ids)
 import swaygym.sb3
 import torch
+from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.buffers import NStepReplayBuffer
@@ -88,6 +93,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 from swaygym.agents import FramedPolicy, load_sb3, write_frame, write_run
+from swaygym.history import VecHistory
 from tqdm.auto import tqdm
 
 from baselines.ars import BatchedARS
@@ -103,10 +109,15 @@ __all__ = [
     "train",
 ]
 
-ALGOS: dict[str, type[PPO] | type[SAC] | type[BatchedARS]] = {"ppo": PPO, "sac": SAC}
-ALGOS["ars"] = BatchedARS
+ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "ars": BatchedARS}
+ALGOS |= {"rppo": RecurrentPPO, "ppo_stack": PPO}
 #: The policy class of each algorithm (SB3's name; ``"MlpPolicy"`` where not listed).
-POLICIES = {"ars": "LinearPolicy"}
+POLICIES = {"ars": "LinearPolicy", "rppo": "MlpLstmPolicy"}
+#: Past steps k in the observation of an algorithm trained on a history stack
+#: (:class:`swaygym.history.VecHistory`): 6 control steps, 60 ms, cover the thesis's 58 ms delay.
+HISTORY = {"ppo_stack": 6}
+#: The algorithms that complete rollouts of ``n_steps`` × ``n_envs`` (PPO's kind).
+ON_POLICY = ("ppo", "rppo", "ppo_stack")
 
 #: Keyword arguments of each algorithm (see the module docstring for the reasons).
 HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -137,6 +148,19 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "target_entropy": -4.0,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
+    # RecurrentPPO (sb3-contrib): PPO's settings, an LSTM of 64 units before the [64, 64] nets
+    # (sb3-contrib's 256 costs 4x the time on this CPU), whose state carries over the rollout.
+    "rppo": {
+        "n_steps": 1024,
+        "batch_size": 256,
+        "n_epochs": 10,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "learning_rate": 3e-4,
+        "clip_range": 0.2,
+        "ent_coef": 0.0,
+        "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0, "lstm_hidden_size": 64},
+    },
     "ars": {
         "n_delta": 8,
         "n_top": 4,
@@ -147,8 +171,10 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
     },
 }
 
+HYPERPARAMS["ppo_stack"] = dict(HYPERPARAMS["ppo"])  # PPO, on the history stack
+
 #: Envs per training run.
-N_ENVS = {"ppo": 16, "sac": 8, "ars": 128}
+N_ENVS = {"ppo": 16, "sac": 8, "ars": 128, "rppo": 16, "ppo_stack": 16}
 
 #: Slices of a run's learning curve.
 CURVE_POINTS = 50
@@ -279,6 +305,8 @@ def snapshot(
         },
         "last_obs": model._last_obs,
         "last_episode_starts": model._last_episode_starts,
+        # RecurrentPPO's LSTM state at the rollout's start (load() would reset it to zeros)
+        "last_lstm_states": getattr(model, "_last_lstm_states", None),
         "episodes": list(progress.episodes),
         "reported": progress.reported,
     }
@@ -323,6 +351,8 @@ def restore(
     ):
         raise RuntimeError("replaying the checkpoint's actions did not give its observations")
     model._last_obs, model._last_episode_starts = obs, state["last_episode_starts"]
+    if state.get("last_lstm_states") is not None:
+        model._last_lstm_states = state["last_lstm_states"]
     if isinstance(model, OffPolicyAlgorithm):
         model.replay_buffer = pickle.loads(files["replay_buffer.pkl"])
         model.replay_buffer.device = model.device
@@ -429,10 +459,10 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     n_envs = N_ENVS[algo] if n_envs is None else int(n_envs)
     env = make_env(task, n_envs, seed, obs_delay, randomize)
-    log = _ActionLog(env)
+    log = _ActionLog(VecHistory(env, HISTORY[algo]) if algo in HISTORY else env)
     total = int(timesteps)
-    if algo == "ppo":  # PPO always completes its rollouts of n_steps × n_envs
-        chunk = HYPERPARAMS["ppo"]["n_steps"] * n_envs
+    if algo in ON_POLICY:  # PPO always completes its rollouts of n_steps × n_envs
+        chunk = HYPERPARAMS[algo]["n_steps"] * n_envs
         total = -(-total // chunk) * chunk
     cb = _Progress(total, f"{algo.upper()} {task}", progress and report is None, report)
     settings = {"algo": algo, "task": task, "timesteps": int(timesteps), "seed": seed}
@@ -463,6 +493,10 @@ def train(
     run = {"algo": algo, "task": task, "env_id": env_id(task)}
     run |= {"timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n_envs}
     run |= {"obs_delay": float(obs_delay), **ENV_KWARGS, "randomize": bool(randomize)}
+    if algo in ("rppo", "ppo_stack"):  # what swaygym.agents.load_sb3 rebuilds them from
+        run["sb3_class"] = ALGOS[algo].__name__
+    if algo in HISTORY:
+        run["history"] = HISTORY[algo]
     write_run(out, run)
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()

@@ -19,7 +19,7 @@ import swaygym.sb3
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor
 
-from baselines.train import LoadedModel, load, make_env, train
+from baselines.train import HYPERPARAMS, LoadedModel, load, make_env, train
 
 DEG = math.pi / 180.0
 SCALE = np.array([0.5 * DEG, 2.0 * DEG, 5e-4, 5e-4, 0.05, 0.05])  # theta ... a_sol
@@ -153,12 +153,23 @@ def _same(a, b) -> bool:
 
 
 @pytest.mark.parametrize(
-    "algo, steps, every",
+    "algo, steps, every, n_steps",
     # PPO: rollouts of 2 × 1024 steps, a checkpoint at the second's start; SAC: one at step
     # 2 × 1200, after its 2000 learning_starts, so the optimizers and replay buffer are in use.
-    [("ppo", 6144, 2), ("sac", 2600, 1200)],
+    # RecurrentPPO's LSTM state and PPO's history stack carry over the checkpoint too (on
+    # rollouts of 2 × 128 steps: the LSTM is slow on this CPU).
+    [
+        ("ppo", 6144, 2, None),
+        ("sac", 2600, 1200, None),
+        ("rppo", 768, 1, 128),
+        ("ppo_stack", 768, 1, 128),
+    ],
 )
-def test_a_resumed_run_ends_as_an_uninterrupted_one(tmp_path, algo, steps, every):
+def test_a_resumed_run_ends_as_an_uninterrupted_one(
+    tmp_path, monkeypatch, algo, steps, every, n_steps
+):
+    if n_steps is not None:
+        monkeypatch.setitem(HYPERPARAMS[algo], "n_steps", n_steps)
     kw = {"seed": 4, "n_envs": 2, "progress": False}
     whole = train(algo, "QuietStanding", steps, out=tmp_path / "whole", **kw)
     store = _MemoryCheckpoints(every, crash=True)

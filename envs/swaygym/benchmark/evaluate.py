@@ -53,7 +53,7 @@ from swaygym import options
 from swaygym.benchmark import protocol
 from swaygym.benchmark.intermittency import assess
 
-__all__ = ["MG_OFF_FRACTION", "SETTLING_BAND_DEG", "Evaluation", "evaluate"]
+__all__ = ["MG_OFF_FRACTION", "SETTLING_BAND_DEG", "Evaluation", "evaluate", "stateful"]
 
 #: The MG counts as off below this fraction of its reference excitation (as the harness).
 MG_OFF_FRACTION = 0.5
@@ -156,7 +156,7 @@ def _make(task: str, n: int, steps: int, delay: float, policy: Any, **kw: Any) -
         )
 
 
-def _stateful(policy: Any) -> Any:
+def stateful(policy: Any) -> Any:
     """``act(obs, state, episode_start) -> (actions, state)`` of ``policy``: SB3's
     ``predict(obs, state, episode_start, deterministic=True)`` where ``predict`` takes them (a
     recurrent policy, a controller with memory), else ``predict(obs, deterministic=True)``."""
@@ -194,7 +194,7 @@ def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -
     active, fell = np.ones(n, bool), np.zeros(n, bool)
     length = np.zeros(n, np.int64)
     obs, _ = envs.reset(seed=seeds[0])
-    act = _stateful(policy)
+    act = stateful(policy)
     memory, starts = None, np.ones(n, bool)
     for k in _steps(steps, progress):
         idx = np.flatnonzero(active)
