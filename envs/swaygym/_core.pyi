@@ -164,6 +164,8 @@ class Batch:
         force_length: str | tuple[str, str] = "asymmetric_gaussian",
         method: str = "sdirk3",
         max_step: float = 0.01,
+        observation: str = "state",
+        sensors: dict[str, dict[str, float] | None] | None = None,
     ) -> Batch: ...
     @property
     def init_kwargs(self) -> dict[str, Any]: ...

@@ -373,6 +373,8 @@ _ARGUMENTS = (
     ("params", "dict or None", "Fixed `swaygym.Model` keywords (`parameter_table()`)."),
     ("force_length", "str or pair", "Force-length curve(s) (below)."),
     ("reference_frame", "bool", "Obs and actions about the reference (`swaygym.frame`)."),
+    ("observation", "str", '`"state"` or `"sensory"` (docs/environments.md).'),
+    ("sensors", "dict or None", 'Sensory channels\' `{"delay", "noise"}`, or None to drop.'),
 )
 
 

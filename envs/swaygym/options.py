@@ -142,6 +142,12 @@ class EnvOptions:
         params: Fixed ``swaygym.Model`` keywords.
         force_length: Force-length curve of both muscles, or ``(mg, sol)``.
         reference_frame: Observations and actions about the reference (:mod:`swaygym.frame`).
+        observation: ``"state"`` (the whole state, delayed by ``obs_delay`` with ``obs_noise``)
+            or ``"sensory"`` (θ, θ̇, fibre lengths and velocities, tendon forces and the
+            efference copy, each through its own delay with its own noise; docs/environments.md,
+            "The sensory observation").
+        sensors: With ``"sensory"``: ``{channel: {"delay": s, "noise": std} | None}`` overrides
+            a channel's default delay (s) and noise std (its unit), or drops it (``None``).
         extra: Further :class:`swaygym._core.Batch` keywords (``method``, ``max_step``).
     """
 
@@ -157,10 +163,13 @@ class EnvOptions:
     params: Mapping[str, float] | None = CORE_DEFAULTS["params"]
     force_length: str | Sequence[str] = CORE_DEFAULTS["force_length"]
     reference_frame: bool = False
+    observation: str = CORE_DEFAULTS["observation"]
+    sensors: Mapping[str, Mapping[str, float] | None] | None = CORE_DEFAULTS["sensors"]
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_render_mode(self.render_mode, allow_none=True)
+        check_observation(self.observation, self.sensors, self.reference_frame)
 
     @classmethod
     def of(cls, kwargs: Mapping[str, Any]) -> EnvOptions:
@@ -186,6 +195,8 @@ class EnvOptions:
             "recoverable_starts": bool(self.recoverable_starts),
             "params": dict(self.params) if self.params is not None else None,
             "force_length": tuple(force_length) if isinstance(force_length, list) else force_length,
+            "observation": self.observation,
+            "sensors": _plain_sensors(self.sensors),
             **self.extra,
         }
 
@@ -208,6 +219,33 @@ class EnvOptions:
                 cast("spaces.Box[np.float32]", frame.action_space),
             )
         return observation_space(batch), action_space(batch)
+
+
+def check_observation(
+    observation: str, sensors: Mapping[str, Any] | None, reference_frame: bool
+) -> None:
+    """Refuse, before anything is built, an unknown observation model, ``sensors`` without
+    ``"sensory"`` or not a dict, and the reference frame with the sensory model (not supported
+    yet: :mod:`swaygym.frame` has no reference for its channels). The channels' names and values
+    are checked by the core (``Batch``), which names each bad one."""
+    if observation not in ("state", "sensory"):
+        raise ValueError(f'observation = {observation!r} is not one of "state", "sensory"')
+    if sensors is not None and not isinstance(sensors, Mapping):
+        raise ValueError(f"sensors = {sensors!r} must be a dict {{channel: dict or None}}")
+    if sensors is not None and observation != "sensory":
+        raise ValueError('sensors apply to observation="sensory", not "state"')
+    if reference_frame and observation == "sensory":
+        raise ValueError(
+            'reference_frame=True with observation="sensory" is not supported yet: '
+            "swaygym.frame has no reference for the sensory channels; pass reference_frame=False"
+        )
+
+
+def _plain_sensors(sensors: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """``sensors`` as plain dicts (the batch's keyword, picklable)."""
+    if sensors is None:
+        return None
+    return {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in sensors.items()}
 
 
 _F = TypeVar("_F", bound=Callable[..., Any])

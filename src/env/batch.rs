@@ -11,7 +11,10 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 use crate::control::DEFAULT_STD;
-use crate::env::{check_ranges, obs_table, Env, Range, Subject, Task, DEFAULT_RECOVERABLE_STARTS};
+use crate::env::{
+    check_ranges, obs_table, sensory_table, Env, ObsComponent, Observation, Range, Subject, Task,
+    DEFAULT_RECOVERABLE_STARTS,
+};
 use crate::error::ModelError;
 use crate::model::{Model, ModelConfig, ModelSize};
 use crate::solve::{IntegratorOptions, StepStats};
@@ -96,6 +99,8 @@ pub struct BatchConfig {
     pub model: ModelConfig,
     /// Default `IntegratorOptions::default()`.
     pub integrator: IntegratorOptions,
+    /// The observation model (`env::sensing`). Default [`Observation::State`].
+    pub observation: Observation,
 }
 
 impl BatchConfig {
@@ -116,6 +121,7 @@ impl BatchConfig {
             recoverable_starts: DEFAULT_RECOVERABLE_STARTS,
             model: ModelConfig::new(task.variant()),
             integrator: IntegratorOptions::default(),
+            observation: Observation::State,
         }
     }
 }
@@ -152,7 +158,15 @@ pub fn batch_counts(
 impl BatchConfig {
     /// Length of the observation.
     pub fn obs_dim(&self) -> usize {
-        obs_table(self.task).len()
+        self.obs_table().len()
+    }
+
+    /// The observation components of the observation model, in order.
+    pub fn obs_table(&self) -> Vec<ObsComponent> {
+        match &self.observation {
+            Observation::State => obs_table(self.task),
+            Observation::Sensory(sensors) => sensory_table(self.task, sensors),
+        }
     }
 
     /// Check every setting: the one place a batch's configuration is validated (the bindings'
@@ -177,6 +191,7 @@ impl BatchConfig {
             }
         }
         at_least_one("max_steps", self.max_steps.into())?;
+        self.check_sensory()?;
         check_ranges(&self.randomize, &self.model)
     }
 
@@ -196,6 +211,22 @@ impl BatchConfig {
             return Err(ModelError::Parameter(format!(
                 "obs_noise component {v} must be finite and >= 0"
             )));
+        }
+        Ok(())
+    }
+
+    /// The sensory model's channels carry their own delays and noise: `obs_delay` and
+    /// `obs_noise` must stay 0 with it.
+    fn check_sensory(&self) -> Result<(), ModelError> {
+        if let Observation::Sensory(_) = self.observation {
+            if self.obs_delay != 0.0 || self.obs_noise.iter().any(|v| *v != 0.0) {
+                return Err(ModelError::Parameter(format!(
+                    "obs_delay = {} and obs_noise = {:?} apply to observation=\"state\"; \
+                     the sensory channels take theirs from sensors={{name: {{\"delay\": s, \
+                     \"noise\": std}}}}",
+                    self.obs_delay, self.obs_noise
+                )));
+            }
         }
         Ok(())
     }
@@ -269,7 +300,8 @@ where
 
     /// Names of the observation components, in order (the task's).
     pub fn obs_names(&self) -> Vec<String> {
-        obs_table(self.cfg.task)
+        self.cfg
+            .obs_table()
             .into_iter()
             .map(|c| c.name)
             .collect()
@@ -277,7 +309,7 @@ where
 
     /// Observation bounds, in order.
     pub fn obs_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        let table = obs_table(self.cfg.task);
+        let table = self.cfg.obs_table();
         (
             table.iter().map(|c| c.low).collect(),
             table.iter().map(|c| c.high).collect(),

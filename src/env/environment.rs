@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::control::{standard_normal, DelayLine, Disturbance, Plant, DEFAULT_TAU};
 use crate::env::{
-    full_excitation_stops, obs_bound, Autoreset, BatchConfig, EndReason, Reward, Subject, Task,
-    MAX_OBS, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD, START_TRIES,
+    full_excitation_stops, obs_bound, Autoreset, BatchConfig, EndReason, Observation, Reward,
+    SensorLines, Subject, Task, MAX_OBS, PUSH_MAX_THETA, PUSH_OMEGA, START_THETA_STD, START_TRIES,
 };
 use crate::model::{Model, ModelSize, OMEGA, THETA};
 use crate::solve::StepStats;
@@ -86,6 +86,8 @@ pub struct Env<const M: usize, const N: usize> {
     rng: ChaCha8Rng,
     /// Sensor-noise stream, separate from `rng` so that noise never changes the dynamics.
     noise: ChaCha8Rng,
+    /// The sensory channels' delay lines (empty with the state observation).
+    sensing: SensorLines,
     episode: Episode,
     needs_reset: bool,
     out: EnvOut<M>,
@@ -112,6 +114,7 @@ where
             subject: base.clone(),
             rng: env_stream(index, 0),
             noise: env_stream(index, 1),
+            sensing: SensorLines::default(),
             episode: Episode::default(),
             needs_reset: true,
             out: EnvOut::default(),
@@ -168,6 +171,9 @@ where
             dist: Disturbance::stationary(s.disturbance_std, DEFAULT_TAU, &mut self.rng),
             line: DelayLine::new(s.obs_delay, cfg.dt, y),
         };
+        if let Observation::Sensory(sensors) = &cfg.observation {
+            self.sensing = SensorLines::new(sensors, cfg.dt, &s.model, &y);
+        }
         self.episode = Episode {
             subject_fallback: fallback,
             ..Episode::default()
@@ -214,6 +220,10 @@ where
 
     /// The (delayed, noisy, clipped) observation.
     fn observe(&mut self, cfg: &BatchConfig) -> [f32; MAX_OBS] {
+        if let Observation::Sensory(sensors) = &cfg.observation {
+            let target = cfg.task.observes_target().then(|| self.subject.theta_ref());
+            return self.sensing.observe(sensors, &mut self.noise, target);
+        }
         let x = self.plant.line.delayed();
         let mut o = [0.0f32; MAX_OBS];
         let dim = N + usize::from(cfg.task.observes_target());
@@ -291,6 +301,10 @@ where
         self.out.reward = reward.total();
         self.out.terminated = fallen;
         self.out.truncated = truncated;
+        if let Observation::Sensory(sensors) = &cfg.observation {
+            let (model, y) = (&self.subject.model, &self.plant.z.y);
+            self.sensing.push(sensors, model, y, &u);
+        }
         self.out.obs = self.observe(cfg);
         self.out.info = self.info(&u, reward, end);
         self.out.ended = false;

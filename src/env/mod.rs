@@ -1,4 +1,4 @@
-//! The RL environments: the tasks with their reward and episode ends, the observation table,
+//! The RL environments: the tasks with their reward and episode ends, the observation table, the sensory observation model,
 //! the physical limit of a start, virtual subjects, one env ([`Env`]: reset, step, observe, info), and the batch of envs stepped
 //! on a rayon pool.
 
@@ -6,6 +6,7 @@ mod batch;
 mod environment;
 mod observation;
 mod recovery;
+mod sensing;
 mod subject;
 mod task;
 
@@ -13,5 +14,6 @@ pub use self::batch::*;
 pub use self::environment::*;
 pub use self::observation::*;
 pub use self::recovery::*;
+pub use self::sensing::*;
 pub use self::subject::*;
 pub use self::task::*;

@@ -6,8 +6,9 @@
 
 use crate::env::Task;
 
-/// Largest observation length (6 states + target).
-pub const MAX_OBS: usize = 7;
+/// Largest observation length: the sensory model's 2 + 4 × 2 channels + target
+/// (`env::sensing`; the state observation has at most 6 states + target).
+pub const MAX_OBS: usize = 11;
 
 /// Observation bounds per kind of component (SI units): θ and θ_target (rad).
 pub const OBS_THETA: (f64, f64) = (-0.5, 0.5);

@@ -91,15 +91,21 @@ impl<const M: usize, const N: usize> ImplicitSystem<N> for Model<M, N> {
             return z;
         }
         for i in 0..M {
-            let li = fiber::<M>(i);
-            let v = self.units[i].fiber_velocity(y[THETA], y[li], y[act::<M>(i)]);
-            z.k[li] = v.filter(|v| v.is_finite()).unwrap_or(0.0);
+            z.k[fiber::<M>(i)] = self.fiber_rate(&y, i);
         }
         z
     }
 }
 
 impl<const M: usize, const N: usize> Model<M, N> {
+    /// Unit `i`'s consistent fibre velocity l̇_m (m/s) at state y: the root of its fibre balance
+    /// (`MuscleTendonUnit::fiber_velocity`), 0 where the balance does not determine it. The
+    /// starting rate of Rodas3 and the spindle's velocity signal (`env::sensing`).
+    pub fn fiber_rate(&self, y: &SVector<f64, N>, i: usize) -> f64 {
+        let v = self.units[i].fiber_velocity(y[THETA], y[fiber::<M>(i)], y[act::<M>(i)]);
+        v.filter(|v| v.is_finite()).unwrap_or(0.0)
+    }
+
     /// The integration state that starts `opts.method` at y (`ImplicitSystem::start`).
     pub fn integrand(&self, y: SVector<f64, N>, opts: &IntegratorOptions) -> Integrand<N> {
         solve::start(self, y, opts)

@@ -14,6 +14,9 @@ use crate::env::{
     DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY,
     DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
 };
+use crate::env::{
+    default_sensors, Observation, SensorSetting, DEFAULT_OBSERVATION, MAX_SENSOR_DELAY,
+};
 use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
 use crate::error::ModelError;
 use crate::model::ModelConfig;
@@ -363,6 +366,43 @@ fn parse_obs_noise(obs_noise: Option<&Bound<'_, PyAny>>, obs_dim: usize) -> PyRe
     })
 }
 
+/// `sensors` ({channel: {"delay": s, "noise": std} or None}) as the core's settings; any other
+/// key of a channel's dict is refused by name.
+fn parse_sensors(sensors: Option<&Bound<'_, PyDict>>) -> PyResult<Option<Vec<(String, SensorSetting)>>> {
+    let Some(d) = sensors else { return Ok(None) };
+    let mut out = Vec::new();
+    for (k, v) in d.iter() {
+        let name: String = k.extract()?;
+        if v.is_none() {
+            out.push((name, None));
+            continue;
+        }
+        let c = v.cast::<PyDict>().map_err(|_| {
+            PyValueError::new_err(format!(
+                "sensors[{name:?}] = {v} must be None or a dict with \"delay\" and/or \"noise\""
+            ))
+        })?;
+        let (mut delay, mut noise) = (None, None);
+        for (ck, cv) in c.iter() {
+            let key: String = ck.extract()?;
+            let value: f64 = cv.extract().map_err(|_| {
+                PyValueError::new_err(format!("sensors[{name:?}][{key:?}] = {cv} must be a number"))
+            })?;
+            match key.as_str() {
+                "delay" => delay = Some(value),
+                "noise" => noise = Some(value),
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "sensors[{name:?}] has key {key:?}; a channel takes \"delay\" and \"noise\""
+                    )))
+                }
+            }
+        }
+        out.push((name, Some((delay, noise))));
+    }
+    Ok(Some(out))
+}
+
 impl PyBatch {
     /// `index` as an env's index, checked.
     fn env_index(&self, index: i64) -> PyResult<usize> {
@@ -408,11 +448,13 @@ impl PyBatch {
                         randomize=None, recoverable_starts=DEFAULT_RECOVERABLE_STARTS,
                         params=None, force_length=None,
                         method=IntegratorOptions::DEFAULT.method.name(),
-                        max_step=IntegratorOptions::DEFAULT.max_step),
+                        max_step=IntegratorOptions::DEFAULT.max_step,
+                        observation=DEFAULT_OBSERVATION, sensors=None),
            text_signature = "(task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, \
                              obs_delay=0.0, obs_noise=0.0, disturbance_std=0.64, symmetric=False, \
                              autoreset='next_step', randomize=None, recoverable_starts=False, params=None, \
-                             force_length='asymmetric_gaussian', method='sdirk3', max_step=0.01)")]
+                             force_length='asymmetric_gaussian', method='sdirk3', max_step=0.01, \
+                             observation='state', sensors=None)")]
     fn new(
         py: Python<'_>,
         task: &str,
@@ -431,6 +473,8 @@ impl PyBatch {
         force_length: Option<&Bound<'_, PyAny>>,
         method: &str,
         max_step: f64,
+        observation: &str,
+        sensors: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let kw = PyDict::new(py);
         kw.set_item("task", task)?;
@@ -457,6 +501,11 @@ impl PyBatch {
         kw.set_item("force_length", super::force_length::report(py, &model)?)?;
         kw.set_item("method", method)?;
         kw.set_item("max_step", max_step)?;
+        kw.set_item("observation", observation)?;
+        kw.set_item("sensors", sensors)?;
+        let observation =
+            Observation::by_name(observation, task, parse_sensors(sensors)?.as_deref())
+                .map_err(to_py)?;
         let integrator = integrator_options(method, max_step)?;
         let cfg = BatchConfig {
             task,
@@ -465,7 +514,7 @@ impl PyBatch {
             dt,
             max_steps,
             obs_delay,
-            obs_noise: parse_obs_noise(obs_noise, task.obs_names().len())?,
+            obs_noise: Vec::new(),
             disturbance_std,
             symmetric,
             autoreset: Autoreset::by_name(autoreset).map_err(to_py)?,
@@ -473,6 +522,11 @@ impl PyBatch {
             recoverable_starts,
             integrator,
             model,
+            observation,
+        };
+        let cfg = BatchConfig {
+            obs_noise: parse_obs_noise(obs_noise, cfg.obs_dim())?,
+            ..cfg
         };
         let muscles = task.variant().muscles().to_vec();
         let inner: Box<dyn AnyBatch> = if muscles.len() == 1 {
@@ -696,6 +750,8 @@ pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("force_length", ForceLength::default().name())?;
     d.set_item("method", integrator.method.name())?;
     d.set_item("max_step", integrator.max_step)?;
+    d.set_item("observation", DEFAULT_OBSERVATION)?;
+    d.set_item("sensors", py.None())?;
     Ok(d)
 }
 
@@ -715,6 +771,8 @@ pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         d.set_item("start_activation", task.start_activation())?;
         d.set_item("observes_target", task.observes_target())?;
         d.set_item("obs_names", task.obs_names())?;
+        d.set_item("sensors", sensor_facts(py, task)?)?;
+        d.set_item("max_sensor_delay", MAX_SENSOR_DELAY)?;
         d.set_item("fall_band", (FALL_MIN, FALL_MAX))?;
         d.set_item("reward_weights", reward_weights(py)?)?;
         d.set_item("score_range", SCORE_RANGE)?;
@@ -728,6 +786,27 @@ pub fn task_facts(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         }
         d.set_item("state_slices", sd)?;
         out.set_item(task.name(), d)?;
+    }
+    Ok(out)
+}
+
+/// The sensory channels of `task` (`env::sensing`), in observation order: each one's `name`,
+/// `sense`, default `delay` (s) and `noise` (std, its unit), `low`/`high` bounds, `unit` and the
+/// `source` of its defaults.
+fn sensor_facts(py: Python<'_>, task: Task) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    let mut out = Vec::new();
+    for s in default_sensors(task) {
+        let f = s.facts();
+        let d = PyDict::new(py);
+        d.set_item("name", &s.name)?;
+        d.set_item("sense", format!("{:?}", f.sense))?;
+        d.set_item("delay", s.delay)?;
+        d.set_item("noise", s.noise)?;
+        d.set_item("low", f.bounds.0)?;
+        d.set_item("high", f.bounds.1)?;
+        d.set_item("unit", f.unit)?;
+        d.set_item("source", f.source)?;
+        out.push(d);
     }
     Ok(out)
 }

@@ -1,0 +1,214 @@
+"""The sensory observation model (``observation="sensory"``, ``src/env/sensing.rs``).
+
+The observed channels are read against independent values: the true state
+(``Batch.state()``), ``info``'s tendon force and excitation, and a run of the same seed with
+every delay 0; the fibre velocity is held to a central difference of the true fibre length.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import swaygym  # noqa: F401  (registers the ids)
+from swaygym.options import FACTS, REGISTERED_IDS, quiet_versions
+from swaygym.sb3 import SwayVecEnv
+from swaygym.vector import SwayVectorEnv
+
+ID = "swaygym/QuietStanding-v0"
+DT = 0.01
+#: Delays (s) of the lag test: whole and fractional numbers of 10 ms control steps.
+DELAYS = {
+    "theta": 0.1,
+    "omega": 0.035,
+    "l_mg": 0.04,
+    "l_sol": 0.0,
+    "v_mg": 0.025,
+    "v_sol": 0.04,
+    "f_mg": 0.04,
+    "f_sol": 0.015,
+    "u_mg": 0.0,
+    "u_sol": 0.02,
+}
+
+
+def noiseless(delays: dict[str, float]) -> dict[str, dict[str, float]]:
+    return {name: {"delay": d, "noise": 0.0} for name, d in delays.items()}
+
+
+def make(env_id: str = ID, **kwargs):
+    with quiet_versions():
+        return gym.make(env_id, observation="sensory", **kwargs)
+
+
+def rollout(env, steps: int, seed: int = 3):
+    """Observations, true states, tendon forces and excitations of ``steps`` steps about the
+    reference excitation, row 0 the reset."""
+    obs, info = env.reset(seed=seed)
+    batch = env.unwrapped.batch
+    u_ref = np.asarray(batch.reference_excitation()[0])
+    rows = [(obs, batch.state()[0].copy(), info["tendon_force"], info["excitation"])]
+    for k in range(steps):
+        a = np.clip(u_ref + 0.05 * np.sin(0.3 * k + np.arange(u_ref.size)), 0.0, 1.0)
+        obs, _, terminated, truncated, info = env.step(a.astype(np.float32))
+        rows.append((obs, batch.state()[0].copy(), info["tendon_force"], info["excitation"]))
+        assert not (terminated or truncated)
+    return [np.array(c, dtype=np.float64) for c in zip(*rows, strict=True)]
+
+
+def lagged(signal: np.ndarray, delay: float) -> np.ndarray:
+    """signal (rows: steps from the reset) seen ``delay`` s late, interpolated between steps,
+    the value at the reset before it."""
+    s = delay / DT
+    whole, frac = int(np.floor(s + 1e-9)), s - np.floor(s + 1e-9)
+    k = np.arange(len(signal))
+    newer = signal[np.maximum(k - whole, 0)]
+    older = signal[np.maximum(k - whole - 1, 0)]
+    return (1.0 - frac) * newer + frac * older
+
+
+@pytest.mark.parametrize("env_id", list(REGISTERED_IDS))
+def test_env_checkers_pass_on_the_sensory_model(env_id):
+    env = make(env_id)
+    check_env(env.unwrapped)  # warnings are errors in this suite
+    env.close()
+    env = make(env_id, symmetric=True)
+    sb3_check_env(env, warn=True)
+    env.close()
+
+
+def test_names_and_spaces_come_from_the_core():
+    env = make()
+    names = env.unwrapped.obs_names
+    assert names == [s["name"] for s in FACTS["QuietStanding"]["sensors"]]
+    assert names == [
+        *["theta", "omega"],
+        *["l_mg", "l_sol", "v_mg", "v_sol", "f_mg", "f_sol", "u_mg", "u_sol"],
+    ]
+    assert not any(n.startswith("a_") for n in names)  # activation is not observed
+    assert env.observation_space.shape == (10,)
+    forward = make("swaygym/ForwardSway-v0")
+    assert forward.unwrapped.obs_names[-1] == "theta_target"
+    env.close()
+    forward.close()
+
+
+def test_channels_lag_the_true_signals_by_their_delays():
+    steps = 60
+    env = make(sensors=noiseless(DELAYS))
+    obs, state, force, excitation = rollout(env, steps)
+    env.close()
+    names = env.unwrapped.obs_names
+    true = {
+        "theta": state[:, 0],
+        "omega": state[:, 1],
+        "l_mg": state[:, 2],
+        "l_sol": state[:, 3],
+        "f_mg": force[:, 0],
+        "f_sol": force[:, 1],
+        "u_mg": excitation[:, 0],
+        "u_sol": excitation[:, 1],
+    }
+    for name, signal in true.items():
+        expected = lagged(signal, DELAYS[name])
+        got = obs[:, names.index(name)]
+        # float32 observations: a few ulps of the signal's magnitude
+        np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-9, err_msg=name)
+    # The fibre velocity, against the same seed's undelayed run...
+    env0 = make(sensors=noiseless(dict.fromkeys(DELAYS, 0.0)))
+    obs0, state0, *_ = rollout(env0, steps)
+    env0.close()
+    np.testing.assert_array_equal(state0, state)  # the observation model never acts on the body
+    for name in ("v_mg", "v_sol"):
+        expected = lagged(obs0[:, names.index(name)], DELAYS[name])
+        np.testing.assert_allclose(obs[:, names.index(name)], expected, rtol=1e-6, atol=1e-9)
+    # ... whose undelayed velocity is the rate of the true fibre length (central differences,
+    # O(dt²): within 10% of the velocity's range over the run).
+    for name, col in (("v_mg", 2), ("v_sol", 3)):
+        v = obs0[1:-1, names.index(name)]
+        fd = (state0[2:, col] - state0[:-2, col]) / (2 * DT)
+        assert np.abs(v - fd).max() <= 0.1 * np.ptp(fd) + 1e-6, name
+
+
+def test_noise_has_the_requested_std():
+    # 2000 steps at the reference, noise 1 mm on l_mg and 20 N on f_sol. The sample std of n
+    # Gaussian draws has a relative standard error 1/sqrt(2n) = 1.6%; 6% is ~4 standard errors.
+    # The noise is the difference from the same seed's noiseless run.
+    sensors = {"l_mg": {"noise": 1e-3, "delay": 0.0}, "f_sol": {"noise": 20.0, "delay": 0.0}}
+    env = make(sensors=sensors, max_steps=3000)
+    quiet = make(sensors={k: {"noise": 0.0, "delay": 0.0} for k in sensors}, max_steps=3000)
+    obs, *_ = rollout(env, 2000)
+    obs0, *_ = rollout(quiet, 2000)
+    names = env.unwrapped.obs_names
+    for name, std in (("l_mg", 1e-3), ("f_sol", 20.0)):
+        e = obs[:, names.index(name)] - obs0[:, names.index(name)]
+        assert abs(e.mean()) < 4 * std / np.sqrt(len(e)), name
+        assert abs(e.std() / std - 1.0) < 0.06, (name, e.std())
+    env.close()
+    quiet.close()
+
+
+def test_dropped_channels_lose_their_names():
+    env = make(sensors={"u_mg": None, "u_sol": None, "theta": None})
+    names = env.unwrapped.obs_names
+    assert "u_mg" not in names and "theta" not in names and "omega" in names
+    assert env.observation_space.shape == (len(names),) == (7,)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"sensors": {"a_mg": None}}, '"a_mg" is not a channel'),
+        ({"sensors": {"l_mg": {"delay": -0.01}}}, "delay = -0.01"),
+        ({"sensors": {"l_mg": {"delay": float("nan")}}}, "delay = NaN"),
+        ({"sensors": {"l_mg": {"delay": 0.75}}}, r"delay = 0.75 must be finite and in \[0, 0.5\]"),
+        ({"sensors": {"f_sol": {"noise": -1.0}}}, "noise = -1"),
+        ({"sensors": {"f_sol": {"std": 1.0}}}, 'key "std"'),
+        ({"obs_delay": 0.058}, "obs_delay = 0.058"),
+        ({"reference_frame": True}, "not supported yet"),
+    ],
+)
+def test_bad_settings_are_refused_by_name(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        make(**kwargs)
+
+
+def test_unknown_model_and_sensors_with_the_state_model_are_refused():
+    with pytest.raises(ValueError, match="observation = 'vision'"):
+        gym.make(ID, observation="vision")
+    with pytest.raises(ValueError, match='sensors apply to observation="sensory"'):
+        gym.make(ID, sensors={"theta": None})
+
+
+def test_same_seed_same_observations_different_seed_different():
+    a, b = make(), make()
+    obs_a, *_ = rollout(a, 30, seed=5)
+    obs_b, *_ = rollout(b, 30, seed=5)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    obs_c, *_ = rollout(a, 30, seed=6)
+    assert not np.array_equal(obs_a, obs_c)
+    a.close()
+    b.close()
+
+
+def test_vector_envs_observe_what_the_single_env_does():
+    single = make(sensors={"theta": {"delay": 0.03}})
+    obs, *_ = rollout(single, 20, seed=7)
+    kw = {"observation": "sensory", "sensors": {"theta": {"delay": 0.03}}}
+    for venv in (
+        SwayVectorEnv("QuietStanding", 2, num_threads=1, **kw),
+        SwayVecEnv("QuietStanding", 2, num_threads=1, **kw),
+    ):
+        assert venv.obs_names == single.unwrapped.obs_names
+        if isinstance(venv, SwayVectorEnv):
+            first, _ = venv.reset(seed=7)
+        else:
+            venv.seed(7)
+            first = venv.reset()
+        np.testing.assert_array_equal(first[0], obs[0])
+        venv.close()
+    single.close()
