@@ -55,7 +55,8 @@ def rollout(env, steps: int, seed: int = 3):
         a = np.clip(u_ref + 0.05 * np.sin(0.3 * k + np.arange(u_ref.size)), 0.0, 1.0)
         obs, _, terminated, truncated, info = env.step(a.astype(np.float32))
         rows.append((obs, batch.state()[0].copy(), info["tendon_force"], info["excitation"]))
-        assert not (terminated or truncated)
+        if terminated or truncated:
+            break
     return [np.array(c, dtype=np.float64) for c in zip(*rows, strict=True)]
 
 
@@ -101,6 +102,7 @@ def test_channels_lag_the_true_signals_by_their_delays():
     env = make(sensors=noiseless(DELAYS))
     obs, state, force, excitation = rollout(env, steps)
     env.close()
+    assert len(obs) == steps + 1
     names = env.unwrapped.obs_names
     true = {
         "theta": state[:, 0],
@@ -134,17 +136,18 @@ def test_channels_lag_the_true_signals_by_their_delays():
 
 
 def test_noise_has_the_requested_std():
-    # 2000 steps at the reference, noise 1 mm on l_mg and 20 N on f_sol. The sample std of n
-    # Gaussian draws has a relative standard error 1/sqrt(2n) = 1.6%; 6% is ~4 standard errors.
-    # The noise is the difference from the same seed's noiseless run.
+    # 40 episodes of 60 steps (2440 draws), noise 1 mm on l_mg and 20 N on f_sol; the noise is
+    # the difference from the same seeds' noiseless run. The sample std of n Gaussian draws has a
+    # relative standard error 1/sqrt(2n) = 1.4%; 6% is over 4 standard errors.
     sensors = {"l_mg": {"noise": 1e-3, "delay": 0.0}, "f_sol": {"noise": 20.0, "delay": 0.0}}
-    env = make(sensors=sensors, max_steps=3000)
-    quiet = make(sensors={k: {"noise": 0.0, "delay": 0.0} for k in sensors}, max_steps=3000)
-    obs, *_ = rollout(env, 2000)
-    obs0, *_ = rollout(quiet, 2000)
+    env = make(sensors=sensors)
+    quiet = make(sensors={k: {"noise": 0.0, "delay": 0.0} for k in sensors})
     names = env.unwrapped.obs_names
+    runs = [(rollout(env, 60, seed)[0], rollout(quiet, 60, seed)[0]) for seed in range(40)]
     for name, std in (("l_mg", 1e-3), ("f_sol", 20.0)):
-        e = obs[:, names.index(name)] - obs0[:, names.index(name)]
+        j = names.index(name)
+        e = np.concatenate([o[:, j] - o0[:, j] for o, o0 in runs])
+        assert len(e) == 40 * 61
         assert abs(e.mean()) < 4 * std / np.sqrt(len(e)), name
         assert abs(e.std() / std - 1.0) < 0.06, (name, e.std())
     env.close()
@@ -196,19 +199,27 @@ def test_same_seed_same_observations_different_seed_different():
 
 
 def test_vector_envs_observe_what_the_single_env_does():
+    steps = 20
     single = make(sensors={"theta": {"delay": 0.03}})
-    obs, *_ = rollout(single, 20, seed=7)
+    obs, *_ = rollout(single, steps, seed=7)
+    u_ref = np.asarray(single.unwrapped.batch.reference_excitation()[0])
     kw = {"observation": "sensory", "sensors": {"theta": {"delay": 0.03}}}
     for venv in (
-        SwayVectorEnv("QuietStanding", 2, num_threads=1, **kw),
-        SwayVecEnv("QuietStanding", 2, num_threads=1, **kw),
+        SwayVectorEnv(2, "QuietStanding", num_threads=1, **kw),
+        SwayVecEnv(2, "QuietStanding", num_threads=1, **kw),
     ):
-        assert venv.obs_names == single.unwrapped.obs_names
-        if isinstance(venv, SwayVectorEnv):
+        assert venv.batch.obs_names == single.unwrapped.obs_names
+        gymnasium_api = isinstance(venv, SwayVectorEnv)
+        if gymnasium_api:
             first, _ = venv.reset(seed=7)
         else:
             venv.seed(7)
             first = venv.reset()
-        np.testing.assert_array_equal(first[0], obs[0])
+        seen = [first[0]]
+        for k in range(steps):
+            a = np.clip(u_ref + 0.05 * np.sin(0.3 * k + np.arange(u_ref.size)), 0.0, 1.0)
+            out = venv.step(np.tile(a.astype(np.float32), (2, 1)))
+            seen.append(out[0][0])
+        np.testing.assert_array_equal(np.array(seen, dtype=np.float64), obs)
         venv.close()
     single.close()
