@@ -91,7 +91,7 @@ def test_stub_reader_sees_a_doctored_stub(tmp_path, monkeypatch):
 def test_core_defaults_are_the_documented_ones():
     # docs/environments.md and the envs' Arguments tables: 10 ms control step, 10 s episodes, no
     # delay or noise, the §7.2.4 disturbance of 0.64 N m, [0, 1] actions, the asymmetric Gaussian
-    # of eq. 3.7, SDIRK3 at 10 ms.
+    # of eq. 3.7, SDIRK3 at 10 ms, the state observation (src/env/sensing.rs).
     assert CORE == {
         "num_threads": None,
         "dt": 0.01,
@@ -107,6 +107,8 @@ def test_core_defaults_are_the_documented_ones():
         "force_length": "asymmetric_gaussian",
         "method": "sdirk3",
         "max_step": 0.01,
+        "observation": "state",
+        "sensors": None,
     }
     assert swaygym.DEFAULT_DISTURBANCE_STD == CORE["disturbance_std"]
 
