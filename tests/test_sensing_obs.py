@@ -7,13 +7,14 @@ every delay 0; the fibre velocity is held to a central difference of the true fi
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
+import swaygym  # noqa: F401  (registers the ids)
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-import swaygym  # noqa: F401  (registers the ids)
 from swaygym.options import FACTS, REGISTERED_IDS, quiet_versions
 from swaygym.sb3 import SwayVecEnv
 from swaygym.vector import SwayVectorEnv
@@ -223,3 +224,21 @@ def test_vector_envs_observe_what_the_single_env_does():
         np.testing.assert_array_equal(np.array(seen, dtype=np.float64), obs)
         venv.close()
     single.close()
+
+
+def test_docs_table_is_the_cores():
+    text = (Path(__file__).parents[1] / "docs" / "environments.md").read_text()
+    section = text[text.index("## The sensory observation") :]
+    section = section[: section.index("\n## ", 1)]
+    rows = [r.split(" | ") for r in section.splitlines() if r.startswith("| ") and "`" in r]
+    documented = {}
+    for r in rows:
+        for name in r[1].replace("`", "").split(", "):
+            documented[name] = [float(v) for v in r[2:6]] + [r[6]]
+    unit = {"1": "-"}
+    core = {
+        s["name"]: [s["delay"], s["noise"], s["low"], s["high"], unit.get(s["unit"], s["unit"])]
+        for s in FACTS["QuietStanding"]["sensors"]
+    }
+    assert documented == core
+    assert "0.5 s" in section and FACTS["QuietStanding"]["max_sensor_delay"] == 0.5

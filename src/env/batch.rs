@@ -300,11 +300,7 @@ where
 
     /// Names of the observation components, in order (the task's).
     pub fn obs_names(&self) -> Vec<String> {
-        self.cfg
-            .obs_table()
-            .into_iter()
-            .map(|c| c.name)
-            .collect()
+        self.cfg.obs_table().into_iter().map(|c| c.name).collect()
     }
 
     /// Observation bounds, in order.

@@ -98,12 +98,12 @@ pub const SENSES: [SenseFacts; 6] = [
         per_muscle: true,
         // 0.04 s: the short-latency (spinal) stretch reflex of the soleus, ≈ 40 ms.
         delay: 0.04,
-        // 0.5 mm, about 1% of an optimal fibre length. Illustrative.
+        // 0.5 mm, 1-2% of the optimal fibre lengths (l_m0 = 45 mm MG, 30 mm SOL). Illustrative.
         noise: 0.0005,
         bounds: OBS_FIBER,
         unit: "m",
         source: "delay: short-latency stretch reflex of soleus (~40 ms); noise: illustrative \
-                 (~1% of l_m0)",
+                 (1-2% of l_m0)",
     },
     SenseFacts {
         sense: Sense::FiberVelocity,
@@ -111,11 +111,12 @@ pub const SENSES: [SenseFacts; 6] = [
         per_muscle: true,
         // As the fibre length: the same spindle afferents (Ia).
         delay: 0.04,
-        // 5 mm/s, about 1% of v_max = 10 l_m0/s. Illustrative.
-        noise: 0.005,
+        // 2 mm/s: 3% of the SOL's v_max l_m0 = 0.06 m/s, 0.4% of the MG's 0.45 m/s. Illustrative.
+        noise: 0.002,
         bounds: OBS_FIBER_VELOCITY,
         unit: "m/s",
-        source: "delay: as the fibre length (spindle Ia); noise: illustrative (~1% of v_max)",
+        source: "delay: as the fibre length (spindle Ia); noise: illustrative (a few % of \
+                 v_max l_m0)",
     },
     SenseFacts {
         sense: Sense::TendonForce,
@@ -124,12 +125,13 @@ pub const SENSES: [SenseFacts; 6] = [
         // 0.04 s: Golgi (Ib) afferents run in fibres as fast as the spindle's, over the same
         // spinal loop; taken equal to the stretch reflex's latency. Illustrative.
         delay: 0.04,
-        // 10 N, about 1% of the soleus's tonic tendon force in stance. Illustrative.
+        // 10 N: about 1% of f_m0 (1115 N MG, 2830 N SOL), 3-8% of the tonic forces of quiet
+        // stance (≈ 120 N MG, 370 N SOL). Illustrative.
         noise: 10.0,
         bounds: OBS_TENDON_FORCE,
         unit: "N",
         source: "delay: as the spindle (Golgi Ib afferents, spinal loop); noise: illustrative \
-                 (~1% of the tonic force)",
+                 (~1% of f_m0)",
     },
     SenseFacts {
         sense: Sense::Efference,
@@ -144,9 +146,9 @@ pub const SENSES: [SenseFacts; 6] = [
     },
 ];
 
-/// Bounds of a fibre velocity (m/s): ±1, twice v_max = 10 l_m0/s of the longer fibre.
+/// Bounds of a fibre velocity (m/s): ±1, twice the fastest v_max l_m0 (MG: 10 × 0.045 m/s).
 pub const OBS_FIBER_VELOCITY: (f64, f64) = (-1.0, 1.0);
-/// Bounds of a tendon force (N): [0, 10⁴], above f_m0 of either muscle.
+/// Bounds of a tendon force (N): [0, 10⁴], over 3 f_m0 of either muscle (1115 N MG, 2830 N SOL).
 pub const OBS_TENDON_FORCE: (f64, f64) = (0.0, 1.0e4);
 /// Bounds of an excitation.
 pub const OBS_EXCITATION: (f64, f64) = (0.0, 1.0);
@@ -209,7 +211,10 @@ pub struct Sensor {
 impl Sensor {
     /// The facts of this channel's kind.
     pub fn facts(&self) -> &'static SenseFacts {
-        SENSES.iter().find(|f| f.sense == self.sense).expect("a sense")
+        SENSES
+            .iter()
+            .find(|f| f.sense == self.sense)
+            .expect("a sense")
     }
 }
 

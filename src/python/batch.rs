@@ -368,7 +368,9 @@ fn parse_obs_noise(obs_noise: Option<&Bound<'_, PyAny>>, obs_dim: usize) -> PyRe
 
 /// `sensors` ({channel: {"delay": s, "noise": std} or None}) as the core's settings; any other
 /// key of a channel's dict is refused by name.
-fn parse_sensors(sensors: Option<&Bound<'_, PyDict>>) -> PyResult<Option<Vec<(String, SensorSetting)>>> {
+fn parse_sensors(
+    sensors: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Option<Vec<(String, SensorSetting)>>> {
     let Some(d) = sensors else { return Ok(None) };
     let mut out = Vec::new();
     for (k, v) in d.iter() {
@@ -386,7 +388,9 @@ fn parse_sensors(sensors: Option<&Bound<'_, PyDict>>) -> PyResult<Option<Vec<(St
         for (ck, cv) in c.iter() {
             let key: String = ck.extract()?;
             let value: f64 = cv.extract().map_err(|_| {
-                PyValueError::new_err(format!("sensors[{name:?}][{key:?}] = {cv} must be a number"))
+                PyValueError::new_err(format!(
+                    "sensors[{name:?}][{key:?}] = {cv} must be a number"
+                ))
             })?;
             match key.as_str() {
                 "delay" => delay = Some(value),
