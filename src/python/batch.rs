@@ -408,6 +408,21 @@ fn parse_sensors(
 }
 
 impl PyBatch {
+    /// The batch of `cfg` (checked by the core) for its task's model size, rebuilt by `kw`.
+    fn build(cfg: BatchConfig, kw: Bound<'_, PyDict>) -> PyResult<Self> {
+        let muscles = cfg.task.variant().muscles().to_vec();
+        let inner: Box<dyn AnyBatch> = if muscles.len() == 1 {
+            Box::new(Batch::<1, 4>::new(cfg).map_err(to_py)?)
+        } else {
+            Box::new(Batch::<2, 6>::new(cfg).map_err(to_py)?)
+        };
+        Ok(PyBatch {
+            inner,
+            init_kwargs: kw.unbind(),
+            muscles,
+        })
+    }
+
     /// `index` as an env's index, checked.
     fn env_index(&self, index: i64) -> PyResult<usize> {
         let n = self.inner.config().num_envs;
@@ -528,21 +543,8 @@ impl PyBatch {
             model,
             observation,
         };
-        let cfg = BatchConfig {
-            obs_noise: parse_obs_noise(obs_noise, cfg.obs_dim())?,
-            ..cfg
-        };
-        let muscles = task.variant().muscles().to_vec();
-        let inner: Box<dyn AnyBatch> = if muscles.len() == 1 {
-            Box::new(Batch::<1, 4>::new(cfg).map_err(to_py)?)
-        } else {
-            Box::new(Batch::<2, 6>::new(cfg).map_err(to_py)?)
-        };
-        Ok(PyBatch {
-            inner,
-            init_kwargs: kw.unbind(),
-            muscles,
-        })
+        let obs_noise = parse_obs_noise(obs_noise, cfg.obs_dim())?;
+        PyBatch::build(BatchConfig { obs_noise, ..cfg }, kw)
     }
 
     /// Keyword arguments that rebuild this batch: `Batch(**b.init_kwargs)`.
