@@ -173,7 +173,6 @@ def test_dropped_channels_lose_their_names():
         ({"sensors": {"f_sol": {"noise": -1.0}}}, "noise = -1"),
         ({"sensors": {"f_sol": {"std": 1.0}}}, 'key "std"'),
         ({"obs_delay": 0.058}, "obs_delay = 0.058"),
-        ({"reference_frame": True}, "not supported yet"),
     ],
 )
 def test_bad_settings_are_refused_by_name(kwargs, match):
@@ -242,3 +241,32 @@ def test_docs_table_is_the_cores():
     }
     assert documented == core
     assert "0.5 s" in section and FACTS["QuietStanding"]["max_sensor_delay"] == 0.5
+
+
+def test_the_reference_frame_measures_each_channel_from_the_reference():
+    # At the reference equilibrium with the reference excitation the frame's observation is 0
+    # (the efference copy only once the reference excitation is sent); the origin is θ, θ̇ and
+    # l_m of the reference state, v_m = 0 at an equilibrium, the tendon force info reports there,
+    # and u_ref.
+    sensors = noiseless(dict.fromkeys(DELAYS, 0.0))
+    raw = make(sensors=sensors, disturbance_std=0.0)
+    framed = make(sensors=sensors, disturbance_std=0.0, reference_frame=True)
+    batch = raw.unwrapped.batch
+    raw.reset(seed=1)
+    names = batch.obs_names
+    origin = batch.reference_observation()[0]
+    y_ref, u_ref = batch.reference_state()[0], batch.reference_excitation()[0]
+    batch._set_state(0, y_ref)
+    _, _, _, _, info = raw.step(u_ref.astype(np.float32))
+    np.testing.assert_allclose(origin[:4], y_ref[:4], rtol=1e-12)
+    np.testing.assert_allclose(origin[4:6], 0.0, atol=1e-9)
+    np.testing.assert_allclose(origin[8:10], u_ref, rtol=1e-12)
+    assert names[6:8] == ["f_mg", "f_sol"]
+    assert framed.observation_space.shape == (10,)
+    z, _ = framed.reset(seed=1)
+    assert np.all(np.abs(z) <= 30.0)
+    # one step from the reference equilibrium with u_ref and no disturbance stays there: info's
+    # tendon force is the origin's
+    np.testing.assert_allclose(origin[6:8], info["tendon_force"], rtol=1e-6)
+    raw.close()
+    framed.close()

@@ -80,6 +80,11 @@ OBS_SCALE: dict[str, float] = {
     "omega": math.radians(2.0),  # rad/s: 2°/s
     "l_": 5e-4,  # m: 0.5 mm of fibre length (l_mg, l_sol)
     "a_": 0.05,  # activation (dimensionless; a_mg, a_sol)
+    # The sensory observation's further channels (docs/environments.md, "The sensory
+    # observation"); illustrative, of the order of each channel's default noise to a few times it:
+    "v_": 5e-3,  # m/s: 5 mm/s of fibre velocity (v_mg, v_sol)
+    "f_": 20.0,  # N: 20 N of tendon force, ~2% of f_m0 (f_mg, f_sol)
+    "u_": 0.05,  # excitation (dimensionless; u_mg, u_sol), as the activation
 }
 #: Observations are clipped to ±OBS_CLIP scale units (ForwardSway starts 5° = 10 units away).
 OBS_CLIP = 30.0
@@ -122,18 +127,14 @@ class ReferenceFrame:
         self.scale: FloatArray = np.array([scale_of(n) for n in self.obs_names])
         #: Whether the env's actions are 2u − 1 (``symmetric=True``) rather than u.
         self.symmetric = bool(np.all(np.asarray(batch.act_low) == -1.0))
-        # The observation is the state [θ, θ̇, l..., a...] (plus the target): the column of the
-        # reference state each component is measured from.
-        states = [n for n in self.obs_names if n != TARGET]
-        n_states = batch.reference_state().shape[1]
-        if len(states) != n_states or self.obs_names[:n_states] != states:
-            raise ValueError(
-                f"observations {self.obs_names} are not the {n_states} states (plus {TARGET!r})"
-            )
-        theta = self.obs_names.index("theta")
-        self._columns = np.array(
-            [theta if n == TARGET else j for j, n in enumerate(self.obs_names)]
-        )
+        #: Whether the observation is the sensory model's: its origin is the batch's
+        #: reference observation (``Batch.reference_observation()``).
+        self.sensory = batch.init_kwargs.get("observation") == "sensory"
+        # Otherwise the observation is the state [θ, θ̇, l..., a...] (plus the target): the
+        # column of the reference state each component is measured from.
+        self._columns = np.arange(len(self.obs_names))
+        if not self.sensory:
+            self._columns = _state_columns(self.obs_names, batch.reference_state().shape[1])
         #: Each env's reference observation, ``(n, D)``.
         self.o_ref: FloatArray = np.empty((0, len(self.obs_names)))
         #: Each env's reference excitation, ``(n, M)``.
@@ -158,7 +159,10 @@ class ReferenceFrame:
             The previous o_ref, the frame of the episodes that just ended.
         """
         previous = self.o_ref
-        self.o_ref = np.asarray(self.batch.reference_state(), dtype=np.float64)[:, self._columns]
+        origin = (
+            self.batch.reference_observation() if self.sensory else self.batch.reference_state()
+        )
+        self.o_ref = np.asarray(origin, dtype=np.float64)[:, self._columns]
         self.u_ref = np.asarray(self.batch.reference_excitation(), dtype=np.float64)
         return previous
 
@@ -218,6 +222,18 @@ class ReferenceFrame:
             raise ValueError(
                 f"the model was trained with clip {clip}, swaygym.frame has {OBS_CLIP}"
             )
+
+
+def _state_columns(obs_names: list[str], n_states: int) -> np.ndarray:
+    """The reference state's column of each observation component, checked to be the states
+    (plus the target, measured from θ_ref's column)."""
+    states = [n for n in obs_names if n != TARGET]
+    if len(states) != n_states or obs_names[:n_states] != states:
+        raise ValueError(
+            f"observations {obs_names} are not the {n_states} states (plus {TARGET!r})"
+        )
+    theta = obs_names.index("theta")
+    return np.array([theta if n == TARGET else j for j, n in enumerate(obs_names)])
 
 
 def _fit(value: np.ndarray, ref: np.ndarray, what: str) -> tuple[int, ...]:

@@ -169,7 +169,7 @@ class EnvOptions:
 
     def __post_init__(self) -> None:
         check_render_mode(self.render_mode, allow_none=True)
-        check_observation(self.observation, self.sensors, self.reference_frame)
+        check_observation(self.observation, self.sensors)
 
     @classmethod
     def of(cls, kwargs: Mapping[str, Any]) -> EnvOptions:
@@ -221,24 +221,16 @@ class EnvOptions:
         return observation_space(batch), action_space(batch)
 
 
-def check_observation(
-    observation: str, sensors: Mapping[str, Any] | None, reference_frame: bool
-) -> None:
-    """Refuse, before anything is built, an unknown observation model, ``sensors`` without
-    ``"sensory"`` or not a dict, and the reference frame with the sensory model (not supported
-    yet: :mod:`swaygym.frame` has no reference for its channels). The channels' names and values
-    are checked by the core (``Batch``), which names each bad one."""
+def check_observation(observation: str, sensors: Mapping[str, Any] | None) -> None:
+    """Refuse, before anything is built, an unknown observation model and ``sensors`` without
+    ``"sensory"`` or not a dict. The channels' names and values are checked by the core
+    (``Batch``), which names each bad one."""
     if observation not in ("state", "sensory"):
         raise ValueError(f'observation = {observation!r} is not one of "state", "sensory"')
     if sensors is not None and not isinstance(sensors, Mapping):
         raise ValueError(f"sensors = {sensors!r} must be a dict {{channel: dict or None}}")
     if sensors is not None and observation != "sensory":
         raise ValueError('sensors apply to observation="sensory", not "state"')
-    if reference_frame and observation == "sensory":
-        raise ValueError(
-            'reference_frame=True with observation="sensory" is not supported yet: '
-            "swaygym.frame has no reference for the sensory channels; pass reference_frame=False"
-        )
 
 
 def _plain_sensors(sensors: Mapping[str, Any] | None) -> dict[str, Any] | None:

@@ -331,6 +331,30 @@ pub fn true_signal<const M: usize, const N: usize>(
     }
 }
 
+/// The noiseless, undelayed observation of `observation` at `subject`'s reference equilibrium
+/// with its reference excitation (then θ_ref where `task` observes its target): the origin of
+/// the agents' frame (`swaygym.frame`).
+pub fn reference_observation<const M: usize, const N: usize>(
+    observation: &Observation,
+    task: Task,
+    subject: &crate::env::Subject<M, N>,
+) -> Vec<f64> {
+    let (y, u) = (&subject.reference.state, &subject.reference.excitation);
+    let mut out: Vec<f64> = match observation {
+        Observation::State => y.iter().copied().collect(),
+        Observation::Sensory(sensors) => {
+            let u: [f64; M] = std::array::from_fn(|i| u[i]);
+            (sensors.iter())
+                .map(|s| true_signal(s, &subject.model, y, &u))
+                .collect()
+        }
+    };
+    if task.observes_target() {
+        out.push(subject.theta_ref());
+    }
+    out
+}
+
 /// The channels' delay lines of one env's episode.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SensorLines {

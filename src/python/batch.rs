@@ -15,7 +15,8 @@ use crate::env::{
     DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
 };
 use crate::env::{
-    default_sensors, Observation, SensorSetting, DEFAULT_OBSERVATION, MAX_SENSOR_DELAY,
+    default_sensors, reference_observation, Observation, SensorSetting, DEFAULT_OBSERVATION,
+    MAX_SENSOR_DELAY,
 };
 use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
 use crate::error::ModelError;
@@ -59,6 +60,7 @@ enum Rows {
     State,
     ReferenceState,
     ReferenceExcitation,
+    ReferenceObservation,
 }
 
 impl<const M: usize, const N: usize> AnyBatch for Batch<M, N>
@@ -124,6 +126,10 @@ where
             Rows::State => envs[i].state().as_slice().to_vec(),
             Rows::ReferenceState => envs[i].subject().reference.state.as_slice().to_vec(),
             Rows::ReferenceExcitation => envs[i].subject().reference.excitation.as_slice().to_vec(),
+            Rows::ReferenceObservation => {
+                let cfg = self.config();
+                reference_observation(&cfg.observation, cfg.task, envs[i].subject())
+            }
         })
     }
     fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()> {
@@ -697,6 +703,12 @@ impl PyBatch {
     /// Each env's reference excitation (its current subject's), `(num_envs, n_muscles)`.
     fn reference_excitation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         self.inner.rows(py, Rows::ReferenceExcitation)
+    }
+
+    /// Each env's observation at its reference equilibrium and excitation (its current
+    /// subject's), noiseless and undelayed, `(num_envs, obs_dim)`: the agents' frame's origin.
+    fn reference_observation<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.inner.rows(py, Rows::ReferenceObservation)
     }
 
     /// Test hook, not part of the env API: overwrite env `index`'s true state with `state`
