@@ -270,3 +270,16 @@ def test_the_reference_frame_measures_each_channel_from_the_reference():
     np.testing.assert_allclose(origin[6:8], info["tendon_force"], rtol=1e-6)
     raw.close()
     framed.close()
+
+
+def test_the_make_vec_call_rllib_makes_builds_the_sensory_batch_in_the_frame():
+    # RLlib's EnvRunner calls gym.make_vec(id, n, vectorization_mode=..., **env_config), with
+    # swaygym.rllib.rllib_config's env_config {"reference_frame": True, "num_threads": 1} and
+    # the further env keywords (ray[rllib] itself is not installed in this Python).
+    env_config = {"reference_frame": True, "num_threads": 1, "observation": "sensory"}
+    envs = gym.make_vec(ID, 3, vectorization_mode="vector_entry_point", **env_config)
+    z, _ = envs.reset(seed=0)
+    assert z.shape == (3, 10) and envs.unwrapped.batch.obs_names[-1] == "u_sol"
+    z, *_ = envs.step(np.zeros((3, 2), dtype=np.float32))
+    assert np.all(np.isfinite(z)) and np.all(np.abs(z) <= 30.0)
+    envs.close()
