@@ -7,7 +7,9 @@ the same frame.
 - Observation z = clip((o − o_ref) / s, −:data:`OBS_CLIP`, :data:`OBS_CLIP`) per component, with
   o_ref the env's reference equilibrium (its current subject's, ``Batch.reference_state()``: the
   equilibrium LQR is designed at; ForwardSway's target angle ``theta_target`` is taken relative
-  to θ_ref) and the scales s of :data:`OBS_SCALE`, float32.
+  to θ_ref) and the scales s of :data:`OBS_SCALE`, float32. With ``observation="sensory"``,
+  o_ref is each channel's noiseless value at that equilibrium with the reference excitation
+  (``Batch.reference_observation()``: zero fibre velocity, the reference tendon forces, u_ref).
 - Action b ∈ [−1, 1] per muscle: the excitation offset from the reference excitation,
   u = clip(u_ref + b, 0, 1) (``Batch.reference_excitation()``), handed to the env as u, or as
   2u − 1 where the env is ``symmetric``.
