@@ -190,15 +190,28 @@ ENV_KWARGS: dict[str, Any] = {"symmetric": True, "reference_frame": True}
 
 
 def make_env(
-    task: str, n_envs: int = 8, seed: int = 0, obs_delay: float = 0.0, randomize: bool = False
+    task: str,
+    n_envs: int = 8,
+    seed: int = 0,
+    obs_delay: float = 0.0,
+    randomize: bool = False,
+    sensors: Mapping[str, Any] | None = None,
 ) -> VecMonitor:
     """The training env: ``task``'s SB3 VecEnv in the agents' frame (:mod:`swaygym.frame`,
     observations delayed by ``obs_delay`` s), under ``VecMonitor``; with ``randomize``, each
     episode's subject is drawn from the default ranges (domain randomisation; the frame follows
-    each env's own reference)."""
-    extra = {"randomize": True} if randomize else {}
+    each env's own reference). ``sensors`` (a dict, possibly empty: the defaults) observes the
+    sensory channels instead of the state (``observation="sensory"``, docs/environments.md), each
+    with its own delay, so ``obs_delay`` must then be 0."""
+    extra: dict[str, Any] = {"randomize": True} if randomize else {}
+    if sensors is not None:
+        if obs_delay:
+            raise ValueError(f"obs_delay = {obs_delay} with sensors: the channels have their own")
+        extra |= {"observation": "sensory", "sensors": dict(sensors) or None}
+    else:
+        extra["obs_delay"] = obs_delay
     venv = swaygym.sb3.make_vec_env(
-        env_id(task), n_envs, seed=seed, num_threads=1, obs_delay=obs_delay, **ENV_KWARGS, **extra
+        env_id(task), n_envs, seed=seed, num_threads=1, **ENV_KWARGS, **extra
     )
     return VecMonitor(venv)
 
@@ -436,6 +449,7 @@ def train(
     obs_delay: float = 0.0,
     randomize: bool = False,
     checkpoint: Checkpoints | None = None,
+    sensors: Mapping[str, Any] | None = None,
 ) -> Path:
     """Train ``algo`` (``"ppo"``, ``"sac"`` or ``"ars"``) on ``task`` for ``timesteps`` env
     steps, with observations delayed by ``obs_delay`` s (the thesis's feedback delay is 0.058),
@@ -444,7 +458,9 @@ def train(
     ``progress`` shows a tqdm bar; ``report(timesteps)``, if given, is called about every 1% of
     the run instead (for a worker process whose parent shows the bars). With ``checkpoint``, the
     run saves checkpoints when it says they are due and resumes from its latest one (see the
-    module docstring); the result is the same as without.
+    module docstring); the result is the same as without. With ``sensors`` (a dict of channel
+    overrides, ``{}`` for the defaults) the run observes the sensory channels
+    (:func:`make_env`), and ``run.json`` records them for ``swaygym.agents.load_sb3``.
 
     Returns:
         The path of the saved ``model.zip`` (in ``out``, with the files listed above).
@@ -458,7 +474,7 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n_envs = N_ENVS[algo] if n_envs is None else int(n_envs)
-    env = make_env(task, n_envs, seed, obs_delay, randomize)
+    env = make_env(task, n_envs, seed, obs_delay, randomize, sensors)
     log = _ActionLog(VecHistory(env, HISTORY[algo]) if algo in HISTORY else env)
     total = int(timesteps)
     if algo in ON_POLICY:  # PPO always completes its rollouts of n_steps × n_envs
@@ -467,6 +483,8 @@ def train(
     cb = _Progress(total, f"{algo.upper()} {task}", progress and report is None, report)
     settings = {"algo": algo, "task": task, "timesteps": int(timesteps), "seed": seed}
     settings |= {"n_envs": n_envs, "obs_delay": float(obs_delay), "randomize": bool(randomize)}
+    if sensors is not None:
+        settings["sensors"] = dict(sensors)
     latest = checkpoint.latest() if checkpoint is not None else None
     before = None
     if latest is None:
@@ -497,6 +515,8 @@ def train(
         run["sb3_class"] = ALGOS[algo].__name__
     if algo in HISTORY:
         run["history"] = HISTORY[algo]
+    if sensors is not None:  # what swaygym.agents.env_kwargs_of rebuilds the env from
+        run |= {"observation": "sensory", "sensors": dict(sensors) or None}
     write_run(out, run)
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()

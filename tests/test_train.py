@@ -12,9 +12,11 @@ import json
 import math
 import pickle
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import swaygym
+import swaygym.agents
 import swaygym.sb3
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor
@@ -193,3 +195,22 @@ def test_a_checkpoint_of_another_run_is_refused(tmp_path):
     store.crash = False
     with pytest.raises(ValueError, match="checkpoint is of another run"):
         train("ppo", "QuietStanding", 6144, seed=5, out=tmp_path / "b", **kw)
+
+
+def test_an_agent_trained_on_the_senses_is_loaded_with_them(tmp_path):
+    """``sensors`` trains on ``observation="sensory"``; ``run.json`` records it, and the loaded
+    agent's env observes the same channels, in which its framed policy acts."""
+    sensors = {"theta": {"delay": 0.12}, "u_mg": None, "u_sol": None}
+    path = train("ppo", "QuietStanding", 2048, seed=1, out=tmp_path, n_envs=2, progress=False,
+                 sensors=sensors)  # fmt: skip
+    agent = swaygym.agents.load_sb3(path)
+    assert agent.env_kwargs["observation"] == "sensory" and agent.env_kwargs["sensors"] == sensors
+    env = agent.make()
+    assert env.unwrapped.obs_names == ["theta", "omega", "l_mg", "l_sol", "v_mg", "v_sol",
+                                       "f_mg", "f_sol"]  # fmt: skip
+    raw = gym.make(QUIET, observation="sensory", sensors=sensors, symmetric=True)
+    obs, _ = raw.reset(seed=3)
+    action, _ = agent.framed().predict(obs[None])
+    assert action.shape == (1, 2) and np.all(np.abs(action) <= 1)
+    with pytest.raises(ValueError, match="obs_delay = 0.058 with sensors"):
+        make_env("QuietStanding", 2, obs_delay=0.058, sensors={})

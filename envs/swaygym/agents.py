@@ -91,12 +91,18 @@ def env_id_of(run: Mapping[str, Any]) -> str:
 
 def env_kwargs_of(run: Mapping[str, Any], framed_default: bool) -> dict[str, Any]:
     """The env keywords a ``run.json`` records (``reference_frame`` defaults to
-    ``framed_default``: whether a ``frame.json`` lies beside it)."""
-    return {
+    ``framed_default``: whether a ``frame.json`` lies beside it; ``observation`` and ``sensors``
+    where it was trained on the sensory observation)."""
+    kwargs: dict[str, Any] = {
         "obs_delay": float(run.get("obs_delay", 0.0)),
         "symmetric": bool(run.get("symmetric", True)),
         "reference_frame": bool(run.get("reference_frame", framed_default)),
     }
+    if run.get("observation", "state") != "state":  # the sensory model, with its channels
+        kwargs["observation"] = str(run["observation"])
+        kwargs["sensors"] = run.get("sensors")
+        del kwargs["obs_delay"]  # the sensory channels carry their own delays
+    return kwargs
 
 
 def frame_of(env_id: str, obs_delay: float = 0.0) -> ReferenceFrame:
@@ -237,7 +243,8 @@ def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
     spec = gym.spec(env_id)  # raises NameNotFound for an unknown task
     env_kwargs = env_kwargs_of(run, framed_default=frame_path.exists())
     if env_kwargs["reference_frame"] and frame_path.exists():
-        frame = ReferenceFrame(Batch(spec.kwargs["task"], 1))
+        observed = {k: env_kwargs[k] for k in ("observation", "sensors") if k in env_kwargs}
+        frame = ReferenceFrame(Batch(spec.kwargs["task"], 1, **observed))
         frame.check_json(json.loads(frame_path.read_text()))
     model = cls.load(path, device=device)
     if run.get("history"):
