@@ -508,19 +508,26 @@ def train(
     path = out / "model.zip"
     model.save(path)
     write_frame(out, env.unwrapped.reference_frame)
-    run = {"algo": algo, "task": task, "env_id": env_id(task)}
-    run |= {"timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n_envs}
-    run |= {"obs_delay": float(obs_delay), **ENV_KWARGS, "randomize": bool(randomize)}
-    if algo in ("rppo", "ppo_stack"):  # what swaygym.agents.load_sb3 rebuilds them from
-        run["sb3_class"] = ALGOS[algo].__name__
-    if algo in HISTORY:
-        run["history"] = HISTORY[algo]
-    if sensors is not None:  # what swaygym.agents.env_kwargs_of rebuilds the env from
-        run |= {"observation": "sensory", "sensors": dict(sensors) or None}
-    write_run(out, run)
+    write_run(out, _run_facts(settings, int(model.num_timesteps)))
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()
     return path
+
+
+def _run_facts(settings: Mapping[str, Any], timesteps: int) -> dict[str, Any]:
+    """``run.json`` of a run of ``settings`` (:func:`train`'s): what
+    ``swaygym.agents.load_sb3`` loads the model and rebuilds its env from."""
+    algo, task = settings["algo"], settings["task"]
+    run = {"algo": algo, "task": task, "env_id": env_id(task)}
+    run |= {"timesteps": timesteps, "seed": settings["seed"], "n_envs": settings["n_envs"]}
+    run |= {"obs_delay": settings["obs_delay"], **ENV_KWARGS, "randomize": settings["randomize"]}
+    if algo in ("rppo", "ppo_stack"):
+        run["sb3_class"] = ALGOS[algo].__name__
+    if algo in HISTORY:
+        run["history"] = HISTORY[algo]
+    if "sensors" in settings:
+        run |= {"observation": "sensory", "sensors": dict(settings["sensors"]) or None}
+    return run
 
 
 #: A saved model with ``predict`` on raw env observations, returning the env's symmetric actions,
