@@ -148,19 +148,6 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "target_entropy": -4.0,
         "policy_kwargs": {"net_arch": [64, 64]},
     },
-    # RecurrentPPO (sb3-contrib): PPO's settings, an LSTM of 64 units before the [64, 64] nets
-    # (sb3-contrib's 256 costs 4x the time on this CPU), whose state carries over the rollout.
-    "rppo": {
-        "n_steps": 1024,
-        "batch_size": 256,
-        "n_epochs": 10,
-        "gamma": 0.99,
-        "gae_lambda": 0.95,
-        "learning_rate": 3e-4,
-        "clip_range": 0.2,
-        "ent_coef": 0.0,
-        "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0, "lstm_hidden_size": 64},
-    },
     "ars": {
         "n_delta": 8,
         "n_top": 4,
@@ -171,6 +158,11 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
     },
 }
 
+# RecurrentPPO (sb3-contrib): PPO's settings, an LSTM of 64 units before the [64, 64] nets
+# (sb3-contrib's 256 costs 4x the time on this CPU), whose state carries over the rollout.
+HYPERPARAMS["rppo"] = HYPERPARAMS["ppo"] | {
+    "policy_kwargs": {**HYPERPARAMS["ppo"]["policy_kwargs"], "lstm_hidden_size": 64}
+}
 HYPERPARAMS["ppo_stack"] = dict(HYPERPARAMS["ppo"])  # PPO, on the history stack
 
 #: Envs per training run.
