@@ -83,6 +83,7 @@ def test_saved_model_predicts_through_the_packages_frame(tmp_path):
         load(path)
 
 
+@pytest.mark.slow  # trains
 @pytest.mark.parametrize("algo, steps", [("ppo", 2048), ("sac", 2400)])
 def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, algo, steps):
     # SAC's 2400 steps pass its 2000 learning_starts, so gradient steps are taken and compared.
@@ -154,6 +155,7 @@ def _same(a, b) -> bool:
     return torch.equal(a, b) if torch.is_tensor(a) else a == b
 
 
+@pytest.mark.slow  # trains
 @pytest.mark.parametrize(
     "algo, steps, every, n_steps",
     # PPO: rollouts of 2 × 1024 steps, a checkpoint at the second's start; SAC: one at step
@@ -187,6 +189,7 @@ def test_a_resumed_run_ends_as_an_uninterrupted_one(
     assert len(rows) == len((whole.parent / "progress.csv").read_text().splitlines())
 
 
+@pytest.mark.slow  # trains
 def test_a_checkpoint_of_another_run_is_refused(tmp_path):
     store = _MemoryCheckpoints(2, crash=True)
     kw = {"n_envs": 2, "progress": False, "checkpoint": store}
@@ -197,6 +200,7 @@ def test_a_checkpoint_of_another_run_is_refused(tmp_path):
         train("ppo", "QuietStanding", 6144, seed=5, out=tmp_path / "b", **kw)
 
 
+@pytest.mark.slow  # trains
 def test_an_agent_trained_on_the_senses_is_loaded_with_them(tmp_path):
     """``sensors`` trains on ``observation="sensory"``; ``run.json`` records it, and the loaded
     agent's env observes the same channels, in which its framed policy acts."""
