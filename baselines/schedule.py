@@ -244,7 +244,7 @@ def finished(root: Path, job: Job) -> dict[str, Any] | None:
     if "files" not in stored:
         names = [str(p.relative_to(out)) for p in sorted(out.rglob("*")) if p.is_file()]
         hashes = {n: _sha256((out / n).read_bytes()) for n in names if n != DONE}
-        _write_done(out, {**stored, "files": hashes})
+        _write_json(done, {**stored, "files": hashes})
         _notice(
             f"{job.name}: stored before files were hashed; adopted {len(hashes)} files as they are"
         )
@@ -256,10 +256,27 @@ def finished(root: Path, job: Job) -> dict[str, Any] | None:
     return result
 
 
-def _write_done(out: Path, done: Mapping[str, Any]) -> None:
-    tmp = out / (DONE + ".tmp")
-    tmp.write_text(json.dumps(done, indent=1) + "\n")
-    tmp.replace(out / DONE)
+def _write_json(path: Path, data: Mapping[str, Any]) -> None:
+    """Write ``data`` as JSON at ``path`` atomically (a reader sees the old file or the new)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    tmp.replace(path)
+
+
+def _write_marked(
+    out: Path, files: Mapping[str, bytes], marker: str, content: Mapping[str, Any]
+) -> None:
+    """Write ``files`` under ``out``, then the JSON file ``marker``: ``content`` with each
+    file's SHA-256. The marker goes first and comes back last, so that files half written are
+    never taken for whole ones (``done.json`` of a job, ``manifest.json`` of a checkpoint)."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / marker).unlink(missing_ok=True)
+    for name, data in files.items():
+        target = out / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(data)
+    hashes = {name: _sha256(data) for name, data in sorted(files.items())}
+    _write_json(out / marker, {**content, "files": hashes})
 
 
 def run_jobs(
@@ -429,15 +446,8 @@ def _store(
 ) -> None:
     """Write a job's files under ``out``, then ``done.json`` (atomically, last): its result,
     ``meta`` (wall time, node, attempts), :func:`spec` and each file's SHA-256; then drop its
-    checkpoint."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / DONE).unlink(missing_ok=True)  # a job redone is not finished until it is rewritten
-    for name, data in files.items():
-        target = out / name
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_bytes(data)
-    hashes = {name: _sha256(data) for name, data in sorted(files.items())}
-    _write_done(out, {"result": result, **meta, "spec": job_spec, "files": hashes})
+    checkpoint. A job redone is not finished until its ``done.json`` is rewritten."""
+    _write_marked(out, files, DONE, {"result": result, **meta, "spec": job_spec})
     shutil.rmtree(out / CHECKPOINT, ignore_errors=True)
 
 
@@ -448,15 +458,7 @@ MANIFEST = "manifest.json"
 def write_checkpoint(out: Path, files: Mapping[str, bytes], job_spec: dict[str, Any]) -> None:
     """Keep ``files`` as the checkpoint of the job in ``out``: its manifest goes first and comes
     back last, so that a checkpoint half written is never read."""
-    ck = out / CHECKPOINT
-    ck.mkdir(parents=True, exist_ok=True)
-    (ck / MANIFEST).unlink(missing_ok=True)
-    for name, data in files.items():
-        (ck / name).write_bytes(data)
-    manifest = {"spec": job_spec, "files": {n: _sha256(d) for n, d in sorted(files.items())}}
-    tmp = ck / (MANIFEST + ".tmp")
-    tmp.write_text(json.dumps(manifest, indent=1) + "\n")
-    tmp.replace(ck / MANIFEST)
+    _write_marked(out / CHECKPOINT, files, MANIFEST, {"spec": job_spec})
 
 
 def read_checkpoint(out: Path, job_spec: dict[str, Any]) -> dict[str, bytes] | None:
