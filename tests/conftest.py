@@ -75,3 +75,26 @@ def lqr_gain(model, eq, branch="activation"):
 
 def max_real_part(matrix):
     return float(np.max(np.linalg.eigvals(matrix).real))
+
+
+def saved_state(path):
+    """The parameters and optimizer states (state dicts and torch variables) of an SB3
+    ``model.zip``: what must be bit-identical between two runs that trained the same model."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    _, params, variables = load_from_zip_file(path, device="cpu")
+    return {"params": params, "variables": variables}
+
+
+def bit_identical(a, b) -> bool:
+    """Whether two nested dicts / lists of tensors and plain values are equal bit for bit
+    (tensors of the same dtype, ``torch.equal``)."""
+    import torch
+
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(bit_identical(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(bit_identical(x, y) for x, y in zip(a, b, strict=True))
+    if torch.is_tensor(a):
+        return a.dtype == b.dtype and torch.equal(a, b)
+    return a == b

@@ -26,7 +26,7 @@ ray = pytest.importorskip("ray")
 pytest.importorskip("rliable")
 torch = pytest.importorskip("torch")
 
-from stable_baselines3.common.save_util import load_from_zip_file  # noqa: E402
+from conftest import bit_identical, saved_state  # noqa: E402
 
 from baselines import schedule, study  # noqa: E402
 from baselines.schedule import Job, JobsFailed, run_jobs  # noqa: E402
@@ -67,21 +67,6 @@ def _outputs(out: Path) -> dict[str, bytes]:
     for p in sorted(out.glob("eval/**/episodes.csv")):
         files[str(p.relative_to(out))] = p.read_bytes()
     return files
-
-
-def _parameters(path: Path) -> dict:
-    _, params, variables = load_from_zip_file(path, device="cpu")
-    return {"params": params, "variables": variables}
-
-
-def _equal(a, b) -> bool:
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, (list, tuple)):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    if torch.is_tensor(a):
-        return a.dtype == b.dtype and torch.equal(a, b)
-    return a == b
 
 
 def _model(out: Path, seed: int) -> Path:
@@ -126,7 +111,7 @@ def _assert_same_as(out: Path, reference: Path, resumed_seed: int) -> None:
     assert _outputs(out) == _outputs(reference)
     for seed in PLAN.train_seeds:
         ours, theirs = _model(out, seed) / "model.zip", _model(reference, seed) / "model.zip"
-        assert _equal(_parameters(ours), _parameters(theirs)), f"seed {seed}'s model differs"
+        assert bit_identical(saved_state(ours), saved_state(theirs)), f"seed {seed}'s model differs"
         assert not (_model(out, seed) / "checkpoint").exists(), "a finished job keeps no checkpoint"
     done = json.loads((_model(out, resumed_seed) / "done.json").read_text())
     assert done["attempts"] == 2 and done["resumed"], done
@@ -174,7 +159,7 @@ def test_damaged_stored_files_are_detected_and_redone(tmp_path, reference, capsy
         "eval/QuietStanding/0ms/lqr",
     }
     assert _outputs(out) == _outputs(reference)
-    assert _equal(_parameters(model), _parameters(_model(reference, 0) / "model.zip"))
+    assert bit_identical(saved_state(model), saved_state(_model(reference, 0) / "model.zip"))
 
 
 def test_a_missing_file_or_torn_done_json_is_not_trusted(tmp_path, reference, capsys):
@@ -281,7 +266,7 @@ def test_a_killed_driver_and_a_rerun_give_the_same_tables(tmp_path, reference, c
     assert _outputs(out) == _outputs(reference)
     for seed in PLAN.train_seeds:
         ours, theirs = _model(out, seed) / "model.zip", _model(reference, seed) / "model.zip"
-        assert _equal(_parameters(ours), _parameters(theirs)), f"seed {seed}'s model differs"
+        assert bit_identical(saved_state(ours), saved_state(theirs)), f"seed {seed}'s model differs"
 
 
 def test_a_node_removed_mid_study_is_survived(tmp_path, reference):

@@ -18,6 +18,7 @@ import pytest
 import swaygym
 import swaygym.agents
 import swaygym.sb3
+from conftest import bit_identical, saved_state
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecMonitor
 
@@ -138,23 +139,6 @@ class _MemoryCheckpoints:
         return self.files
 
 
-def _saved(path):
-    from stable_baselines3.common.save_util import load_from_zip_file
-
-    _, params, _ = load_from_zip_file(path, device="cpu")
-    return params  # the policy's and the optimizers' state dicts
-
-
-def _same(a, b) -> bool:
-    import torch
-
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    if isinstance(a, (list, tuple)):
-        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
-    return torch.equal(a, b) if torch.is_tensor(a) else a == b
-
-
 @pytest.mark.slow  # trains
 @pytest.mark.parametrize(
     "algo, steps, every, n_steps",
@@ -182,7 +166,7 @@ def test_a_resumed_run_ends_as_an_uninterrupted_one(
     assert 0 < pickle.loads(store.files["state.pkl"])["timesteps"] < steps
     store.crash = False
     resumed = train(algo, "QuietStanding", steps, out=tmp_path / "resumed", checkpoint=store, **kw)
-    assert _same(_saved(resumed), _saved(whole))
+    assert bit_identical(saved_state(resumed), saved_state(whole))
     for name in ("monitor.csv", "learning_curve.csv", "run.json"):
         assert (resumed.parent / name).read_bytes() == (whole.parent / name).read_bytes(), name
     rows = (resumed.parent / "progress.csv").read_text().splitlines()
