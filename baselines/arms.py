@@ -70,16 +70,45 @@ GA_FIT = _law(SwitchingLaw.ga_fit())
 TABLE_B3 = _law(SwitchingLaw.table_b3())
 
 
-def controllers(task: str) -> dict[str, Any]:
-    """The model-based controllers of ``task`` by name (symmetric actions, as the agents)."""
-    from swaygym._core import task_facts
-    from swaygym.controllers import ConstantController, LQRController, SwitchingController
+#: The sensory observation model (``observation="sensory"``, docs/environments.md) as a study
+#: arm's observation setting, beside the state's delays in s.
+SENSORY = "sensory"
 
-    out: dict[str, Any] = {
-        "lqr": LQRController.for_task(task, symmetric=True),
-        "lqr_no_omega": LQRController.for_task(task, symmetric=True, drop=("omega",)),
-        "lqr_no_l_a": LQRController.for_task(task, symmetric=True, drop=("l_", "a_")),
-    }
+
+def controllers(task: str, obs: float | str = 0.0) -> dict[str, Any]:
+    """The model-based controllers of ``task`` by name (symmetric actions, as the agents) for an
+    env that observes ``obs``: the state at that delay (s), or the sensory channels
+    (:data:`SENSORY`).
+
+    On the state: LQR, its ablations, the switching laws of the MG+SOL tasks and the open loop;
+    with a delay, also the delay-compensated LQR (``lqr_comp``) and the LQG (``lqg``) designed
+    for it (docs/sensing.md). On the sensory channels, which do not include the activations
+    that LQR feeds back: ``lqr_comp`` and ``lqg`` on the channels' linearised map."""
+    from swaygym._core import task_facts
+    from swaygym.controllers import (
+        ConstantController,
+        DelayCompensatedLQRController,
+        LQGController,
+        LQRController,
+        SwitchingController,
+    )
+
+    if obs == SENSORY:
+        return {
+            "lqr_comp": DelayCompensatedLQRController.for_task(
+                task, symmetric=True, observation=SENSORY
+            ),
+            "lqg": LQGController.for_task(task, symmetric=True, observation=SENSORY),
+        }
+    delay = float(obs)
+    out: dict[str, Any] = {"lqr": LQRController.for_task(task, symmetric=True)}
+    if delay > 0.0:
+        out["lqr_comp"] = DelayCompensatedLQRController.for_task(
+            task, symmetric=True, obs_delay=delay
+        )
+        out["lqg"] = LQGController.for_task(task, symmetric=True, obs_delay=delay)
+    out["lqr_no_omega"] = LQRController.for_task(task, symmetric=True, drop=("omega",))
+    out["lqr_no_l_a"] = LQRController.for_task(task, symmetric=True, drop=("l_", "a_"))
     if task_facts()[task]["variant"] == "MG+SOL":
         for law in ("ga_fit", "table_b3"):
             out[f"switch_{law}"] = SwitchingController.for_task(task, law=law, symmetric=True)
@@ -87,9 +116,9 @@ def controllers(task: str) -> dict[str, Any]:
     return out
 
 
-def controller_names(task: str) -> list[str]:
-    """The names of :func:`controllers` of ``task``, in table order."""
-    return list(controllers(task))
+def controller_names(task: str, obs: float | str = 0.0) -> list[str]:
+    """The names of :func:`controllers` of ``task`` at ``obs``, in table order."""
+    return list(controllers(task, obs))
 
 
 def _finite(values: Any) -> np.ndarray:

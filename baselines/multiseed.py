@@ -25,7 +25,7 @@ import numpy as np
 from swaygym.benchmark import intermittency as bench_intermittency
 from swaygym.benchmark import protocol, stats
 
-from baselines.arms import DEFAULT_TIMESTEPS
+from baselines.arms import ALGOS, DEFAULT_TIMESTEPS, SENSORY
 from baselines.schedule import DONE, Job, JobsFailed, job_seed, run_jobs
 
 __all__ = [
@@ -45,6 +45,40 @@ SCORE_MIN = protocol.SCORE_RANGE[0]
 TEST_SEEDS = protocol.TEST_SEEDS
 delay_tag = protocol.delay_tag
 
+#: An arm's observation setting: the state at a delay (s), or :data:`baselines.arms.SENSORY`.
+Obs = float | str
+
+
+def obs_tag(obs: Obs) -> str:
+    """``"0ms"``, ``"58ms"`` (:func:`delay_tag`) or ``"sensory"``: an observation setting as the
+    study's directories name it."""
+    return SENSORY if obs == SENSORY else delay_tag(float(obs))
+
+
+def parse_obs_tag(tag: str) -> Obs:
+    """The setting of an :func:`obs_tag`: ``"58ms"`` -> 0.058, ``"sensory"`` -> ``"sensory"``."""
+    return SENSORY if tag == SENSORY else parse_delay_tag(tag)
+
+
+def _obs_order(obs: Obs) -> tuple[int, float]:
+    """Delays in order, then the sensory channels."""
+    return (1, 0.0) if obs == SENSORY else (0, float(obs))
+
+
+def reference_delay(obs: Obs) -> float:
+    """The delay whose reference scores normalise a run at ``obs``: its own delay on the state;
+    0 on the sensory channels (open loop 0, LQR on the whole undelayed state 1)."""
+    return 0.0 if obs == SENSORY else float(obs)
+
+
+def obs_kwargs(obs: Obs) -> dict[str, Any]:
+    """A training or evaluation job's keywords for ``obs``: ``obs_delay`` (s), and on the
+    sensory channels ``observation`` (their default delays and noise)."""
+    if obs == SENSORY:
+        return {"obs_delay": 0.0, "observation": SENSORY}
+    return {"obs_delay": float(obs)}
+
+
 #: Differential-evolution generations and population per parameter of the intermittency fit of
 #: each run (as ``python -m swaygym.benchmark baselines``: on 100 episodes the full search of
 #: 200 × 30 takes minutes per fit on two shared cores, and a shorter search can only under-state
@@ -55,12 +89,13 @@ FIT_POPSIZE = 20
 
 @dataclass(frozen=True)
 class Plan:
-    """What a study trains and evaluates: the cross product of ``arms`` (algorithm, delay) with
-    ``tasks`` and ``train_seeds``, and the model-based controllers at every delay of an arm."""
+    """What a study trains and evaluates: the cross product of ``arms`` (algorithm, observation)
+    with ``tasks`` and ``train_seeds``, and the model-based controllers at every observation
+    setting of an arm."""
 
     tasks: tuple[str, ...]
-    #: (algorithm, observation delay in s) pairs.
-    arms: tuple[tuple[str, float], ...]
+    #: (algorithm, observation) pairs: a delay in s of the state, or ``"sensory"``.
+    arms: tuple[tuple[str, Obs], ...]
     train_seeds: tuple[int, ...]
     timesteps: dict[str, int] = field(default_factory=lambda: dict(DEFAULT_TIMESTEPS))
     #: Evaluation seeds: the protocol's test seeds (one episode each).
@@ -70,17 +105,19 @@ class Plan:
     keep_rollouts: bool = False
 
     @property
-    def delays(self) -> list[float]:
-        return sorted({d for _, d in self.arms})
+    def delays(self) -> list[Obs]:
+        """The observation settings of the arms: delays in order, then ``"sensory"``."""
+        return sorted({d for _, d in self.arms}, key=_obs_order)
 
     def train_jobs(self) -> list[Job]:
         """One job per (task, algorithm, delay, training seed): seed by seed, so that an
         interrupted study has whole seeds, and SAC (the longest) first within a seed."""
         jobs = []
         for k in self.train_seeds:
-            for algo, delay in sorted(self.arms, key=lambda a: (a[0] != "sac", a[1])):
+            for algo, obs in sorted(self.arms, key=lambda a: (a[0] != "sac", _obs_order(a[1]))):
                 for task in self.tasks:
-                    key = ("models", task, delay_tag(delay), algo, f"seed{k}")
+                    tag = obs_tag(obs)
+                    key = ("models", task, tag, algo, f"seed{k}")
                     jobs.append(
                         Job(
                             key=key,
@@ -89,11 +126,11 @@ class Plan:
                                 "algo": algo,
                                 "task": task,
                                 "timesteps": self.timesteps[algo],
-                                "seed": job_seed(algo, task, delay_tag(delay), str(k)),
-                                "obs_delay": delay,
+                                "seed": job_seed(algo, task, tag, str(k)),
+                                **obs_kwargs(obs),
                             },
                             total=self.timesteps[algo],
-                            label=f"{algo.upper()} {task} {delay_tag(delay)} seed {k}",
+                            label=f"{algo.upper()} {task} {tag} seed {k}",
                         )
                     )
         return jobs
@@ -117,7 +154,7 @@ class Plan:
                         **common,
                         "task": task,
                         "controller": algo,
-                        "obs_delay": parse_delay_tag(tag),
+                        **obs_kwargs(parse_obs_tag(tag)),
                     },
                     inputs={
                         name: (models / train.path if models else train.path) / name
@@ -126,15 +163,16 @@ class Plan:
                     label=f"evaluate {algo.upper()} {task} {tag} {seed}",
                 )
             )
-        for delay in self.delays:
+        for obs in self.delays:
             for task in self.tasks:
-                for name in controller_names(task):
+                for name in controller_names(task, obs):
+                    kwargs = {**common, "task": task, "controller": name, **obs_kwargs(obs)}
                     jobs.append(
                         Job(
-                            key=("eval", task, delay_tag(delay), name),
+                            key=("eval", task, obs_tag(obs), name),
                             fn=evaluate_job,
-                            kwargs={**common, "task": task, "controller": name, "obs_delay": delay},
-                            label=f"evaluate {name} {task} {delay_tag(delay)}",
+                            kwargs=kwargs,
+                            label=f"evaluate {name} {task} {obs_tag(obs)}",
                         )
                     )
         return jobs
@@ -167,9 +205,11 @@ def train_job(
     seed: int,
     obs_delay: float,
     randomize: bool = False,
+    observation: str = "state",
 ) -> dict[str, Any]:
     """Train one model into ``work`` (:func:`baselines.train.train`; ``randomize`` draws a
-    subject per episode), checkpointing through ``report`` when it keeps checkpoints (the
+    subject per episode; ``observation="sensory"`` observes the sensory channels with their
+    default delays and noise), checkpointing through ``report`` when it keeps checkpoints (the
     scheduler's :class:`baselines.schedule.JobContext` does) and resuming from its latest;
     returns its run facts."""
     from baselines.train import train
@@ -186,6 +226,7 @@ def train_job(
         obs_delay=obs_delay,
         randomize=randomize,
         checkpoint=report if hasattr(report, "latest") else None,
+        sensors={} if observation == SENSORY else None,
     )
     run = json.loads((work / "run.json").read_text())
     return {**run, "train_wall_s": time.perf_counter() - start}
@@ -201,13 +242,15 @@ def evaluate_job(
     seeds: list[int],
     episode_steps: int,
     keep_rollout: bool = False,
+    observation: str = "state",
 ) -> dict[str, Any]:
     """Evaluate a trained model (``work/model.zip``) or a model-based controller by name on
     ``seeds`` with the protocol's :func:`swaygym.benchmark.evaluate.evaluate`; writes
     ``episodes.csv`` (its per-episode records) and, with ``keep_rollout``, ``rollout.npz`` (for
     the trace and phase plots). Returns the intermittency row
     (:func:`swaygym.benchmark.intermittency.assess`, with Cohen's κ) of agents and switching laws
-    (``None`` otherwise)."""
+    (``None`` otherwise). With ``observation="sensory"`` the envs observe the sensory
+    channels (a trained model's own ``run.json`` says so too)."""
     from swaygym.benchmark.evaluate import evaluate
     from swaygym.benchmark.scorecard import load_agent
 
@@ -216,8 +259,11 @@ def evaluate_job(
     if controller in ALGOS:
         policy = load_agent(str(work / "model.zip"), task)
     else:
-        policy = controllers(task)[controller]
-    ev = evaluate(policy, task, obs_delay, seeds, episode_steps=episode_steps, progress=False)
+        policy = controllers(task, SENSORY if observation == SENSORY else obs_delay)[controller]
+    extra = {"observation": SENSORY} if observation == SENSORY else {}
+    ev = evaluate(
+        policy, task, obs_delay, seeds, episode_steps=episode_steps, progress=False, **extra
+    )
     write_episodes(work / "episodes.csv", seeds, ev.episodes)
     if keep_rollout:
         from baselines.evaluate import rollout
@@ -328,7 +374,7 @@ def collect(plan: Plan, root: Path, results: dict[tuple[str, ...], dict[str, Any
         runs.append(
             Run(
                 task=task,
-                delay=parse_delay_tag(tag),
+                delay=parse_obs_tag(tag),
                 controller=name,
                 seed=int(seed[0].removeprefix("seed")) if seed else None,
                 episodes=read_episodes(out / "episodes.csv"),
@@ -340,15 +386,17 @@ def collect(plan: Plan, root: Path, results: dict[tuple[str, ...], dict[str, Any
     return runs
 
 
-def arm_label(controller: str, delay: float) -> str:
-    """``"ppo"``, ``"ppo@58ms"``: a controller at a delay (no suffix without delay)."""
-    return controller if delay == 0 else f"{controller}@{delay_tag(delay)}"
+def arm_label(controller: str, delay: Obs) -> str:
+    """``"ppo"``, ``"ppo@58ms"``, ``"ppo@sensory"``: a controller at an observation setting (no
+    suffix for the undelayed state)."""
+    return controller if delay == 0 else f"{controller}@{obs_tag(delay)}"
 
 
-def _normalised(e: dict[str, np.ndarray], task: str, delay: float) -> np.ndarray:
-    """Per-episode normalised scores (open loop 0, LQR 1; :func:`swaygym.benchmark.protocol.
-    normalise`) from the episodes' returns."""
-    return np.asarray(protocol.normalise(np.asarray(e["return"]) / EPISODE_STEPS, task, delay))
+def _normalised(e: dict[str, np.ndarray], task: str, delay: Obs) -> np.ndarray:
+    """Per-episode normalised scores (open loop 0, LQR 1 at :func:`reference_delay`;
+    :func:`swaygym.benchmark.protocol.normalise`) from the episodes' returns."""
+    score = np.asarray(e["return"]) / EPISODE_STEPS
+    return np.asarray(protocol.normalise(score, task, reference_delay(delay)))
 
 
 def _nanmean_or_nan(x: np.ndarray) -> float:
@@ -390,7 +438,10 @@ def episode_matrix(group: Sequence[Run], metric: str) -> np.ndarray:
 
 
 def _lqr_of(arm: str) -> str:
-    """The LQR arm at the delay of ``arm``."""
+    """The LQR arm at the delay of ``arm``; for the sensory channels, LQR on the whole undelayed
+    state (LQR needs the activations, which they do not observe)."""
+    if arm.endswith("@" + SENSORY):
+        return "lqr"
     return "lqr" + (arm[arm.index("@") :] if "@" in arm else "")
 
 
@@ -486,7 +537,7 @@ def improvement_pairs(arms: Iterable[str]) -> list[tuple[str, str]]:
     """The pairs (X, Y) whose P(X > Y) the study reports: each agent against LQR at the same delay,
     and the agents against each other."""
     arms = list(arms)
-    agents = [a for a in arms if a.split("@")[0] in ("ppo", "sac")]
+    agents = [a for a in arms if a.split("@")[0] in ALGOS]
     pairs = []
     for a in agents:
         if _lqr_of(a) in arms:
@@ -833,7 +884,7 @@ def budgets(plan: Plan, root: Path) -> dict[str, str]:
     walls: dict[str, list[float]] = {}
     for job in plan.train_jobs():
         _, _, tag, algo, _ = job.key
-        arm = arm_label(algo, parse_delay_tag(tag))
+        arm = arm_label(algo, parse_obs_tag(tag))
         d = root / job.path
         if (d / "run.json").exists():
             steps.setdefault(arm, set()).add(

@@ -4,6 +4,7 @@
     python -m baselines.study --quick         # CI smoke run (QuietStanding, 2 seeds, tiny budgets)
     python -m baselines.study --address auto  # the same study on a running Ray cluster
     python -m baselines.study --train-seeds 10 --tasks QuietStanding --algos ppo --obs-delay 0,0.058
+    python -m baselines.study --sensing       # issue 21: PPO and memory agents, state and senses
     python -m baselines.study --fail-fast     # stop at the first failed job
 
 A job whose worker or node dies is run again (``--max-retries``, default 3), training from its
@@ -48,7 +49,7 @@ from pathlib import Path
 
 from swaygym.options import TASKS as ENV_TASKS
 
-from baselines.arms import ALGOS, DEFAULT_ALGOS, DEFAULT_TIMESTEPS, QUICK_TIMESTEPS
+from baselines.arms import ALGOS, DEFAULT_ALGOS, DEFAULT_TIMESTEPS, QUICK_TIMESTEPS, SENSORY
 
 # The study's library, importable from here as before.
 from baselines.multiseed import (
@@ -90,6 +91,13 @@ __all__ = [
 ]
 
 
+#: Issue 21's sensing study (``--sensing``): plain PPO and the agents with memory, on the state
+#: at 0 and at the thesis's 58 ms, and on the sensory channels; the model-based arms at each
+#: (LQR and its kin; delay-compensated LQR and LQG at 58 ms and on the channels).
+SENSING_ALGOS = ("ppo", "rppo", "ppo_stack")
+SENSING_OBS: tuple[float | str, ...] = (0.0, 0.058, SENSORY)
+
+
 # --- the command -------------------------------------------------------------------------------
 
 
@@ -106,7 +114,17 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--obs-delay",
         default=None,
-        help="comma-separated delays in s (default: PPO and SAC at 0, PPO at 0.058)",
+        help="comma-separated delays in s of the state, or 'sensory' for the sensory channels "
+        "(default: PPO and SAC at 0, PPO at 0.058)",
+    )
+    p.add_argument(
+        "--sensing",
+        action="store_true",
+        help="the sensing study: --algos "
+        + ",".join(SENSING_ALGOS)
+        + " --obs-delay "
+        + ",".join(str(o) for o in SENSING_OBS)
+        + " (options given override it)",
     )
     p.add_argument("--timesteps", type=int, default=None, help="training steps per run")
     p.add_argument(
@@ -153,15 +171,20 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     bad = [t for t in tasks if t not in ENV_TASKS]
     if bad:
         p.error(f"--tasks {a.tasks!r}: {bad} not among {list(ENV_TASKS)}")
-    algos = split(a.algos)
+    algos = split(a.algos) or (list(SENSING_ALGOS) if a.sensing else [])
     bad = [x for x in algos if x not in ALGOS]
     if bad:
         p.error(f"--algos {a.algos!r}: {bad} not among {list(ALGOS)}")
-    try:
-        delays = [float(d) for d in split(a.obs_delay)]
-    except ValueError:
-        p.error(f"--obs-delay {a.obs_delay!r} must be comma-separated numbers of seconds")
-    if any(not 0.0 <= d <= 1.0 for d in delays):
+    delays: list[float | str] = []
+    for d in split(a.obs_delay) or ([str(o) for o in SENSING_OBS] if a.sensing else []):
+        try:
+            delays.append(SENSORY if d == SENSORY else float(d))
+        except ValueError:
+            p.error(
+                f"--obs-delay {a.obs_delay!r} must be comma-separated numbers of seconds "
+                f"or {SENSORY!r}"
+            )
+    if any(d != SENSORY and not 0.0 <= float(d) <= 1.0 for d in delays):
         p.error(f"--obs-delay {a.obs_delay!r}: each delay must be between 0 and 1 s")
     k = a.train_seeds if a.train_seeds is not None else (2 if a.quick else 5)
     if k < 2:

@@ -303,3 +303,55 @@ def test_on_the_env_at_58_ms_nothing_is_nan(task):
             assert np.all(np.isfinite(ev.episodes[key])), (cls.__name__, key)
         stood = ~ev.episodes["fall"]
         assert np.all(np.isfinite(ev.episodes["rms_sway_deg"][stood]))
+
+
+# --- the sensory channels ------------------------------------------------------------------------
+
+CHANNELS = ("theta", "omega", "l_mg", "l_sol", "v_mg", "v_sol", "f_mg", "f_sol")
+
+
+def test_sensory_map_is_the_envs_channels_to_first_order():
+    """The controllers' linearised map y ≈ y_e + C δx against the core's own channels: a
+    sensory env without delay or noise observes its reset state (``batch.state()``), which
+    lies 0.1-0.3° off the reference. θ, θ̇ and l_m are states (exact); a tendon force is a
+    smooth function of (θ, l_m), so its error is second order: far below the increment."""
+    sensors = {c: {"delay": 0.0, "noise": 0.0} for c in CHANNELS}
+    ctrl = LQGController.for_task("QuietStanding", observation="sensory", sensors=sensors)
+    c, y_e, x_e = ctrl.model.c, ctrl.y_e, ctrl.x_e
+    assert c.shape == (8, 6) and ctrl.obs_dim == 10  # 8 channels and the efference copy
+    np.testing.assert_array_equal(ctrl.model.delay, np.zeros(8))
+    batch = swaygym.Batch("QuietStanding", 1, observation="sensory", sensors=sensors)
+    reference = batch.reference_observation()[0][:8]
+    for seed in range(5):
+        obs = np.asarray(batch.reset(seed=seed)[0], dtype=np.float64).reshape(-1)[:8]
+        x = np.asarray(batch.state(), dtype=np.float64).reshape(-1)
+        assert abs(x[0] - x_e[0]) > 1e-4  # a real excursion
+        increment = c @ (x - x_e)
+        observed = obs - reference
+        np.testing.assert_allclose(y_e, reference)
+        exact = [0, 1, 2, 3]  # θ, θ̇, l_mg, l_sol: float32 rounding of the observation only
+        np.testing.assert_allclose(observed[exact], increment[exact], atol=1e-8)
+        for i in (6, 7):  # the tendon forces (N)
+            assert abs(observed[i] - increment[i]) < 0.05 * abs(increment[i]) + 1e-3
+
+
+def test_sensory_controllers_read_the_channels_settings():
+    sensors = {"omega": None, "theta": {"delay": 0.05, "noise": 0.01}}
+    env = gym.make("swaygym/PushRecovery-v1", observation="sensory", sensors=sensors)
+    ctrl = LQGController.for_env(env)
+    assert ctrl.model.p == 7 and ctrl.obs_dim == env.observation_space.shape[0] == 9
+    assert ctrl.model.delay[0] == 0.05 and ctrl.obs_noise[0] == 0.01
+    defaults = {f["name"]: f for f in swaygym._core.task_facts()["PushRecovery"]["sensors"]}
+    np.testing.assert_array_equal(
+        ctrl.model.delay[1:], [defaults[c]["delay"] for c in CHANNELS[2:]]
+    )
+    comp = DelayCompensatedLQRController.for_env(env)
+    np.testing.assert_array_equal(comp.model.delay, ctrl.model.delay)
+    with pytest.raises(ValueError, match="obs_delay = 0.058"):
+        LQGController.for_task("QuietStanding", observation="sensory", obs_delay=0.058)
+    with pytest.raises(ValueError, match="sensors apply"):
+        LQGController.for_task("QuietStanding", sensors={"theta": None})
+    with pytest.raises(ValueError, match="observation = 'vision'"):
+        LQGController.for_task("QuietStanding", observation="vision")
+    with pytest.raises(ValueError, match="nose"):
+        LQGController.for_task("QuietStanding", observation="sensory", sensors={"nose": None})

@@ -160,3 +160,44 @@ def test_the_study_evaluates_on_the_test_seeds_by_default():
     _, dev = _args(["--dev-seeds", "--eval-seeds", "20"])
     assert dev.eval_seeds == tuple(range(20))
     assert not set(dev.eval_seeds) & set(protocol.TEST_SEEDS)
+
+
+def test_the_sensing_plan_covers_every_observation_setting():
+    """Issue 21's plan (``--sensing``): PPO, RecurrentPPO and the stacked PPO on the state at 0
+    and 58 ms and on the sensory channels, with the model-based arms each setting can run; the
+    state's jobs keep the keywords of the published study, so its stored models are reused."""
+    from baselines.multiseed import DEFAULT_PLAN
+    from baselines.study import _args
+
+    _, plan = _args(["--sensing"])
+    train = {j.key: j.kwargs for j in plan.train_jobs()}
+    assert len(train) == 3 * 3 * 3 * 5
+    sensory = train[("models", "PushRecovery", "sensory", "rppo", "seed4")]
+    assert sensory["observation"] == "sensory" and sensory["obs_delay"] == 0.0
+    published = {j.key: j.kwargs for j in DEFAULT_PLAN.train_jobs()}
+    for key, kwargs in published.items():
+        if key in train:
+            assert train[key] == kwargs  # the same job: reused, not retrained
+    seeds = {train[("models", "QuietStanding", tag, "ppo", "seed0")]["seed"] for tag in
+             ("0ms", "58ms", "sensory")}  # fmt: skip
+    assert len(seeds) == 3
+    evals = {j.key: j.kwargs for j in plan.eval_jobs()}
+    for tag in ("58ms", "sensory"):
+        for name in ("lqr_comp", "lqg"):
+            assert evals[("eval", "ForwardSway", tag, name)]["controller"] == name
+    assert evals[("eval", "ForwardSway", "sensory", "lqg")]["observation"] == "sensory"
+    assert ("eval", "ForwardSway", "sensory", "lqr") not in evals  # LQR needs the activations
+    assert ("eval", "ForwardSway", "0ms", "lqg") not in evals
+    with pytest.raises(SystemExit):
+        _args(["--obs-delay", "0.058,vision"])
+
+
+def test_sensory_runs_are_scored_against_the_undelayed_state():
+    """Open loop 0 and LQR on the whole undelayed state 1: the protocol's 0 ms references."""
+    from baselines.multiseed import _lqr_of, _normalised
+
+    returns = np.array([400.0, 900.0])
+    got = _normalised({"return": returns}, "PushRecovery", "sensory")
+    want = protocol.normalise(returns / protocol.EPISODE_STEPS, "PushRecovery", 0.0)
+    np.testing.assert_array_equal(got, want)
+    assert _lqr_of("ppo@sensory") == "lqr" and _lqr_of("ppo@58ms") == "lqr@58ms"

@@ -647,6 +647,7 @@ class _MemoryController(_Controller):
         symmetric: bool = False,
         action_space: Any = None,
         obs_dim: int | None = None,
+        y_e: npt.ArrayLike | None = None,
     ) -> None:
         x = _vector("x_e", x_e, model.n)
         u = _vector("u_e", u_e, model.m)
@@ -667,8 +668,13 @@ class _MemoryController(_Controller):
         self.k = gain
         #: The delayed, discretised linear model the estimate runs on.
         self.model = model
-        #: The observations at the reference, y_e = C x_e (the leading ``n_channels`` components).
-        self.y_e = x.copy() if self._identity else model.c @ x
+        #: The observations at the reference (the leading ``n_channels`` components): y_e = C x_e
+        #: unless given (a nonlinear channel's value, such as a tendon force, at x_e).
+        self.y_e = (
+            _vector("y_e", y_e, model.p)
+            if y_e is not None
+            else (x.copy() if self._identity else model.c @ x)
+        )
         #: The memory of the last call (``None`` before the first).
         self.memory: ControllerMemory | None = None
         #: Q = q I and R = r I of the LQR design (``None`` for an explicit K).
@@ -802,6 +808,107 @@ def _design(
     return name, model, eq, a, b, e, lqr_at(model, eq, q, r)
 
 
+#: Step of the central differences of a tendon force in each state (SI: rad, rad/s, m, –):
+#: 1e-6, 2.5e-5 of the shortest fibre (l_m0 = 30 mm); the force is smooth there (eq. 4.10's
+#: toe region is C¹).
+_FD_STEP = 1e-6
+
+
+def _sensory_channels(
+    name: str,
+    model: Any,
+    eq: Any,
+    a: FloatArray,
+    sensors: Mapping[str, Any] | None,
+) -> tuple[FloatArray, FloatArray, FloatArray, int, FloatArray]:
+    """``(C, delays, noise, obs_dim, y_e)`` of ``observation="sensory"`` on task ``name`` with
+    the channel overrides ``sensors`` (``src/env/sensing.rs``; docs/environments.md): each
+    delayed, noisy channel's row of the linearisation y ≈ y_e + C δx at the reference
+    equilibrium, its delay (s) and noise std (its unit), in observation order, the
+    observation's length and the channels' values y_e at the reference (the core's).
+
+    - θ, θ̇ and a fibre length l_m are states: a unit row.
+    - A fibre velocity l̇_m is the fibre row of the linearisation ẋ = A x + B u (the fibre rows
+      do not depend on u: B's are zero), eq. 4.1's balance solved for l̇_m.
+    - A tendon force f_m0 f_t(ε(θ, l_m)) (N, eqs. 4.9-4.10) is differentiated in the state by
+      central differences of :meth:`swaygym.Model.muscle_quantities`.
+
+    The efference copy (the excitations sent, undelayed) is not a channel here: the controllers
+    know what they sent. Activation is not observed. The core checks ``sensors`` (names,
+    delays) as it builds the observation.
+    """
+    from swaygym._core import Batch
+
+    batch = Batch(name, 1, observation="sensory", sensors=sensors)
+    names, reference = batch.obs_names, batch.reference_observation()[0]
+    facts = {f["name"]: f for f in _TASK_FACTS[name]["sensors"]}
+    states, muscles = model.state_names, model.muscles
+    x = np.asarray(eq.state, dtype=np.float64)
+    rows, delays, noise, y_e = [], [], [], []
+    for channel, value in zip(names, reference, strict=True):
+        f = facts.get(channel)
+        if f is None or f["sense"] == "Efference":
+            continue
+        y_e.append(float(value))
+        override = (sensors or {}).get(channel) or {}
+        delays.append(float(override.get("delay", f["delay"])))
+        noise.append(float(override.get("noise", f["noise"])))
+        sense, muscle = f["sense"], channel.split("_", 1)[-1]
+        row = np.zeros(len(states))
+        if sense == "Angle":
+            row[states.index("theta")] = 1.0
+        elif sense == "AngularVelocity":
+            row[states.index("omega")] = 1.0
+        elif sense == "FiberLength":
+            row[states.index(f"l_{muscle}")] = 1.0
+        elif sense == "FiberVelocity":
+            row = np.array(a[states.index(f"l_{muscle}")], dtype=np.float64)
+        elif sense == "TendonForce":
+            i = muscles.index(muscle)
+            for j in range(len(states)):
+                up, down = x.copy(), x.copy()
+                up[j] += _FD_STEP
+                down[j] -= _FD_STEP
+                fu = model.muscle_quantities(up)["tendon_force"][i]
+                fd = model.muscle_quantities(down)["tendon_force"][i]
+                row[j] = (fu - fd) / (2.0 * _FD_STEP)
+        else:  # a sense the core has and this map does not: refuse rather than guess
+            raise ValueError(f"sensory channel {channel!r} ({sense}) has no linear map here")
+        rows.append(row)
+    return np.array(rows), np.array(delays), np.array(noise), len(names), np.array(y_e)
+
+
+def _observed(
+    name: str,
+    model: Any,
+    eq: Any,
+    a: FloatArray,
+    observation: str,
+    sensors: Mapping[str, Any] | None,
+    obs_delay: float,
+    obs_noise: Any,
+) -> tuple[FloatArray | None, Any, FloatArray, int, FloatArray | None]:
+    """``(C, delays, noise, obs_dim, y_e)`` of an env's observation: the state (C = I and
+    y_e = x_e, both None here) with one delay ``obs_delay`` and ``obs_noise``, or the sensory
+    channels (:func:`_sensory_channels`), which take their delays and noise from ``sensors``."""
+    if observation == "state":
+        if sensors is not None:
+            raise ValueError('sensors apply to observation="sensory", not "state"')
+        obs_dim = len(_TASK_FACTS[name]["obs_names"])
+        n = len(model.state_names)
+        delay = _nonnegative("obs_delay", obs_delay, "s")
+        return None, delay, _noise_vector(obs_noise, n, obs_dim), obs_dim, None
+    if observation != "sensory":
+        raise ValueError(f'observation = {observation!r} is not one of "state", "sensory"')
+    noisy = np.any(np.asarray(0.0 if obs_noise is None else obs_noise) != 0.0)
+    if obs_delay != 0.0 or noisy:
+        raise ValueError(
+            f"obs_delay = {obs_delay} and obs_noise = {obs_noise} apply to observation="
+            '"state"; the sensory channels take theirs from sensors'
+        )
+    return _sensory_channels(name, model, eq, a, sensors)
+
+
 def _env_settings(env: Any) -> dict[str, Any]:
     """The task and the settings of a swaygym env the controllers are designed for."""
     kw = _env_batch(env).init_kwargs
@@ -833,6 +940,8 @@ class DelayCompensatedLQRController(_MemoryController):
         model: The :class:`swaygym.estimation.DelayedModel` observed (its C must determine the
             state).
         symmetric, action_space, obs_dim: As for :class:`LQRController`.
+        y_e: The channels' values at x_e (default C x_e; a nonlinear channel, such as a
+            tendon force, needs its own).
     """
 
     def __init__(
@@ -845,9 +954,17 @@ class DelayCompensatedLQRController(_MemoryController):
         symmetric: bool = False,
         action_space: Any = None,
         obs_dim: int | None = None,
+        y_e: npt.ArrayLike | None = None,
     ) -> None:
         super().__init__(
-            x_e, u_e, k, model, symmetric=symmetric, action_space=action_space, obs_dim=obs_dim
+            x_e,
+            u_e,
+            k,
+            model,
+            symmetric=symmetric,
+            action_space=action_space,
+            obs_dim=obs_dim,
+            y_e=y_e,
         )
         #: The reconstruction's P_y (n_states, n_channels) and P_u (n_states, D·n_muscles).
         self.p_y, self.p_u = model.predictor()
@@ -865,6 +982,8 @@ class DelayCompensatedLQRController(_MemoryController):
         action_space: Any = None,
         params: Mapping[str, float] | None = None,
         force_length: str | Sequence[str] | None = None,
+        observation: str = "state",
+        sensors: Mapping[str, Any] | None = None,
     ) -> DelayCompensatedLQRController:
         """The delay compensation of :meth:`LQRController.for_task`'s LQR.
 
@@ -874,9 +993,15 @@ class DelayCompensatedLQRController(_MemoryController):
             obs_delay: The env's observation delay (s; default the env's, 0; the thesis's
                 feedback delay is 0.058, §7.2.4).
             dt: The env's control step (s; default the env's, 0.01).
+            observation, sensors: The env's observation model: ``"state"``, or ``"sensory"``
+                with its channel overrides, whose channels are predicted through their own
+                delays on their linearised map (docs/sensing.md).
         """
-        name, _, eq, a, b, e, k = _design(task, q, r, params, force_length)
-        model = DelayedModel.of(a, b, e, dt, _nonnegative("obs_delay", obs_delay, "s"))
+        name, model_, eq, a, b, e, k = _design(task, q, r, params, force_length)
+        c, delay, _, obs_dim, y_e = _observed(
+            name, model_, eq, a, observation, sensors, obs_delay, None
+        )
+        model = DelayedModel.of(a, b, e, dt, delay, c=c)
         ctrl = cls(
             eq.state,
             eq.excitation,
@@ -884,7 +1009,8 @@ class DelayCompensatedLQRController(_MemoryController):
             model,
             symmetric=symmetric,
             action_space=action_space,
-            obs_dim=len(_TASK_FACTS[name]["obs_names"]),
+            obs_dim=obs_dim,
+            y_e=y_e,
         )
         ctrl.task, ctrl.q, ctrl.r = name, float(q), float(r)
         return ctrl
@@ -903,6 +1029,8 @@ class DelayCompensatedLQRController(_MemoryController):
             dt=kw["dt"],
             params=kw.get("params"),
             force_length=kw.get("force_length"),
+            observation=kw.get("observation", "state"),
+            sensors=kw.get("sensors"),
         )
 
     def _estimate(
@@ -950,6 +1078,8 @@ class LQGController(_MemoryController):
             (:func:`swaygym.estimation.resolution`), and the Riccati equation is solved in these
             units.
         symmetric, action_space, obs_dim: As for :class:`LQRController`.
+        y_e: The channels' values at x_e (default C x_e; a nonlinear channel, such as a
+            tendon force, needs its own).
     """
 
     def __init__(
@@ -966,9 +1096,17 @@ class LQGController(_MemoryController):
         symmetric: bool = False,
         action_space: Any = None,
         obs_dim: int | None = None,
+        y_e: npt.ArrayLike | None = None,
     ) -> None:
         super().__init__(
-            x_e, u_e, k, model, symmetric=symmetric, action_space=action_space, obs_dim=obs_dim
+            x_e,
+            u_e,
+            k,
+            model,
+            symmetric=symmetric,
+            action_space=action_space,
+            obs_dim=obs_dim,
+            y_e=y_e,
         )
         noise = _noise_vector(obs_noise, model.p, model.p)
         sigma_d = _nonnegative("disturbance_std", disturbance_std, "N m")
@@ -1023,6 +1161,8 @@ class LQGController(_MemoryController):
         action_space: Any = None,
         params: Mapping[str, float] | None = None,
         force_length: str | Sequence[str] | None = None,
+        observation: str = "state",
+        sensors: Mapping[str, Any] | None = None,
     ) -> LQGController:
         """The LQG of :meth:`LQRController.for_task`'s LQR for an env with these settings
         (defaults: the env's).
@@ -1036,23 +1176,33 @@ class LQGController(_MemoryController):
             disturbance_std: Stationary std of the disturbance torque (N m; default 0.64).
             disturbance_tau: Its time constant (s; default 0.2, §7.2.4).
             dt: Control step (s; default 0.01).
+            observation, sensors: The env's observation model: ``"state"``, or ``"sensory"``
+                with its channel overrides; the filter then reads each channel's linearised
+                map through its own delay, with its noise (docs/sensing.md).
         """
         name, model_, eq, a, b, e, k = _design(task, q, r, params, force_length)
-        n = a.shape[0]
-        obs_dim = len(_TASK_FACTS[name]["obs_names"])
-        model = DelayedModel.of(a, b, e, dt, _nonnegative("obs_delay", obs_delay, "s"))
+        c, delay, noise, obs_dim, y_e = _observed(
+            name, model_, eq, a, observation, sensors, obs_delay, obs_noise
+        )
+        model = DelayedModel.of(a, b, e, dt, delay, c=c)
+        if c is None:
+            scale = [scale_of(s) for s in model_.state_names]
+        else:  # a channel's typical excursion: that of the states it reads
+            typical = np.array([scale_of(s) for s in model_.state_names])
+            scale = list(np.abs(c) @ typical)
         ctrl = cls(
             eq.state,
             eq.excitation,
             k,
             model,
-            _noise_vector(obs_noise, n, obs_dim),
+            noise,
             disturbance_std,
             disturbance_tau,
-            scale=[scale_of(s) for s in model_.state_names],
+            scale=scale,
             symmetric=symmetric,
             action_space=action_space,
             obs_dim=obs_dim,
+            y_e=y_e,
         )
         ctrl.task, ctrl.q, ctrl.r = name, float(q), float(r)
         return ctrl
@@ -1073,6 +1223,8 @@ class LQGController(_MemoryController):
             dt=kw["dt"],
             params=kw.get("params"),
             force_length=kw.get("force_length"),
+            observation=kw.get("observation", "state"),
+            sensors=kw.get("sensors"),
         )
 
     def _estimate(
