@@ -548,6 +548,50 @@ def improvement_pairs(arms: Iterable[str]) -> list[tuple[str, str]]:
     return pairs
 
 
+#: The plain arm whose answer to a delay or to the senses an arm is: the model-based prediction
+#: and filter are LQR's, the agents with memory plain PPO's.
+ANSWERS = {"lqr_comp": "lqr", "lqg": "lqr", "rppo": "ppo", "ppo_stack": "ppo"}
+
+
+def observation_costs(runs: list[Run]) -> list[dict[str, Any]]:
+    """Rows ``task, arm, against, kind, metric, mean, ci_low, ci_high, n``: what an observation
+    setting costs each controller and how much prediction and memory buy back, as differences of
+    the score (return / T, comparable across settings, unlike the normalised score, whose LQR
+    reference is at each setting's delay) and of the fall rate, paired on the evaluation seeds
+    (:func:`swaygym.benchmark.stats.paired_difference`: evaluation seeds drawn jointly, each
+    arm's runs on their own).
+
+    - ``cost``: an arm at a delay or on the senses minus its plain controller on the undelayed
+      state (LQR for the prediction and the filter, which are LQR at 0 ms; PPO for the agents
+      with memory);
+    - ``answer``: a delay-compensated LQR or LQG minus LQR at the same setting, and an agent
+      with memory minus plain PPO at the same setting."""
+    groups = _groups(runs)
+    rows = []
+    for (task, arm), group in groups.items():
+        name, _, tag = arm.partition("@")
+        if name not in ALGOS and name not in ("lqr", *ANSWERS):
+            continue  # the ablations, switching laws and open loop answer other questions
+        suffix = f"@{tag}" if tag else ""
+        against = []
+        if tag:
+            against.append(("cost", ANSWERS.get(name, name)))
+        if name in ANSWERS:
+            against.append(("answer", ANSWERS[name] + suffix))
+        for kind, ref in against:
+            base = groups.get((task, ref))
+            if base is None:
+                continue
+            for metric in ("score", "fall_rate"):
+                x, y = episode_matrix(group, metric), episode_matrix(base, metric)
+                if x.shape[1] != y.shape[1]:
+                    continue
+                iv = stats.paired_difference(x, y)
+                row = _row(task, arm, metric, *iv, len(group))
+                rows.append({**row, "against": ref, "kind": kind})
+    return rows
+
+
 def probability_of_improvement(runs: list[Run], tasks: Sequence[str]) -> list[dict[str, Any]]:
     """Rows ``x, y, task, point, ci_low, ci_high``: P(X > Y) over normalised run scores, on each
     task and averaged over tasks (``task`` "all", rliable's definition), with the paired crossed
@@ -721,6 +765,32 @@ def _per_task_lines(tables: dict[str, list[dict[str, Any]]]) -> list[str]:
     return lines
 
 
+def _cost_lines(tables: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """The table of what each observation setting costs and what its answers buy back."""
+    rows = tables.get("observation_costs") or []
+    if not rows:
+        return []
+    lines = ["", "### What a delay or the senses cost, and what prediction and memory buy back", ""]
+    lines += [
+        "Score (return / T) and fall-rate differences, paired on the evaluation seeds: "
+        "**cost** against the plain controller on the undelayed state, **answer** against "
+        "the plain controller at the same setting.",
+        "",
+        "| task | arm | kind | against | score difference | fall-rate difference |",
+        "|---|---|---|---|---|---|",
+    ]
+    cells: dict[tuple[str, str, str], dict[str, dict[str, Any]]] = {}
+    for row in rows:
+        cells.setdefault((row["task"], row["arm"], row["against"]), {})[row["metric"]] = row
+    kinds = {(r["task"], r["arm"], r["against"]): r["kind"] for r in rows}
+    for key, m in cells.items():
+        score, fall = m.get("score"), m.get("fall_rate")
+        sc = cell(score["mean"], score["ci_low"], score["ci_high"], "{:+.3f}") if score else "–"
+        fc = cell(fall["mean"], fall["ci_low"], fall["ci_high"], "{:+.2f}") if fall else "–"
+        lines.append(f"| {key[0]} | {key[1]} | {kinds[key]} | {key[2]} | {sc} | {fc} |")
+    return lines
+
+
 def _improvement_lines(tables: dict[str, list[dict[str, Any]]]) -> list[str]:
     """The P(X > Y) table."""
     lines: list[str] = []
@@ -825,6 +895,7 @@ def markdown(
     ]
     lines += _aggregate_lines(tables, budgets)
     lines += _per_task_lines(tables)
+    lines += _cost_lines(tables)
     lines += _improvement_lines(tables)
     lines += _intermittency_lines(tables)
     return "\n".join(lines) + "\n"
@@ -944,6 +1015,7 @@ def write_study(plan: Plan, out: Path, runs: list[Run], wall_s: float) -> str:
         "per_task": per_task(runs),
         "aggregate": aggregate(runs, plan.tasks),
         "improvement": probability_of_improvement(runs, plan.tasks),
+        "observation_costs": observation_costs(runs),
         "intermittency": intermittency(runs),
         "intermittency_runs": intermittency_runs(runs),
         "intermittency_sensitivity": intermittency_sensitivity(runs),

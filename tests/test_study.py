@@ -201,3 +201,38 @@ def test_sensory_runs_are_scored_against_the_undelayed_state():
     want = protocol.normalise(returns / protocol.EPISODE_STEPS, "PushRecovery", 0.0)
     np.testing.assert_array_equal(got, want)
     assert _lqr_of("ppo@sensory") == "lqr" and _lqr_of("ppo@58ms") == "lqr@58ms"
+
+
+def test_observation_costs_are_paired_score_and_fall_differences():
+    """Runs built so that every difference is known: PPO at 58 ms returns 100 less than PPO on
+    every seed (score −0.1), the stacked PPO at 58 ms gets 60 of it back (+0.06 against PPO at
+    58 ms), and the LQG at 58 ms falls where LQR does not on one seed in four (+0.25)."""
+    from baselines.multiseed import Run, observation_costs
+
+    rng = np.random.default_rng(3)
+    base = rng.uniform(500.0, 900.0, size=4)
+
+    def run(name, delay, seed, returns, falls=(0, 0, 0, 0)):
+        episodes = {"return": np.asarray(returns, float), "fall": np.asarray(falls, bool)}
+        episodes |= {k: np.zeros(4) for k in ("rms_sway_deg", "effort")}
+        return Run("QuietStanding", delay, name, seed, episodes, None, eval_seeds=(0, 1, 2, 3))
+
+    runs = [run("ppo", 0.0, k, base) for k in range(2)]
+    runs += [run("ppo", 0.058, k, base - 100.0) for k in range(2)]
+    runs += [run("ppo_stack", 0.058, k, base - 40.0) for k in range(2)]
+    runs += [run("lqr", 0.0, None, base), run("lqr", 0.058, None, base)]
+    runs += [run("lqg", 0.058, None, base, falls=(0, 1, 0, 0))]
+    rows = {(r["arm"], r["against"], r["metric"]): r for r in observation_costs(runs)}
+    for key, want in {
+        ("ppo@58ms", "ppo", "score"): -0.1,
+        ("ppo_stack@58ms", "ppo", "score"): -0.04,
+        ("ppo_stack@58ms", "ppo@58ms", "score"): 0.06,
+        ("lqg@58ms", "lqr@58ms", "fall_rate"): 0.25,
+        ("lqg@58ms", "lqr", "score"): 0.0,
+    }.items():
+        r = rows[key]
+        assert r["mean"] == pytest.approx(want, abs=1e-12)
+        assert r["ci_low"] <= want + 1e-12 and r["ci_high"] >= want - 1e-12
+    assert rows[("ppo_stack@58ms", "ppo@58ms", "score")]["kind"] == "answer"
+    assert rows[("ppo@58ms", "ppo", "score")]["kind"] == "cost"
+    assert ("lqr", "lqr", "score") not in rows  # no setting, nothing to compare
