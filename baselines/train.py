@@ -94,6 +94,7 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 from swaygym.agents import FramedPolicy, load_sb3, write_frame, write_run
 from swaygym.history import VecHistory
+from swaygym.recurrent import SequenceLstmPolicy
 from tqdm.auto import tqdm
 
 from baselines.ars import BatchedARS
@@ -112,7 +113,7 @@ __all__ = [
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "ars": BatchedARS}
 ALGOS |= {"rppo": RecurrentPPO, "ppo_stack": PPO}
 #: The policy class of each algorithm (SB3's name; ``"MlpPolicy"`` where not listed).
-POLICIES = {"ars": "LinearPolicy", "rppo": "MlpLstmPolicy"}
+POLICIES: dict[str, Any] = {"ars": "LinearPolicy", "rppo": SequenceLstmPolicy}
 #: Past steps k in the observation of an algorithm trained on a history stack
 #: (:class:`swaygym.history.VecHistory`): 6 control steps, 60 ms, cover the thesis's 58 ms delay.
 HISTORY = {"ppo_stack": 6}
