@@ -83,7 +83,9 @@ def controllers(task: str, obs: float | str = 0.0) -> dict[str, Any]:
     On the state: LQR, its ablations, the switching laws of the MG+SOL tasks and the open loop;
     with a delay, also the delay-compensated LQR (``lqr_comp``) and the LQG (``lqg``) designed
     for it (docs/sensing.md). On the sensory channels, which do not include the activations
-    that LQR feeds back: ``lqr_comp`` and ``lqg`` on the channels' linearised map."""
+    that LQR feeds back: ``lqr_comp`` on every channel's linearised map, and ``lqg`` on the
+    channels that are states (θ, θ̇, the fibre lengths), whose map is exact (docs/sensing.md:
+    the curved and kinked ones, the tendon forces and fibre velocities, make it fall)."""
     from swaygym._core import task_facts
     from swaygym.controllers import (
         ConstantController,
@@ -98,7 +100,9 @@ def controllers(task: str, obs: float | str = 0.0) -> dict[str, Any]:
             "lqr_comp": DelayCompensatedLQRController.for_task(
                 task, symmetric=True, observation=SENSORY
             ),
-            "lqg": LQGController.for_task(task, symmetric=True, observation=SENSORY),
+            "lqg": LQGController.for_task(
+                task, symmetric=True, observation=SENSORY, channels="states"
+            ),
         }
     delay = float(obs)
     out: dict[str, Any] = {"lqr": LQRController.for_task(task, symmetric=True)}

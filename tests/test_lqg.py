@@ -349,9 +349,29 @@ def test_sensory_controllers_read_the_channels_settings():
     np.testing.assert_array_equal(comp.model.delay, ctrl.model.delay)
     with pytest.raises(ValueError, match="obs_delay = 0.058"):
         LQGController.for_task("QuietStanding", observation="sensory", obs_delay=0.058)
-    with pytest.raises(ValueError, match="sensors apply"):
+    with pytest.raises(ValueError, match="sensors and channels apply"):
         LQGController.for_task("QuietStanding", sensors={"theta": None})
     with pytest.raises(ValueError, match="observation = 'vision'"):
         LQGController.for_task("QuietStanding", observation="vision")
     with pytest.raises(ValueError, match="nose"):
         LQGController.for_task("QuietStanding", observation="sensory", sensors={"nose": None})
+
+
+def test_the_filter_reads_the_channels_it_is_given():
+    """``channels="states"`` reads θ, θ̇ and the fibre lengths, wherever they sit in the
+    observation: the filter sees those columns alone (the others may be anything)."""
+    env = gym.make("swaygym/QuietStanding-v0", observation="sensory", sensors={"omega": None})
+    ctrl = LQGController.for_env(env, channels="states")
+    names = env.unwrapped.obs_names
+    assert [names[i] for i in ctrl.columns] == ["theta", "l_mg", "l_sol"]
+    np.testing.assert_array_equal(np.abs(ctrl.model.c).sum(axis=1), np.ones(3))
+    obs, _ = env.reset(seed=0)
+    other = obs.copy()
+    other[[i for i in range(len(names)) if i not in ctrl.columns]] += 1.0
+    a, _ = ctrl.predict(obs, episode_start=[True])
+    b, _ = LQGController.for_env(env, channels="states").predict(other, episode_start=[True])
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="'omega'"):
+        LQGController.for_env(env, channels=["theta", "omega"])
+    with pytest.raises(ValueError, match="channels apply"):
+        LQGController.for_task("QuietStanding", channels="states")

@@ -210,6 +210,8 @@ class _Controller:
         self.symmetric = _symmetric(symmetric, action_space, self.n_muscles)
         #: Observation length expected (``None``: any length ≥ ``n_states``).
         self.obs_dim = obs_dim
+        #: The observation components read, in order (``None``: the leading ``n_states``).
+        self.columns: npt.NDArray[np.int64] | None = None
         #: The task it was built for (``None`` for an explicit construction).
         self.task: str | None = None
 
@@ -228,7 +230,7 @@ class _Controller:
                 f"observation of shape {obs.shape}: {self.task} observations have "
                 f"{self.obs_dim} components"
             )
-        x = batch[:, : self.n_states]
+        x = batch[:, : self.n_states] if self.columns is None else batch[:, self.columns]
         if not np.all(np.isfinite(x)):
             raise ValueError(f"observation {obs} is not finite")
         return x, single
@@ -808,6 +810,9 @@ def _design(
     return name, model, eq, a, b, e, lqr_at(model, eq, q, r)
 
 
+#: The senses whose channel is a state (a unit row of C, exact): θ, θ̇ and the fibre lengths.
+STATE_SENSES = ("Angle", "AngularVelocity", "FiberLength")
+
 #: Step of the central differences of a tendon force in each state (SI: rad, rad/s, m, –):
 #: 1e-6, 2.5e-5 of the shortest fibre (l_m0 = 30 mm); the force is smooth there (eq. 4.10's
 #: toe region is C¹).
@@ -820,12 +825,16 @@ def _sensory_channels(
     eq: Any,
     a: FloatArray,
     sensors: Mapping[str, Any] | None,
-) -> tuple[FloatArray, FloatArray, FloatArray, int, FloatArray]:
-    """``(C, delays, noise, obs_dim, y_e)`` of ``observation="sensory"`` on task ``name`` with
-    the channel overrides ``sensors`` (``src/env/sensing.rs``; docs/environments.md): each
-    delayed, noisy channel's row of the linearisation y ≈ y_e + C δx at the reference
-    equilibrium, its delay (s) and noise std (its unit), in observation order, the
-    observation's length and the channels' values y_e at the reference (the core's).
+    channels: Sequence[str] | str | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray, int, FloatArray, npt.NDArray[np.int64]]:
+    """``(C, delays, noise, obs_dim, y_e, columns)`` of ``observation="sensory"`` on task
+    ``name`` with the channel overrides ``sensors`` (``src/env/sensing.rs``;
+    docs/environments.md): each delayed, noisy channel's row of the linearisation
+    y ≈ y_e + C δx at the reference equilibrium, its delay (s) and noise std (its unit), in
+    observation order, the observation's length, the channels' values y_e at the reference (the
+    core's) and their columns in the observation. ``channels`` (names) keeps those channels
+    alone, ``"states"`` those of :data:`STATE_SENSES` (default: every delayed channel the env
+    observes).
 
     - θ, θ̇ and a fibre length l_m are states: a unit row.
     - A fibre velocity l̇_m is the fibre row of the linearisation ẋ = A x + B u (the fibre rows
@@ -844,12 +853,24 @@ def _sensory_channels(
     facts = {f["name"]: f for f in _TASK_FACTS[name]["sensors"]}
     states, muscles = model.state_names, model.muscles
     x = np.asarray(eq.state, dtype=np.float64)
-    rows, delays, noise, y_e = [], [], [], []
-    for channel, value in zip(names, reference, strict=True):
-        f = facts.get(channel)
-        if f is None or f["sense"] == "Efference":
+    observed = [n for n in names if n in facts and facts[n]["sense"] != "Efference"]
+    if channels == "states":
+        channels = [n for n in observed if facts[n]["sense"] in STATE_SENSES]
+    if channels is not None:
+        unknown = [c for c in channels if c not in observed]
+        if unknown or not channels:
+            raise ValueError(
+                f"channels = {list(channels)}: {unknown or 'none'} not among the observed "
+                f"channels {observed}"
+            )
+    keep = observed if channels is None else [c for c in observed if c in channels]
+    rows, delays, noise, y_e, columns = [], [], [], [], []
+    for column, (channel, value) in enumerate(zip(names, reference, strict=True)):
+        if channel not in keep:
             continue
+        f = facts[channel]
         y_e.append(float(value))
+        columns.append(column)
         override = (sensors or {}).get(channel) or {}
         delays.append(float(override.get("delay", f["delay"])))
         noise.append(float(override.get("noise", f["noise"])))
@@ -875,7 +896,8 @@ def _sensory_channels(
         else:  # a sense the core has and this map does not: refuse rather than guess
             raise ValueError(f"sensory channel {channel!r} ({sense}) has no linear map here")
         rows.append(row)
-    return np.array(rows), np.array(delays), np.array(noise), len(names), np.array(y_e)
+    out = np.array(rows), np.array(delays), np.array(noise), len(names), np.array(y_e)
+    return (*out, np.array(columns, dtype=np.int64))
 
 
 def _observed(
@@ -887,17 +909,19 @@ def _observed(
     sensors: Mapping[str, Any] | None,
     obs_delay: float,
     obs_noise: Any,
-) -> tuple[FloatArray | None, Any, FloatArray, int, FloatArray | None]:
-    """``(C, delays, noise, obs_dim, y_e)`` of an env's observation: the state (C = I and
-    y_e = x_e, both None here) with one delay ``obs_delay`` and ``obs_noise``, or the sensory
-    channels (:func:`_sensory_channels`), which take their delays and noise from ``sensors``."""
+    channels: Sequence[str] | str | None = None,
+) -> tuple[FloatArray | None, Any, FloatArray, int, FloatArray | None, Any]:
+    """``(C, delays, noise, obs_dim, y_e, columns)`` of an env's observation: the state (C = I,
+    y_e = x_e and the leading columns, all None here) with one delay ``obs_delay`` and
+    ``obs_noise``, or the sensory channels ``channels`` (:func:`_sensory_channels`), which take
+    their delays and noise from ``sensors``."""
     if observation == "state":
-        if sensors is not None:
-            raise ValueError('sensors apply to observation="sensory", not "state"')
+        if sensors is not None or channels is not None:
+            raise ValueError('sensors and channels apply to observation="sensory", not "state"')
         obs_dim = len(_TASK_FACTS[name]["obs_names"])
         n = len(model.state_names)
         delay = _nonnegative("obs_delay", obs_delay, "s")
-        return None, delay, _noise_vector(obs_noise, n, obs_dim), obs_dim, None
+        return None, delay, _noise_vector(obs_noise, n, obs_dim), obs_dim, None, None
     if observation != "sensory":
         raise ValueError(f'observation = {observation!r} is not one of "state", "sensory"')
     noisy = np.any(np.asarray(0.0 if obs_noise is None else obs_noise) != 0.0)
@@ -906,7 +930,7 @@ def _observed(
             f"obs_delay = {obs_delay} and obs_noise = {obs_noise} apply to observation="
             '"state"; the sensory channels take theirs from sensors'
         )
-    return _sensory_channels(name, model, eq, a, sensors)
+    return _sensory_channels(name, model, eq, a, sensors, channels)
 
 
 def _env_settings(env: Any) -> dict[str, Any]:
@@ -984,6 +1008,7 @@ class DelayCompensatedLQRController(_MemoryController):
         force_length: str | Sequence[str] | None = None,
         observation: str = "state",
         sensors: Mapping[str, Any] | None = None,
+        channels: Sequence[str] | str | None = None,
     ) -> DelayCompensatedLQRController:
         """The delay compensation of :meth:`LQRController.for_task`'s LQR.
 
@@ -996,10 +1021,13 @@ class DelayCompensatedLQRController(_MemoryController):
             observation, sensors: The env's observation model: ``"state"``, or ``"sensory"``
                 with its channel overrides, whose channels are predicted through their own
                 delays on their linearised map (docs/sensing.md).
+            channels: With ``"sensory"``, the channels read: names, or ``"states"`` (as for
+                :meth:`LQGController.for_task`; default every delayed channel observed; they
+                must determine the state).
         """
         name, model_, eq, a, b, e, k = _design(task, q, r, params, force_length)
-        c, delay, _, obs_dim, y_e = _observed(
-            name, model_, eq, a, observation, sensors, obs_delay, None
+        c, delay, _, obs_dim, y_e, columns = _observed(
+            name, model_, eq, a, observation, sensors, obs_delay, None, channels
         )
         model = DelayedModel.of(a, b, e, dt, delay, c=c)
         ctrl = cls(
@@ -1012,11 +1040,13 @@ class DelayCompensatedLQRController(_MemoryController):
             obs_dim=obs_dim,
             y_e=y_e,
         )
-        ctrl.task, ctrl.q, ctrl.r = name, float(q), float(r)
+        ctrl.task, ctrl.q, ctrl.r, ctrl.columns = name, float(q), float(r), columns
         return ctrl
 
     @classmethod
-    def for_env(cls, env: Any, q: float = 1.0, r: float = 1.0) -> DelayCompensatedLQRController:
+    def for_env(
+        cls, env: Any, q: float = 1.0, r: float = 1.0, channels: Sequence[str] | str | None = None
+    ) -> DelayCompensatedLQRController:
         """:meth:`for_task` with the task, delay, control step, action range and subject of the
         swaygym env ``env`` (a Gymnasium env, vector env or SB3 VecEnv)."""
         kw = _env_settings(env)
@@ -1163,6 +1193,7 @@ class LQGController(_MemoryController):
         force_length: str | Sequence[str] | None = None,
         observation: str = "state",
         sensors: Mapping[str, Any] | None = None,
+        channels: Sequence[str] | str | None = None,
     ) -> LQGController:
         """The LQG of :meth:`LQRController.for_task`'s LQR for an env with these settings
         (defaults: the env's).
@@ -1179,10 +1210,13 @@ class LQGController(_MemoryController):
             observation, sensors: The env's observation model: ``"state"``, or ``"sensory"``
                 with its channel overrides; the filter then reads each channel's linearised
                 map through its own delay, with its noise (docs/sensing.md).
+            channels: With ``"sensory"``, the channels the filter reads: names, or
+                ``"states"`` for those that are states (θ, θ̇, the fibre lengths), whose map is
+                exact (default: every delayed channel observed; docs/sensing.md).
         """
         name, model_, eq, a, b, e, k = _design(task, q, r, params, force_length)
-        c, delay, noise, obs_dim, y_e = _observed(
-            name, model_, eq, a, observation, sensors, obs_delay, obs_noise
+        c, delay, noise, obs_dim, y_e, columns = _observed(
+            name, model_, eq, a, observation, sensors, obs_delay, obs_noise, channels
         )
         model = DelayedModel.of(a, b, e, dt, delay, c=c)
         if c is None:
@@ -1204,11 +1238,13 @@ class LQGController(_MemoryController):
             obs_dim=obs_dim,
             y_e=y_e,
         )
-        ctrl.task, ctrl.q, ctrl.r = name, float(q), float(r)
+        ctrl.task, ctrl.q, ctrl.r, ctrl.columns = name, float(q), float(r), columns
         return ctrl
 
     @classmethod
-    def for_env(cls, env: Any, q: float = 1.0, r: float = 1.0) -> LQGController:
+    def for_env(
+        cls, env: Any, q: float = 1.0, r: float = 1.0, channels: Sequence[str] | str | None = None
+    ) -> LQGController:
         """:meth:`for_task` with the task, delay, noise, disturbance, control step, action range
         and subject of the swaygym env ``env`` (a Gymnasium env, vector env or SB3 VecEnv)."""
         kw = _env_settings(env)
@@ -1225,6 +1261,7 @@ class LQGController(_MemoryController):
             force_length=kw.get("force_length"),
             observation=kw.get("observation", "state"),
             sensors=kw.get("sensors"),
+            channels=channels,
         )
 
     def _estimate(
