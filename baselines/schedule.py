@@ -371,9 +371,9 @@ class _Run:
         for job in pending:
             stored = read_checkpoint(self.root / job.path, spec(self.root, job))
             if stored is not None:
-                ray.get(tracker.put_checkpoint.remote(job.key, stored))
+                _ask(lambda job=job, stored=stored: tracker.put_checkpoint.remote(job.key, stored))
                 _notice(f"{job.name}: resuming from the checkpoint in {self.root / job.path}")
-        self.seen_version = ray.get(tracker.version.remote())
+        self.seen_version = _ask(tracker.version.remote)
         self.max_retries = max_retries
         task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_run_one)
         refs = {}
@@ -398,9 +398,8 @@ class _Run:
 
     def _poll(self, tracker: Any) -> None:
         """Progress bars, and the checkpoints sent since the last poll written to disk."""
-        import ray
 
-        snapshot, version, starts = ray.get(tracker.snapshot.remote())
+        snapshot, version, starts = _ask(tracker.snapshot.remote)
         self.display.update(snapshot, self.by_key)
         for key, n in starts.items():
             if n > self.starts.get(key, 1):
@@ -411,7 +410,8 @@ class _Run:
                 )
             self.starts[key] = n
         if version > self.seen_version:
-            for key, files in ray.get(tracker.checkpoints_since.remote(self.seen_version)).items():
+            since = _ask(lambda: tracker.checkpoints_since.remote(self.seen_version))
+            for key, files in since.items():
                 job = self.by_key[tuple(key)]
                 write_checkpoint(self.root / job.path, files, spec(self.root, job))
             self.seen_version = version
@@ -429,7 +429,7 @@ class _Run:
             if self.fail_fast:
                 raise JobsFailed(self.failures) from error
             return
-        attempts, resumed = ray.get(tracker.attempts.remote(job.key))
+        attempts, resumed = _ask(lambda: tracker.attempts.remote(job.key))
         tracker.forget.remote(job.key)
         meta = {"wall_s": wall, "node": node, "attempts": attempts, "resumed": resumed}
         _store(self.root / job.path, files, result, meta, spec(self.root, job))
@@ -474,6 +474,29 @@ def read_checkpoint(out: Path, job_spec: dict[str, Any]) -> dict[str, bytes] | N
     return {name: (ck / name).read_bytes() for name in manifest["files"]}
 
 
+#: Tries of a call to the tracker actor that Ray reports temporarily unavailable (its ping timed
+#: out, as on a machine loaded past its cores), with waits of 1, 2, 4, ... s capped at 30 s in
+#: between: about five minutes in all before the error is the study's.
+TRACKER_TRIES = 12
+
+
+def _ask(call: Callable[[], Any], tries: int = TRACKER_TRIES) -> Any:
+    """``ray.get(call())``, called again while the actor is temporarily unavailable
+    (``ActorUnavailableError``: the call may or may not have run; every tracker call can run
+    twice). A dead actor (``ActorDiedError``) and every other error are raised at once."""
+    import ray
+    from ray.exceptions import ActorUnavailableError
+
+    for attempt in range(tries):
+        try:
+            return ray.get(call())
+        except ActorUnavailableError:
+            if attempt == tries - 1:
+                raise
+            time.sleep(min(2.0**attempt, 30.0))
+    raise AssertionError("unreachable")
+
+
 class JobContext:
     """What a running job is handed besides its directory: ``report(done_units)`` for its
     progress bar, and the checkpoints of :class:`baselines.train.Checkpoints` (``due``,
@@ -494,15 +517,13 @@ class JobContext:
         return time.monotonic() - self.last_save >= self.checkpoint_s
 
     def save(self, files: Mapping[str, bytes]) -> None:
-        import ray
 
-        ray.get(self.tracker.put_checkpoint.remote(self.key, dict(files)))  # kept once it returns
+        _ask(lambda: self.tracker.put_checkpoint.remote(self.key, dict(files)))  # kept on return
         self.last_save = time.monotonic()
 
     def latest(self) -> dict[str, bytes] | None:
-        import ray
 
-        return ray.get(self.tracker.checkpoint.remote(self.key))
+        return _ask(lambda: self.tracker.checkpoint.remote(self.key))
 
 
 def _run_one(

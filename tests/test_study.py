@@ -236,3 +236,39 @@ def test_observation_costs_are_paired_score_and_fall_differences():
     assert rows[("ppo_stack@58ms", "ppo@58ms", "score")]["kind"] == "answer"
     assert rows[("ppo@58ms", "ppo", "score")]["kind"] == "cost"
     assert ("lqr", "lqr", "score") not in rows  # no setting, nothing to compare
+
+
+def test_a_tracker_call_is_asked_again_while_the_actor_is_unavailable(monkeypatch):
+    """Ray's ActorUnavailableError (a ping timed out on a loaded machine) ended a study's
+    driver; the tracker's calls are now tried again, with waits, before it is raised."""
+    ray = pytest.importorskip("ray")
+    from baselines import schedule
+    from ray.exceptions import ActorDiedError, ActorUnavailableError
+
+    waits = []
+    monkeypatch.setattr(schedule.time, "sleep", waits.append)
+    monkeypatch.setattr(ray, "get", lambda ref: ref())
+    calls = []
+
+    def flaky():
+        calls.append(1)
+        if len(calls) < 3:
+            raise ActorUnavailableError("ping timeout", None)
+        return "snapshot"
+
+    assert schedule._ask(lambda: flaky) == "snapshot"
+    assert len(calls) == 3 and waits == [1.0, 2.0]
+
+    def unavailable():
+        raise ActorUnavailableError("ping timeout", None)
+
+    with pytest.raises(ActorUnavailableError):
+        schedule._ask(lambda: unavailable, tries=4)
+    assert waits[2:] == [1.0, 2.0, 4.0]
+
+    def died():
+        raise ActorDiedError()
+
+    with pytest.raises(ActorDiedError):
+        schedule._ask(lambda: died)
+    assert len(waits) == 5  # a dead actor is not waited for
