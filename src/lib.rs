@@ -20,6 +20,7 @@
 pub mod control;
 pub mod env;
 pub mod error;
+pub mod lanes;
 pub mod model;
 pub mod muscle;
 mod params;
