@@ -35,6 +35,13 @@ impl<const N: usize> Plant<N> {
         Model<M, N>: ModelSize<M, N>,
     {
         model.advance(&mut self.z, u, self.dist.value, dt, opts, stats);
+        self.finish_step(dt, rng);
+    }
+
+    /// The rest of a control step after the model has advanced `dt` (by [`Plant::step`] or by
+    /// the lanes): the disturbance's transition and the delay line.
+    #[inline]
+    pub fn finish_step<R: Rng>(&mut self, dt: f64, rng: &mut R) {
         self.dist.advance(dt, rng);
         self.line.push(self.z.y);
     }

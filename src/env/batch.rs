@@ -15,7 +15,10 @@ use crate::env::{
     check_ranges, obs_table, sensory_table, Env, EnvInfo, ObsComponent, Observation, Range,
     Subject, Task, DEFAULT_RECOVERABLE_STARTS,
 };
+use crate::env::lanes::step_group;
+use crate::env::steps_on_lanes;
 use crate::error::ModelError;
+use crate::lanes::LANES;
 use crate::model::{Model, ModelConfig, ModelSize};
 use crate::solve::{IntegratorOptions, StepStats};
 
@@ -36,6 +39,8 @@ pub const DEFAULT_OBS_NOISE: f64 = 0.0;
 pub const DEFAULT_DISTURBANCE_STD: f64 = DEFAULT_STD;
 /// Default action mapping: `false`, actions are the excitations in [0, 1].
 pub const DEFAULT_SYMMETRIC: bool = false;
+/// Default `lanes`: `false`, every env steps on the scalar path (the reference).
+pub const DEFAULT_LANES: bool = false;
 /// Default autoreset mode: Gymnasium's default, next step.
 pub const DEFAULT_AUTORESET: Autoreset = Autoreset::NextStep;
 
@@ -101,6 +106,11 @@ pub struct BatchConfig {
     pub integrator: IntegratorOptions,
     /// The observation model (`env::sensing`). Default [`Observation::State`].
     pub observation: Observation,
+    /// Step the envs four at a time on SIMD lanes (`env::lanes`, `solve::advance_lanes`; SDIRK
+    /// methods and the asymmetric Gaussian force-length curve, others step on the scalar path).
+    /// A lane step agrees with the scalar one to about 1e-15 relative, not bit for bit (the lanes'
+    /// `exp` and `sin_cos` are not libm's). Default [`DEFAULT_LANES`].
+    pub lanes: bool,
 }
 
 impl BatchConfig {
@@ -122,6 +132,7 @@ impl BatchConfig {
             model: ModelConfig::new(task.variant()),
             integrator: IntegratorOptions::default(),
             observation: Observation::State,
+            lanes: DEFAULT_LANES,
         }
     }
 }
@@ -414,8 +425,21 @@ where
         let parallel = self.ensure_pool();
         let pool = self.pool.as_ref().filter(|_| parallel).map(|(_, p)| p);
         let (cfg, base) = (&self.cfg, &self.base);
-        let work = |(env, u): (&mut Env<M, N>, &[f64])| env.step(cfg, base, u);
         let envs = &mut self.envs;
+        if steps_on_lanes(cfg) {
+            let work = |(group, u): (&mut [Env<M, N>], &[f64])| step_group(cfg, base, group, u);
+            let chunk = LANES * M;
+            match pool {
+                Some(pool) => pool.install(|| {
+                    (envs.par_chunks_mut(LANES).zip(actions.par_chunks(chunk)))
+                        .with_min_len((min_len / LANES).max(1))
+                        .for_each(work)
+                }),
+                None => envs.chunks_mut(LANES).zip(actions.chunks(chunk)).for_each(work),
+            }
+            return;
+        }
+        let work = |(env, u): (&mut Env<M, N>, &[f64])| env.step(cfg, base, u);
         match pool {
             Some(pool) => pool.install(|| {
                 (envs.par_iter_mut().zip(actions.par_chunks(M)))

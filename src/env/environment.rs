@@ -311,11 +311,9 @@ where
     /// One control step with `action` (M values, finite), or the pending reset of an episode
     /// that ended at the last step (next-step autoreset).
     pub fn step(&mut self, cfg: &BatchConfig, base: &Subject<M, N>, action: &[f64]) {
-        if self.needs_reset {
-            self.reset(cfg, base);
+        let Some(u) = self.step_begin(cfg, base, action) else {
             return;
-        }
-        let u = Self::excitation(action, cfg.symmetric);
+        };
         let uv = SVector::<f64, M>::from_column_slice(&u);
         let failures = self.stats.failures;
         let model = &self.subject.model;
@@ -327,6 +325,58 @@ where
             &mut self.rng,
             &mut self.stats,
         );
+        self.step_end(cfg, base, u, failures);
+    }
+
+    /// The start of [`Env::step`]: the pending reset (then `None`), or the excitation of
+    /// `action`.
+    pub(super) fn step_begin(
+        &mut self,
+        cfg: &BatchConfig,
+        base: &Subject<M, N>,
+        action: &[f64],
+    ) -> Option<[f64; M]> {
+        if self.needs_reset {
+            self.reset(cfg, base);
+            return None;
+        }
+        Some(Self::excitation(action, cfg.symmetric))
+    }
+
+    /// What the lanes advance: the model, the integration state, the held disturbance torque
+    /// (N m) and the counters.
+    pub(super) fn physics(
+        &mut self,
+    ) -> (
+        &Model<M, N>,
+        &mut crate::solve::Integrand<N>,
+        f64,
+        &mut StepStats,
+    ) {
+        let p = &mut self.plant;
+        (&self.subject.model, &mut p.z, p.dist.value, &mut self.stats)
+    }
+
+    /// The rest of [`Env::step`] once the model has advanced by `cfg.dt` at excitation `u`
+    /// (`failures`: the failure count before it): the plant's step, reward, flags, observation
+    /// and the episode's end.
+    pub(super) fn finish_after_physics(
+        &mut self,
+        cfg: &BatchConfig,
+        base: &Subject<M, N>,
+        u: [f64; M],
+        failures: u64,
+    ) {
+        self.plant.finish_step(cfg.dt, &mut self.rng);
+        self.step_end(cfg, base, u, failures);
+    }
+
+    /// Integrator failures counted so far.
+    pub(super) fn failures(&self) -> u64 {
+        self.stats.failures
+    }
+
+    fn step_end(&mut self, cfg: &BatchConfig, base: &Subject<M, N>, u: [f64; M], failures: u64) {
         self.episode.integrator_failures += self.stats.failures - failures;
         self.episode.steps += 1;
         let y = &self.plant.z.y;

@@ -4,6 +4,7 @@
 
 mod batch;
 mod environment;
+mod lanes;
 mod observation;
 pub mod profile;
 mod recovery;
@@ -13,6 +14,7 @@ mod task;
 
 pub use self::batch::*;
 pub use self::environment::*;
+pub use self::lanes::steps_on_lanes;
 pub use self::observation::*;
 pub use self::recovery::*;
 pub use self::sensing::*;

@@ -5,6 +5,7 @@
 mod body;
 mod config;
 mod equilibrium;
+mod lanes;
 mod layout;
 mod linearization;
 mod report;
@@ -15,6 +16,7 @@ mod system;
 pub use self::body::*;
 pub use self::config::*;
 pub use self::equilibrium::*;
+pub use self::lanes::ModelLanes;
 pub use self::layout::*;
 pub use self::linearization::*;
 pub use self::report::*;

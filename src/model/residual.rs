@@ -14,9 +14,10 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::ModelError;
+use crate::lanes::Real;
 use crate::model::Body;
 use crate::model::{act, fiber, OMEGA, THETA};
-use crate::muscle::{activation_rate, Branch};
+use crate::muscle::{activation_rate, activation_rate_on, Branch, Curve, UnitCore};
 use crate::muscle::{MuscleTendonUnit, UnitEval};
 
 /// The model with M muscles and N = 2 + 2M states.
@@ -26,12 +27,142 @@ pub struct Model<const M: usize, const N: usize> {
     pub units: [MuscleTendonUnit; M],
 }
 
-/// Residual and, on request, its Jacobians with respect to ẏ (F_K), y (F_y) and u (F_u).
-pub struct Residual<const M: usize, const N: usize> {
-    pub f: SVector<f64, N>,
-    pub f_k: SMatrix<f64, N, N>,
-    pub f_y: SMatrix<f64, N, N>,
-    pub f_u: SMatrix<f64, N, M>,
+/// Residual and, on request, its Jacobians with respect to ẏ (F_K), y (F_y) and u (F_u), over
+/// the scalar type `T` (f64, or lanes of four models).
+pub struct Residual<const M: usize, const N: usize, T = f64> {
+    pub f: SVector<T, N>,
+    pub f_k: SMatrix<T, N, N>,
+    pub f_y: SMatrix<T, N, N>,
+    pub f_u: SMatrix<T, N, M>,
+}
+
+/// What the residual is evaluated from: the body's I_a and ḡ and the units, over the scalar type
+/// `T`. [`Model`] is the f64 instance; `model::ModelLanes` holds four models as lanes. The
+/// residual and its Jacobians ([`residual`], [`residual_jacobian_at`]) are written once over it.
+pub trait ModelParts<const M: usize> {
+    type T: Real;
+    type F: Curve<Self::T>;
+    /// I_a (kg m²).
+    fn inertia(&self) -> Self::T;
+    /// ḡ (N m).
+    fn gbar(&self) -> Self::T;
+    fn unit(&self, i: usize) -> &UnitCore<Self::T, Self::F>;
+}
+
+impl<const M: usize, const N: usize> ModelParts<M> for Model<M, N> {
+    type T = f64;
+    type F = crate::muscle::ForceLength;
+    #[inline(always)]
+    fn inertia(&self) -> f64 {
+        self.body.inertia
+    }
+    #[inline(always)]
+    fn gbar(&self) -> f64 {
+        self.body.gbar
+    }
+    #[inline(always)]
+    fn unit(&self, i: usize) -> &UnitCore {
+        self.units[i].core()
+    }
+}
+
+/// Every unit of `m` evaluated at (y, ẏ = k). Always inlined, as `UnitCore::eval` is, so that
+/// the residual alone computes no partial derivative.
+#[inline(always)]
+pub fn units_at<P: ModelParts<M>, const M: usize, const N: usize>(
+    m: &P,
+    k: &SVector<P::T, N>,
+    y: &SVector<P::T, N>,
+) -> [UnitEval<P::T>; M] {
+    // A loop rather than `std::array::from_fn`, which the optimiser keeps as a call.
+    let mut ev = [UnitEval::default(); M];
+    for (i, e) in ev.iter_mut().enumerate() {
+        *e = m
+            .unit(i)
+            .eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)]);
+    }
+    ev
+}
+
+/// F(ẏ, y, u) only (the Newton iterations' right-hand side), with T_d = `td` (N m).
+#[inline(always)]
+pub fn residual<P: ModelParts<M>, const M: usize, const N: usize>(
+    m: &P,
+    k: &SVector<P::T, N>,
+    y: &SVector<P::T, N>,
+    u: &SVector<P::T, M>,
+    td: P::T,
+) -> SVector<P::T, N> {
+    let ev = units_at(m, k, y);
+    let mut f = SVector::<P::T, N>::from_element(P::T::splat(0.0));
+    f[THETA] = k[THETA] - y[OMEGA];
+    let mut torque = P::T::splat(0.0);
+    for i in 0..M {
+        torque += ev[i].torque;
+        f[fiber::<M>(i)] = ev[i].residual;
+        let (p, a) = (m.unit(i), y[act::<M>(i)]);
+        let ar = activation_rate_on(u[i], a, p.tau_a, p.tau_d, u[i].gt(a));
+        f[act::<M>(i)] = k[act::<M>(i)] - ar.rate;
+    }
+    f[OMEGA] = m.inertia() * k[OMEGA] - m.gbar() * y[THETA].sin() + torque - td;
+    f
+}
+
+/// F and its Jacobians, all analytic, from the units evaluated at (k, y) ([`units_at`]).
+/// `branch` picks the side of eq. 4.15 at u = a: where u ≠ a eq. 4.15 picks it (u > a
+/// activates), and at u = a `Activation` activates and `Auto` and `Deactivation` do not.
+#[inline(always)]
+pub fn residual_jacobian_at<P: ModelParts<M>, const M: usize, const N: usize>(
+    m: &P,
+    ev: &[UnitEval<P::T>; M],
+    k: &SVector<P::T, N>,
+    y: &SVector<P::T, N>,
+    u: &SVector<P::T, M>,
+    td: P::T,
+    branch: Branch,
+) -> Residual<M, N, P::T> {
+    let (zero, one) = (P::T::splat(0.0), P::T::splat(1.0));
+    let mut f = SVector::<P::T, N>::from_element(zero);
+    let mut f_k = SMatrix::<P::T, N, N>::from_element(zero);
+    let mut f_y = SMatrix::<P::T, N, N>::from_element(zero);
+    let mut f_u = SMatrix::<P::T, N, M>::from_element(zero);
+    let (s, c) = y[THETA].sin_cos();
+
+    f[THETA] = k[THETA] - y[OMEGA];
+    f_k[(THETA, THETA)] = one;
+    f_y[(THETA, OMEGA)] = -one;
+
+    let mut torque = zero;
+    let mut dtorque = zero;
+    for i in 0..M {
+        let (li, ai) = (fiber::<M>(i), act::<M>(i));
+        let e = &ev[i];
+        torque += e.torque;
+        dtorque += e.dtorque_dtheta;
+        f_y[(OMEGA, li)] = e.dtorque_dl;
+
+        f[li] = e.residual;
+        f_k[(li, li)] = e.dr_dv;
+        f_y[(li, THETA)] = e.dr_dtheta;
+        f_y[(li, li)] = e.dr_dl;
+        f_y[(li, ai)] = e.dr_da;
+
+        let p = m.unit(i);
+        let (ui, a) = (u[i], y[ai]);
+        let activating = match branch {
+            Branch::Activation => ui.ge(a),
+            Branch::Auto | Branch::Deactivation => ui.gt(a),
+        };
+        let ar = activation_rate_on(ui, a, p.tau_a, p.tau_d, activating);
+        f[ai] = k[ai] - ar.rate;
+        f_k[(ai, ai)] = one;
+        f_y[(ai, ai)] = -ar.d_da;
+        f_u[(ai, i)] = -ar.d_du;
+    }
+    f[OMEGA] = m.inertia() * k[OMEGA] - m.gbar() * s + torque - td;
+    f_k[(OMEGA, OMEGA)] = m.inertia();
+    f_y[(OMEGA, THETA)] = -m.gbar() * c + dtorque;
+    Residual { f, f_k, f_y, f_u }
 }
 
 impl<const M: usize, const N: usize> Model<M, N> {
@@ -41,19 +172,13 @@ impl<const M: usize, const N: usize> Model<M, N> {
         Model { body, units }
     }
 
-    /// Evaluate every unit at (y, ẏ). Always inlined, as `MuscleTendonUnit::eval` is, so that the
-    /// residual alone computes no partial derivative.
+    /// Evaluate every unit at (y, ẏ) ([`units_at`]).
     #[inline(always)]
     pub fn units_at(&self, k: &SVector<f64, N>, y: &SVector<f64, N>) -> [UnitEval; M] {
-        // A loop rather than `std::array::from_fn`, which the optimiser keeps as a call.
-        let mut ev = [UnitEval::default(); M];
-        for (i, e) in ev.iter_mut().enumerate() {
-            *e = self.units[i].eval(y[THETA], y[fiber::<M>(i)], k[fiber::<M>(i)], y[act::<M>(i)]);
-        }
-        ev
+        units_at(self, k, y)
     }
 
-    /// F(ẏ, y, u) only (the Newton iterations' right-hand side).
+    /// F(ẏ, y, u) only (the Newton iterations' right-hand side; [`residual`]).
     #[inline]
     pub fn residual(
         &self,
@@ -62,20 +187,7 @@ impl<const M: usize, const N: usize> Model<M, N> {
         u: &SVector<f64, M>,
         td: f64,
     ) -> SVector<f64, N> {
-        let ev = self.units_at(k, y);
-        let b = &self.body;
-        let mut f = SVector::<f64, N>::zeros();
-        f[THETA] = k[THETA] - y[OMEGA];
-        let mut torque = 0.0;
-        for i in 0..M {
-            torque += ev[i].torque;
-            f[fiber::<M>(i)] = ev[i].residual;
-            let p = &self.units[i].p;
-            let ar = activation_rate(u[i], y[act::<M>(i)], p.tau_a, p.tau_d, Branch::Auto);
-            f[act::<M>(i)] = k[act::<M>(i)] - ar.rate;
-        }
-        f[OMEGA] = b.inertia * k[OMEGA] - b.gbar * y[THETA].sin() + torque - td;
-        f
+        residual(self, k, y, u, td)
     }
 
     /// F and its Jacobians, all analytic. `branch` picks the side of eq. 4.15 at u = a.
@@ -102,48 +214,7 @@ impl<const M: usize, const N: usize> Model<M, N> {
         td: f64,
         branch: Branch,
     ) -> Residual<M, N> {
-        let b = &self.body;
-        let mut f = SVector::<f64, N>::zeros();
-        let mut f_k = SMatrix::<f64, N, N>::zeros();
-        let mut f_y = SMatrix::<f64, N, N>::zeros();
-        let mut f_u = SMatrix::<f64, N, M>::zeros();
-        let (s, c) = y[THETA].sin_cos();
-
-        f[THETA] = k[THETA] - y[OMEGA];
-        f_k[(THETA, THETA)] = 1.0;
-        f_y[(THETA, OMEGA)] = -1.0;
-
-        let mut torque = 0.0;
-        let mut dtorque = 0.0;
-        for i in 0..M {
-            let (li, ai) = (fiber::<M>(i), act::<M>(i));
-            let e = &ev[i];
-            torque += e.torque;
-            dtorque += e.dtorque_dtheta;
-            f_y[(OMEGA, li)] = e.dtorque_dl;
-
-            f[li] = e.residual;
-            f_k[(li, li)] = e.dr_dv;
-            f_y[(li, THETA)] = e.dr_dtheta;
-            f_y[(li, li)] = e.dr_dl;
-            f_y[(li, ai)] = e.dr_da;
-
-            let p = &self.units[i].p;
-            let br = if branch == Branch::Auto || u[i] != y[ai] {
-                Branch::Auto
-            } else {
-                branch
-            };
-            let ar = activation_rate(u[i], y[ai], p.tau_a, p.tau_d, br);
-            f[ai] = k[ai] - ar.rate;
-            f_k[(ai, ai)] = 1.0;
-            f_y[(ai, ai)] = -ar.d_da;
-            f_u[(ai, i)] = -ar.d_du;
-        }
-        f[OMEGA] = b.inertia * k[OMEGA] - b.gbar * s + torque - td;
-        f_k[(OMEGA, OMEGA)] = b.inertia;
-        f_y[(OMEGA, THETA)] = -b.gbar * c + dtorque;
-        Residual { f, f_k, f_y, f_u }
+        residual_jacobian_at(self, ev, k, y, u, td, branch)
     }
 
     /// Make the rows of F that are linear in ẏ hold exactly: given F = `f` at (`k`, y), move k's

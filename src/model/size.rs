@@ -12,7 +12,9 @@ use super::linearization::{self, Linearization};
 use crate::error::ModelError;
 use crate::model::{Equilibrium, Model, ModelConfig};
 use crate::muscle::Branch;
-use crate::solve::{self, Integrand, IntegratorOptions, StepStats};
+use crate::lanes::{F64x4, LANES};
+use crate::model::ModelLanes;
+use crate::solve::{self, ImplicitSystem, Integrand, IntegratorOptions, Lane, StepStats};
 
 mod sealed {
     pub trait Sealed {}
@@ -21,7 +23,9 @@ mod sealed {
 }
 
 /// A model of one of the two sizes (sealed: `Model<1, 4>` and `Model<2, 6>`).
-pub trait ModelSize<const M: usize, const N: usize>: sealed::Sealed + Sized {
+pub trait ModelSize<const M: usize, const N: usize>:
+    sealed::Sealed + Sized + ImplicitSystem<N, Input = (SVector<f64, M>, f64)>
+{
     /// The model of `config` (its variant must have M muscles).
     fn build(config: &ModelConfig) -> Result<Self, ModelError>;
 
@@ -38,6 +42,16 @@ pub trait ModelSize<const M: usize, const N: usize>: sealed::Sealed + Sized {
         dt: f64,
         opts: &IntegratorOptions,
         stats: &mut StepStats,
+    );
+
+    /// Advance the `Some` lanes, four models of this size as `model` and their inputs as
+    /// `input`, by `dt` seconds (`solve::advance_lanes`).
+    fn advance_lanes(
+        model: &ModelLanes<M>,
+        input: &(SVector<F64x4, M>, F64x4),
+        lanes: &mut [Option<Lane<'_, Self, N>>; LANES],
+        dt: f64,
+        opts: &IntegratorOptions,
     );
 
     /// A and B of the linearisation at state `y` and excitation `u` (no disturbance), on
@@ -71,6 +85,16 @@ macro_rules! model_size {
                 stats: &mut StepStats,
             ) {
                 solve::advance(self, z, &(*u, td), dt, opts, stats)
+            }
+
+            fn advance_lanes(
+                model: &ModelLanes<$m>,
+                input: &(SVector<F64x4, $m>, F64x4),
+                lanes: &mut [Option<Lane<'_, Self, $n>>; LANES],
+                dt: f64,
+                opts: &IntegratorOptions,
+            ) {
+                solve::advance_lanes(model, input, lanes, dt, opts)
             }
 
             fn linearize(

@@ -24,6 +24,8 @@
 //! tests/test_force_length_env.py the integrator stepping across a GHJ knot and the
 //! linearisation on one.
 
+use crate::lanes::{if_else, F64x4, Real, LANES};
+
 /// A normalised active force-length curve: value and slope d f_l / d l̃.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ForceLength {
@@ -539,19 +541,63 @@ impl ForceLength {
     }
 }
 
+/// A force-length curve the unit physics evaluates: value and slope at l̃.
+pub trait Curve<T> {
+    fn eval(&self, l: T) -> (T, T);
+}
+
+impl Curve<f64> for ForceLength {
+    #[inline(always)]
+    fn eval(&self, l: f64) -> (f64, f64) {
+        ForceLength::eval(self, l)
+    }
+}
+
+/// The curve that the lane path evaluates: the asymmetric Gaussian (eq. 3.7), the default, with
+/// each coefficient a lane. The other curves (piecewise, searched or powered) step on the scalar
+/// path (`env::Batch` with `lanes`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AsymmetricGaussian<T> {
+    pub c: [T; 5],
+}
+
+impl AsymmetricGaussian<F64x4> {
+    /// The lanes of four curves, `None` unless all four are asymmetric Gaussians.
+    pub fn lanes(f: [&ForceLength; LANES]) -> Option<Self> {
+        let mut c = [[0.0; LANES]; 5];
+        for (i, f) in f.iter().enumerate() {
+            let ForceLength::AsymmetricGaussian { c: ci } = f else {
+                return None;
+            };
+            for j in 0..5 {
+                c[j][i] = ci[j];
+            }
+        }
+        Some(AsymmetricGaussian { c: c.map(F64x4) })
+    }
+}
+
+impl<T: Real> Curve<T> for AsymmetricGaussian<T> {
+    #[inline(always)]
+    fn eval(&self, l: T) -> (T, T) {
+        asymmetric_gaussian(&self.c, l)
+    }
+}
+
 /// f_l(l̃) and its slope for the asymmetric Gaussian, eq. 3.7 (slope eq. D.8).
-#[inline]
-fn asymmetric_gaussian(c: &[f64; 5], l: f64) -> (f64, f64) {
+#[inline(always)]
+fn asymmetric_gaussian<T: Real>(c: &[T; 5], l: T) -> (T, T) {
     let w = c[3] + c[4] * l;
     let z = (l - c[2]) / w;
     let e = (-z * z).exp();
     let f = -c[0] + c[1] * e;
-    if f <= 0.0 {
-        return (0.0, 0.0);
-    }
-    // eq. D.8: d/dl of the exponent's argument is (c3 + c2 c4)/w².
-    let df = -2.0 * c[1] * e * z * (c[3] + c[2] * c[4]) / (w * w);
-    (f, df)
+    let zero = T::splat(0.0);
+    if_else(
+        f.le(zero),
+        || (zero, zero),
+        // eq. D.8: d/dl of the exponent's argument is (c3 + c2 c4)/w².
+        || (f, T::splat(-2.0) * c[1] * e * z * (c[3] + c[2] * c[4]) / (w * w)),
+    )
 }
 
 /// f_l(l̃) and its slope for Thelen (2003)'s Gaussian.

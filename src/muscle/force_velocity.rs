@@ -8,44 +8,48 @@
 //! Both branches are monotone and bounded (f_v ∈ (−a_f, f̄_l)) and have no pole, so the implicit
 //! fibre balance never divides by a·f_l.
 
+use crate::lanes::{if_else, Real};
+
 /// Value and partial derivatives of f_v.
 #[derive(Debug, Clone, Copy)]
-pub struct ForceVelocity {
-    pub f: f64,
+pub struct ForceVelocity<T = f64> {
+    pub f: T,
     /// ∂f_v/∂v (s/m).
-    pub df_dv: f64,
+    pub df_dv: T,
     /// ∂f_v/∂a (eq. D.12 without evaluating at v = 0).
-    pub df_da: f64,
+    pub df_da: T,
 }
 
 /// eq. 4.12 at fibre velocity `v` (m/s), activation `a`, maximum velocity `vmax_abs` (m/s).
-#[inline]
-pub fn force_velocity(v: f64, a: f64, vmax_abs: f64, af: f64, flen: f64) -> ForceVelocity {
-    let s = (af + (1.0 - af) * a) * vmax_abs;
-    let ds_da = (1.0 - af) * vmax_abs;
-    if v <= 0.0 {
-        let den = s - v / af;
-        let f = (v + s) / den;
-        // ∂/∂v: (den − (v+s)(−1/af)) / den²
-        let df_dv = (den + (v + s) / af) / (den * den);
-        // ∂/∂s: (den − (v+s)) / den² = −v(1 + 1/af)/den²
-        let df_ds = (den - (v + s)) / (den * den);
-        ForceVelocity {
-            f,
-            df_dv,
-            df_da: df_ds * ds_da,
-        }
-    } else {
-        let k = 2.0 * (1.0 + 1.0 / af);
-        let num = k * v * flen + (flen - 1.0) * s;
-        let den = k * v + (flen - 1.0) * s;
-        let f = num / den;
-        let df_dv = (k * flen * den - num * k) / (den * den);
-        let df_ds = ((flen - 1.0) * den - num * (flen - 1.0)) / (den * den);
-        ForceVelocity {
-            f,
-            df_dv,
-            df_da: df_ds * ds_da,
-        }
+#[inline(always)]
+pub fn force_velocity<T: Real>(v: T, a: T, vmax_abs: T, af: T, flen: T) -> ForceVelocity<T> {
+    let one = T::splat(1.0);
+    let s = (af + (one - af) * a) * vmax_abs;
+    let ds_da = (one - af) * vmax_abs;
+    let (f, df_dv, df_ds) = if_else(
+        v.le(T::splat(0.0)),
+        || {
+            let den = s - v / af;
+            let f = (v + s) / den;
+            // ∂/∂v: (den − (v+s)(−1/af)) / den²
+            let df_dv = (den + (v + s) / af) / (den * den);
+            // ∂/∂s: (den − (v+s)) / den² = −v(1 + 1/af)/den²
+            let df_ds = (den - (v + s)) / (den * den);
+            (f, df_dv, df_ds)
+        },
+        || {
+            let k = T::splat(2.0) * (one + one / af);
+            let num = k * v * flen + (flen - one) * s;
+            let den = k * v + (flen - one) * s;
+            let f = num / den;
+            let df_dv = (k * flen * den - num * k) / (den * den);
+            let df_ds = ((flen - one) * den - num * (flen - one)) / (den * den);
+            (f, df_dv, df_ds)
+        },
+    );
+    ForceVelocity {
+        f,
+        df_dv,
+        df_da: df_ds * ds_da,
     }
 }

@@ -8,24 +8,25 @@
 //! SOL's tendon slack length so that the SOL satisfies the same rest condition with that φ.
 
 use crate::error::ModelError;
+use crate::lanes::{F64x4, Real, LANES};
 
 /// Fixed geometry of one muscle's line of action about the ankle.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MuscleGeometry {
+pub struct MuscleGeometry<T = f64> {
     /// d_0: insertion-to-joint distance (m).
-    pub d0: f64,
+    pub d0: T,
     /// d_i: origin-to-joint distance (m).
-    pub di: f64,
+    pub di: T,
     /// φ − φ_i: angle of the triangle T-A-O_i at θ = 0 (rad).
-    pub psi0: f64,
+    pub psi0: T,
 }
 
 /// l_mt(θ), r(θ) = dl_mt/dθ and dr/dθ.
 #[derive(Debug, Clone, Copy)]
-pub struct Lever {
-    pub length: f64,
-    pub moment_arm: f64,
-    pub dmoment_arm: f64,
+pub struct Lever<T = f64> {
+    pub length: T,
+    pub moment_arm: T,
+    pub dmoment_arm: T,
 }
 
 impl MuscleGeometry {
@@ -39,12 +40,23 @@ impl MuscleGeometry {
         }
     }
 
+    /// The geometries of four units as lanes.
+    pub fn lanes(g: [&Self; LANES]) -> MuscleGeometry<F64x4> {
+        MuscleGeometry {
+            d0: F64x4(g.map(|g| g.d0)),
+            di: F64x4(g.map(|g| g.di)),
+            psi0: F64x4(g.map(|g| g.psi0)),
+        }
+    }
+}
+
+impl<T: Real> MuscleGeometry<T> {
     /// eqs. 4.9, 4.11 and D.2 at ankle angle θ (rad, positive forward).
-    #[inline]
-    pub fn lever(&self, theta: f64) -> Lever {
+    #[inline(always)]
+    pub fn lever(&self, theta: T) -> Lever<T> {
         let (s, c) = (self.psi0 + theta).sin_cos();
         let dd = self.d0 * self.di;
-        let length = (self.d0 * self.d0 + self.di * self.di - 2.0 * dd * c).sqrt();
+        let length = (self.d0 * self.d0 + self.di * self.di - T::splat(2.0) * dd * c).sqrt();
         let moment_arm = dd * s / length;
         Lever {
             length,

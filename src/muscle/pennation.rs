@@ -4,20 +4,22 @@
 //! Below the fibre length l_m0 sin α_0 / sin α_max the angle is held at α_max, so that cos α never
 //! reaches 0 and the projection stays differentiable almost everywhere.
 
+use crate::lanes::{if_else, F64x4, Real, LANES};
+
 /// cos α, d(cos α)/d l_m (eq. D.10), and d(l_m cos α)/d l_m.
 #[derive(Debug, Clone, Copy)]
-pub struct PennationAt {
-    pub cos: f64,
-    pub dcos_dl: f64,
-    pub dproj_dl: f64,
+pub struct PennationAt<T = f64> {
+    pub cos: T,
+    pub dcos_dl: T,
+    pub dproj_dl: T,
 }
 
 /// eq. 4.8 with the fibre thickness h = l_m0 sin α_0 and the clamp derived once.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pennation {
-    h: f64,
-    sin_max: f64,
-    cos_max: f64,
+pub struct Pennation<T = f64> {
+    h: T,
+    sin_max: T,
+    cos_max: T,
 }
 
 impl Pennation {
@@ -29,21 +31,32 @@ impl Pennation {
         }
     }
 
-    #[inline]
-    pub fn at(&self, lm: f64) -> PennationAt {
-        let h = self.h;
-        if lm * self.sin_max <= h {
-            return PennationAt {
-                cos: self.cos_max,
-                dcos_dl: 0.0,
-                dproj_dl: self.cos_max,
-            };
+    /// Four units' pennation as lanes.
+    pub fn lanes(p: [&Self; LANES]) -> Pennation<F64x4> {
+        Pennation {
+            h: F64x4(p.map(|p| p.h)),
+            sin_max: F64x4(p.map(|p| p.sin_max)),
+            cos_max: F64x4(p.map(|p| p.cos_max)),
         }
-        let proj = (lm * lm - h * h).sqrt();
+    }
+}
+
+impl<T: Real> Pennation<T> {
+    #[inline(always)]
+    pub fn at(&self, lm: T) -> PennationAt<T> {
+        let h = self.h;
+        let (cos, dcos_dl, dproj_dl) = if_else(
+            (lm * self.sin_max).le(h),
+            || (self.cos_max, T::splat(0.0), self.cos_max),
+            || {
+                let proj = (lm * lm - h * h).sqrt();
+                (proj / lm, h * h / (lm * lm * proj), lm / proj)
+            },
+        );
         PennationAt {
-            cos: proj / lm,
-            dcos_dl: h * h / (lm * lm * proj),
-            dproj_dl: lm / proj,
+            cos,
+            dcos_dl,
+            dproj_dl,
         }
     }
 }

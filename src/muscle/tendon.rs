@@ -4,14 +4,16 @@
 //! f_t = k_1(ε − ε_t) + f̄_t above ε_t; f_t = k_2(exp(k_t ε/ε_t) − 1) with k_2 = f̄_t/(exp(k_t) − 1)
 //! on the toe; and 0 when slack (ε ≤ 0): a tendon never pushes.
 
+use crate::lanes::{if_else, F64x4, Real, LANES};
+
 /// eq. 4.7 with its constants derived once.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tendon {
-    eps_t: f64,
-    ft_toe: f64,
-    k1: f64,
-    k2: f64,
-    kt_over_eps_t: f64,
+pub struct Tendon<T = f64> {
+    eps_t: T,
+    ft_toe: T,
+    k1: T,
+    k2: T,
+    kt_over_eps_t: T,
 }
 
 impl Tendon {
@@ -26,16 +28,36 @@ impl Tendon {
         }
     }
 
-    /// Normalised tendon force and its derivative with respect to strain.
-    #[inline]
-    pub fn force(&self, eps: f64) -> (f64, f64) {
-        if eps <= 0.0 {
-            (0.0, 0.0)
-        } else if eps > self.eps_t {
-            (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1)
-        } else {
-            let e = (self.kt_over_eps_t * eps).exp();
-            (self.k2 * (e - 1.0), self.k2 * self.kt_over_eps_t * e)
+    /// Four units' tendons as lanes.
+    pub fn lanes(t: [&Self; LANES]) -> Tendon<F64x4> {
+        Tendon {
+            eps_t: F64x4(t.map(|t| t.eps_t)),
+            ft_toe: F64x4(t.map(|t| t.ft_toe)),
+            k1: F64x4(t.map(|t| t.k1)),
+            k2: F64x4(t.map(|t| t.k2)),
+            kt_over_eps_t: F64x4(t.map(|t| t.kt_over_eps_t)),
         }
+    }
+}
+
+impl<T: Real> Tendon<T> {
+    /// Normalised tendon force and its derivative with respect to strain.
+    #[inline(always)]
+    pub fn force(&self, eps: T) -> (T, T) {
+        let zero = T::splat(0.0);
+        if_else(
+            eps.le(zero),
+            || (zero, zero),
+            || {
+                if_else(
+                    eps.gt(self.eps_t),
+                    || (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1),
+                    || {
+                        let e = (self.kt_over_eps_t * eps).exp();
+                        (self.k2 * (e - T::splat(1.0)), self.k2 * self.kt_over_eps_t * e)
+                    },
+                )
+            },
+        )
     }
 }

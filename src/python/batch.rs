@@ -12,7 +12,7 @@ use super::{integrator_options, set_params, to_py};
 use crate::env::{
     batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
     DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY,
-    DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
+    DEFAULT_LANES, DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
 };
 use crate::env::{
     default_sensors, reference_observation, Observation, SensorSetting, DEFAULT_OBSERVATION,
@@ -489,12 +489,12 @@ impl PyBatch {
                         params=None, force_length=None,
                         method=IntegratorOptions::DEFAULT.method.name(),
                         max_step=IntegratorOptions::DEFAULT.max_step,
-                        observation=DEFAULT_OBSERVATION, sensors=None),
+                        observation=DEFAULT_OBSERVATION, sensors=None, lanes=DEFAULT_LANES),
            text_signature = "(task, num_envs, *, num_threads=None, dt=0.01, max_steps=1000, \
                              obs_delay=0.0, obs_noise=0.0, disturbance_std=0.64, symmetric=False, \
                              autoreset='next_step', randomize=None, recoverable_starts=False, params=None, \
                              force_length='asymmetric_gaussian', method='sdirk3', max_step=0.01, \
-                             observation='state', sensors=None)")]
+                             observation='state', sensors=None, lanes=False)")]
     fn new(
         py: Python<'_>,
         task: &str,
@@ -515,6 +515,7 @@ impl PyBatch {
         max_step: f64,
         observation: &str,
         sensors: Option<&Bound<'_, PyDict>>,
+        lanes: bool,
     ) -> PyResult<Self> {
         let kw = PyDict::new(py);
         kw.set_item("task", task)?;
@@ -543,6 +544,7 @@ impl PyBatch {
         kw.set_item("max_step", max_step)?;
         kw.set_item("observation", observation)?;
         kw.set_item("sensors", sensors)?;
+        kw.set_item("lanes", lanes)?;
         let observation =
             Observation::by_name(observation, task, parse_sensors(sensors)?.as_deref())
                 .map_err(to_py)?;
@@ -563,6 +565,7 @@ impl PyBatch {
             integrator,
             model,
             observation,
+            lanes,
         };
         let obs_noise = parse_obs_noise(obs_noise, cfg.obs_dim())?;
         PyBatch::build(BatchConfig { obs_noise, ..cfg }, kw)
@@ -792,6 +795,7 @@ pub fn batch_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("method", integrator.method.name())?;
     d.set_item("max_step", integrator.max_step)?;
     d.set_item("observation", DEFAULT_OBSERVATION)?;
+    d.set_item("lanes", DEFAULT_LANES)?;
     d.set_item("sensors", py.None())?;
     Ok(d)
 }

@@ -4,6 +4,7 @@
 //! The methods are tested on the Prothero–Robinson problem (`tests/solver_order.rs`) as well as
 //! on the model.
 
+mod lanes;
 mod method;
 pub mod newton;
 mod options;
@@ -15,6 +16,7 @@ mod step;
 mod system;
 mod tableau;
 
+pub use self::lanes::{advance_lanes, Lane, LaneSystem};
 pub use self::method::*;
 pub use self::options::*;
 pub use self::prothero_robinson::*;

@@ -35,7 +35,7 @@ where
     }
 }
 
-fn step_recursive<S, const N: usize>(
+pub(super) fn step_recursive<S, const N: usize>(
     sys: &S,
     z: &Integrand<N>,
     input: &S::Input,
