@@ -396,7 +396,11 @@ fn sin_cos_lane(x: f64) -> (f64, f64) {
     const C5: f64 = 2.087_572_321_298_174_827_90e-9;
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
     // Out-of-range lanes are replaced by the caller; keep their arithmetic finite here.
-    let xr = if x.abs() <= TRIG_REDUCTION_MAX { x } else { 0.0 };
+    let xr = if x.abs() <= TRIG_REDUCTION_MAX {
+        x
+    } else {
+        0.0
+    };
     let big = xr * std::f64::consts::FRAC_2_PI + MAGIC;
     let n = big - MAGIC;
     let q = big.to_bits();
@@ -442,12 +446,20 @@ mod tests {
 
     /// Max relative error of `lanes` against `libm` at `n` points spread log-uniformly over
     /// ±[10^lo, 10^hi] (a fixed sequence, so the test is reproducible).
-    fn max_rel(n: usize, lo: f64, hi: f64, lanes: impl Fn(F64x4) -> F64x4, libm: fn(f64) -> f64) -> f64 {
+    fn max_rel(
+        n: usize,
+        lo: f64,
+        hi: f64,
+        lanes: impl Fn(F64x4) -> F64x4,
+        libm: fn(f64) -> f64,
+    ) -> f64 {
         let mut worst = 0.0f64;
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         for _ in 0..n / LANES {
             let x = F64x4(std::array::from_fn(|_| {
-                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
                 let u = (state >> 11) as f64 / (1u64 << 53) as f64;
                 let mag = 10f64.powf(lo + (hi - lo) * u);
                 if state & 1 == 0 {
@@ -460,7 +472,10 @@ mod tests {
             for i in 0..LANES {
                 let want = libm(x.0[i]);
                 if want == 0.0 || !want.is_normal() {
-                    assert!(got.0[i] == want || (got.0[i] - want).abs() < 1e-300, "{x:?}");
+                    assert!(
+                        got.0[i] == want || (got.0[i] - want).abs() < 1e-300,
+                        "{x:?}"
+                    );
                     continue;
                 }
                 worst = worst.max(((got.0[i] - want) / want).abs());

@@ -16,6 +16,7 @@ fn action(step: usize, key: usize) -> f64 {
 /// The true state of the env at `slot` of a batch of `n` envs on `threads` threads seeded so that
 /// it has seed `seed`, over `steps` steps; the env gets `action(s, 0..2)`, its neighbours `other`.
 fn trajectory(
+    lanes: bool,
     n: usize,
     slot: usize,
     threads: usize,
@@ -26,6 +27,7 @@ fn trajectory(
     let mut cfg = BatchConfig::new(Task::QuietStanding, n);
     cfg.num_threads = threads;
     cfg.max_steps = 150;
+    cfg.lanes = lanes;
     let mut batch = Batch::<2, 6>::new(cfg).expect("default batch");
     batch
         .reset(None, Some(seed - slot as u64), None)
@@ -50,17 +52,46 @@ fn trajectory(
 #[test]
 fn an_env_steps_the_same_beside_any_neighbours() {
     let steps = 200; // through at least one episode end (max_steps 150) and its reset
-    let alone = trajectory(1, 0, 1, 1000, steps, &|_, _| 0.0);
-    let random = |s: usize, j: usize| action(s, j + 3);
-    let cases: [(usize, usize, usize, Others<'_>); 5] = [
-        (8, 3, 1, &random),
-        (8, 7, 1, &|_, _| 1.0),
-        (70, 0, 1, &random),
-        (70, 41, 2, &|_, _| 0.0),
-        (70, 69, 3, &random),
-    ];
-    for (n, slot, threads, other) in cases {
-        let got = trajectory(n, slot, threads, 1000, steps, other);
-        assert_eq!(got, alone, "slot {slot} of {n} on {threads} threads");
+    for lanes in [false, true] {
+        let alone = trajectory(lanes, 1, 0, 1, 1000, steps, &|_, _| 0.0);
+        let random = |s: usize, j: usize| action(s, j + 3);
+        let cases: [(usize, usize, usize, Others<'_>); 10] = [
+            (8, 3, 1, &random),
+            (8, 7, 1, &|_, _| 1.0),
+            (3, 1, 1, &random),
+            (5, 4, 1, &|_, _| 1.0),
+            (6, 5, 1, &random),
+            (70, 0, 1, &random),
+            (70, 41, 2, &|_, _| 0.0),
+            (70, 69, 3, &random),
+            (66, 65, 2, &random),
+            (67, 62, 3, &|_, _| 1.0),
+        ];
+        for (n, slot, threads, other) in cases {
+            let got = trajectory(lanes, n, slot, threads, 1000, steps, other);
+            assert_eq!(
+                got, alone,
+                "slot {slot} of {n} on {threads} threads, lanes {lanes}"
+            );
+        }
     }
+}
+
+/// The lanes do not change the envs that have no lane form: with the GHJ curve (piecewise, no
+/// lane form) the lane batch steps every env on the scalar path, bit for bit as without lanes.
+#[test]
+fn an_env_without_a_lane_form_steps_on_the_scalar_path() {
+    let run = |lanes: bool| {
+        let mut cfg = BatchConfig::new(Task::QuietStanding, 6);
+        cfg.lanes = lanes;
+        cfg.model.set_force_length(&["ghj"]).expect("a curve");
+        let mut batch = Batch::<2, 6>::new(cfg).expect("GHJ batch");
+        batch.reset(None, Some(3), None).expect("reset");
+        for s in 0..50 {
+            let a: Vec<f64> = (0..12).map(|j| action(s, j)).collect();
+            batch.step(&a);
+        }
+        batch.envs().iter().map(|e| *e.state()).collect::<Vec<_>>()
+    };
+    assert_eq!(run(true), run(false));
 }

@@ -11,12 +11,12 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 use crate::control::DEFAULT_STD;
+use crate::env::lanes::step_group;
+use crate::env::steps_on_lanes;
 use crate::env::{
     check_ranges, obs_table, sensory_table, Env, EnvInfo, ObsComponent, Observation, Range,
     Subject, Task, DEFAULT_RECOVERABLE_STARTS,
 };
-use crate::env::lanes::step_group;
-use crate::env::steps_on_lanes;
 use crate::error::ModelError;
 use crate::lanes::LANES;
 use crate::model::{Model, ModelConfig, ModelSize};
@@ -435,7 +435,10 @@ where
                         .with_min_len((min_len / LANES).max(1))
                         .for_each(work)
                 }),
-                None => envs.chunks_mut(LANES).zip(actions.chunks(chunk)).for_each(work),
+                None => envs
+                    .chunks_mut(LANES)
+                    .zip(actions.chunks(chunk))
+                    .for_each(work),
             }
             return;
         }

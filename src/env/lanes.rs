@@ -39,7 +39,9 @@ pub(super) fn step_group<const M: usize, const N: usize>(
         let model = ModelLanes::new(std::array::from_fn(|j| &envs[pick(j)].subject.model))
             .expect("the lanes' subjects have lane forms");
         let u = SVector::<F64x4, M>::from_fn(|i, _| {
-            F64x4(std::array::from_fn(|j| us[pick(j)].expect("an excitation")[i]))
+            F64x4(std::array::from_fn(|j| {
+                us[pick(j)].expect("an excitation")[i]
+            }))
         });
         let td = F64x4(std::array::from_fn(|j| envs[pick(j)].plant.dist.value));
         let mut lanes: [Option<Lane<'_, Model<M, N>, N>>; LANES] = [None, None, None, None];
@@ -67,4 +69,3 @@ pub(super) fn step_group<const M: usize, const N: usize>(
         env.finish_after_physics(cfg, base, u, failures[j]);
     }
 }
-

@@ -10,10 +10,10 @@ use nalgebra::SVector;
 
 use super::linearization::{self, Linearization};
 use crate::error::ModelError;
-use crate::model::{Equilibrium, Model, ModelConfig};
-use crate::muscle::Branch;
 use crate::lanes::{F64x4, LANES};
 use crate::model::ModelLanes;
+use crate::model::{Equilibrium, Model, ModelConfig};
+use crate::muscle::Branch;
 use crate::solve::{self, ImplicitSystem, Integrand, IntegratorOptions, Lane, StepStats};
 
 mod sealed {

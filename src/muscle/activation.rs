@@ -48,12 +48,23 @@ pub fn activation_rate(u: f64, a: f64, tau_a: f64, tau_d: f64, branch: Branch) -
 /// eq. 4.16 on the activation branch of eq. 4.15 where `activating` is set, the deactivation
 /// branch elsewhere.
 #[inline(always)]
-pub fn activation_rate_on<T: Real>(u: T, a: T, tau_a: T, tau_d: T, activating: T::Mask) -> ActivationRate<T> {
+pub fn activation_rate_on<T: Real>(
+    u: T,
+    a: T,
+    tau_a: T,
+    tau_d: T,
+    activating: T::Mask,
+) -> ActivationRate<T> {
     let m = T::splat(0.5) + T::splat(1.5) * a;
     // g = 1/τ and dg/da.
     let (g, dg) = if_else(
         activating,
-        || (T::splat(1.0) / (tau_a * m), T::splat(-1.5) / (tau_a * m * m)),
+        || {
+            (
+                T::splat(1.0) / (tau_a * m),
+                T::splat(-1.5) / (tau_a * m * m),
+            )
+        },
         || (m / tau_d, T::splat(1.5) / tau_d),
     );
     ActivationRate {

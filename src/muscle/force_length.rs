@@ -596,7 +596,12 @@ fn asymmetric_gaussian<T: Real>(c: &[T; 5], l: T) -> (T, T) {
         f.le(zero),
         || (zero, zero),
         // eq. D.8: d/dl of the exponent's argument is (c3 + c2 c4)/w².
-        || (f, T::splat(-2.0) * c[1] * e * z * (c[3] + c[2] * c[4]) / (w * w)),
+        || {
+            (
+                f,
+                T::splat(-2.0) * c[1] * e * z * (c[3] + c[2] * c[4]) / (w * w),
+            )
+        },
     )
 }
 

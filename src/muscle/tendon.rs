@@ -54,7 +54,10 @@ impl<T: Real> Tendon<T> {
                     || (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1),
                     || {
                         let e = (self.kt_over_eps_t * eps).exp();
-                        (self.k2 * (e - T::splat(1.0)), self.k2 * self.kt_over_eps_t * e)
+                        (
+                            self.k2 * (e - T::splat(1.0)),
+                            self.k2 * self.kt_over_eps_t * e,
+                        )
                     },
                 )
             },

@@ -11,8 +11,8 @@ use super::arrays::{self, In};
 use super::{integrator_options, set_params, to_py};
 use crate::env::{
     batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
-    DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_MAX_STEPS, DEFAULT_OBS_DELAY,
-    DEFAULT_LANES, DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
+    DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_LANES, DEFAULT_MAX_STEPS,
+    DEFAULT_OBS_DELAY, DEFAULT_OBS_NOISE, DEFAULT_RECOVERABLE_STARTS, DEFAULT_SYMMETRIC,
 };
 use crate::env::{
     default_sensors, reference_observation, Observation, SensorSetting, DEFAULT_OBSERVATION,

@@ -79,18 +79,23 @@ pub fn advance_lanes<L, S, const N: usize>(
     S: ImplicitSystem<N>,
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    let tab = opts.method.tableau().expect("the lane step is an SDIRK method");
+    let tab = opts
+        .method
+        .tableau()
+        .expect("the lane step is an SDIRK method");
     let n = (dt / opts.max_step - 1e-9).ceil().max(1.0) as usize;
     let h = dt / n as f64;
-    let first = lanes.iter().position(Option::is_some).expect("an active lane");
+    let first = lanes
+        .iter()
+        .position(Option::is_some)
+        .expect("an active lane");
     for _ in 0..n {
         let next = try_sdirk_lanes(sys, input, &tab, lanes, first, h, opts);
         for (lane, next) in lanes.iter_mut().zip(next) {
             let Some(lane) = lane else { continue };
             lane.stats.steps += 1;
-            let next = next.or_else(|| {
-                step_recursive(lane.sys, lane.z, &lane.input, h, 0, opts, lane.stats)
-            });
+            let next = next
+                .or_else(|| step_recursive(lane.sys, lane.z, &lane.input, h, 0, opts, lane.stats));
             match next {
                 Some(next) => *lane.z = next,
                 None => {
@@ -130,10 +135,18 @@ where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let hg = h * tab.gamma;
-    let z = |l: usize| -> &Integrand<N> { &*lanes[l].as_ref().unwrap_or(lanes[first].as_ref().unwrap()).z };
+    let z = |l: usize| -> &Integrand<N> {
+        &*lanes[l]
+            .as_ref()
+            .unwrap_or(lanes[first].as_ref().unwrap())
+            .z
+    };
     let (y0, mut k) = (gather(|l| z(l).y), gather(|l| z(l).k));
     let tol_inv: [SVector<f64, N>; LANES] = std::array::from_fn(|l| {
-        let sys = lanes[l].as_ref().unwrap_or(lanes[first].as_ref().unwrap()).sys;
+        let sys = lanes[l]
+            .as_ref()
+            .unwrap_or(lanes[first].as_ref().unwrap())
+            .sys;
         sys.scale().map(|s| 1.0 / (s * opts.newton_tol))
     });
     let mut state = [Newton::Iterating; LANES];
@@ -158,7 +171,15 @@ where
             hg,
             tol_inv: &tol_inv,
         };
-        stage.solve(sys, input, &mut k, &mut lu, &mut state, lanes, opts.max_newton);
+        stage.solve(
+            sys,
+            input,
+            &mut k,
+            &mut lu,
+            &mut state,
+            lanes,
+            opts.max_newton,
+        );
         y_stage = base + k * F64x4::splat(hg);
         ks[i] = k;
     }
@@ -229,8 +250,7 @@ where
             let f = sys.residual(k, &(self.base + *k * F64x4::splat(hg)), input);
             let mut refresh = [false; LANES];
             for l in 0..LANES {
-                let Some(lane) = lanes[l].as_mut().filter(|_| state[l] == Newton::Iterating)
-                else {
+                let Some(lane) = lanes[l].as_mut().filter(|_| state[l] == Newton::Iterating) else {
                     continue;
                 };
                 lane.stats.residuals += 1;
