@@ -33,15 +33,18 @@ pub trait Select<M>: Sized {
 }
 
 /// `a()` where `m` is set and `b()` elsewhere: for f64 an `if`, which evaluates one branch only;
-/// for lanes both branches are evaluated only when the mask is mixed.
+/// for lanes both branches are evaluated only when the mask is mixed. Each closure is called
+/// from one place, so that the optimiser inlines it.
 #[inline(always)]
 pub fn if_else<M: Mask, R: Select<M>>(m: M, a: impl FnOnce() -> R, b: impl FnOnce() -> R) -> R {
-    if m.all() {
-        a()
-    } else if !m.any() {
-        b()
-    } else {
-        R::select(m, a(), b())
+    let (all, none) = (m.all(), !m.any());
+    let va = if none { None } else { Some(a()) };
+    let vb = if all { None } else { Some(b()) };
+    match (va, vb) {
+        (Some(x), Some(y)) => R::select(m, x, y),
+        (Some(x), None) => x,
+        (None, Some(y)) => y,
+        (None, None) => unreachable!("a mask is all set or not all set"),
     }
 }
 

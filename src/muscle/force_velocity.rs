@@ -28,28 +28,37 @@ pub fn force_velocity<T: Real>(v: T, a: T, vmax_abs: T, af: T, flen: T) -> Force
     let ds_da = (one - af) * vmax_abs;
     let (f, df_dv, df_ds) = if_else(
         v.le(T::splat(0.0)),
-        || {
-            let den = s - v / af;
-            let f = (v + s) / den;
-            // ∂/∂v: (den − (v+s)(−1/af)) / den²
-            let df_dv = (den + (v + s) / af) / (den * den);
-            // ∂/∂s: (den − (v+s)) / den² = −v(1 + 1/af)/den²
-            let df_ds = (den - (v + s)) / (den * den);
-            (f, df_dv, df_ds)
-        },
-        || {
-            let k = T::splat(2.0) * (one + one / af);
-            let num = k * v * flen + (flen - one) * s;
-            let den = k * v + (flen - one) * s;
-            let f = num / den;
-            let df_dv = (k * flen * den - num * k) / (den * den);
-            let df_ds = ((flen - one) * den - num * (flen - one)) / (den * den);
-            (f, df_dv, df_ds)
-        },
+        || shortening(v, s, af),
+        || lengthening(v, s, af, flen),
     );
     ForceVelocity {
         f,
         df_dv,
         df_da: df_ds * ds_da,
     }
+}
+
+/// f_v, ∂f_v/∂v and ∂f_v/∂s on the shortening branch (v ≤ 0), at s = s(a).
+#[inline(always)]
+fn shortening<T: Real>(v: T, s: T, af: T) -> (T, T, T) {
+    let den = s - v / af;
+    let f = (v + s) / den;
+    // ∂/∂v: (den − (v+s)(−1/af)) / den²
+    let df_dv = (den + (v + s) / af) / (den * den);
+    // ∂/∂s: (den − (v+s)) / den² = −v(1 + 1/af)/den²
+    let df_ds = (den - (v + s)) / (den * den);
+    (f, df_dv, df_ds)
+}
+
+/// f_v, ∂f_v/∂v and ∂f_v/∂s on the lengthening branch (v > 0).
+#[inline(always)]
+fn lengthening<T: Real>(v: T, s: T, af: T, flen: T) -> (T, T, T) {
+    let one = T::splat(1.0);
+    let k = T::splat(2.0) * (one + one / af);
+    let num = k * v * flen + (flen - one) * s;
+    let den = k * v + (flen - one) * s;
+    let f = num / den;
+    let df_dv = (k * flen * den - num * k) / (den * den);
+    let df_ds = ((flen - one) * den - num * (flen - one)) / (den * den);
+    (f, df_dv, df_ds)
 }

@@ -32,14 +32,15 @@ impl<T: Real> PassiveForce<T> {
     /// f_p(l̃) and d f_p / d l̃ (eq. D.9).
     #[inline(always)]
     pub fn force(&self, l: T) -> (T, T) {
-        let (zero, one) = (T::splat(0.0), T::splat(1.0));
-        if_else(
-            l.le(one),
-            || (zero, zero),
-            || {
-                let e = (self.k2 * (l - one)).exp();
-                (self.k1 * (e - one), self.k1 * self.k2 * e)
-            },
-        )
+        let zero = T::splat(0.0);
+        if_else(l.le(T::splat(1.0)), || (zero, zero), || self.stretched(l))
+    }
+
+    /// f_p and its slope for l̃ > 1.
+    #[inline(always)]
+    fn stretched(&self, l: T) -> (T, T) {
+        let one = T::splat(1.0);
+        let e = (self.k2 * (l - one)).exp();
+        (self.k1 * (e - one), self.k1 * self.k2 * e)
     }
 }

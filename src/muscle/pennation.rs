@@ -48,10 +48,7 @@ impl<T: Real> Pennation<T> {
         let (cos, dcos_dl, dproj_dl) = if_else(
             (lm * self.sin_max).le(h),
             || (self.cos_max, T::splat(0.0), self.cos_max),
-            || {
-                let proj = (lm * lm - h * h).sqrt();
-                (proj / lm, h * h / (lm * lm * proj), lm / proj)
-            },
+            || free(h, lm),
         );
         PennationAt {
             cos,
@@ -59,4 +56,11 @@ impl<T: Real> Pennation<T> {
             dproj_dl,
         }
     }
+}
+
+/// cos α and its slopes where the angle is not clamped (l_m sin α_max > h).
+#[inline(always)]
+fn free<T: Real>(h: T, lm: T) -> (T, T, T) {
+    let proj = (lm * lm - h * h).sqrt();
+    (proj / lm, h * h / (lm * lm * proj), lm / proj)
 }

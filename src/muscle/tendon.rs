@@ -45,22 +45,22 @@ impl<T: Real> Tendon<T> {
     #[inline(always)]
     pub fn force(&self, eps: T) -> (T, T) {
         let zero = T::splat(0.0);
-        if_else(
-            eps.le(zero),
-            || (zero, zero),
-            || {
-                if_else(
-                    eps.gt(self.eps_t),
-                    || (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1),
-                    || {
-                        let e = (self.kt_over_eps_t * eps).exp();
-                        (
-                            self.k2 * (e - T::splat(1.0)),
-                            self.k2 * self.kt_over_eps_t * e,
-                        )
-                    },
-                )
-            },
+        if_else(eps.le(zero), || (zero, zero), || self.taut(eps))
+    }
+
+    /// The linear part above ε_t and the toe below (ε > 0).
+    #[inline(always)]
+    fn taut(&self, eps: T) -> (T, T) {
+        let linear = || (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1);
+        if_else(eps.gt(self.eps_t), linear, || self.toe(eps))
+    }
+
+    #[inline(always)]
+    fn toe(&self, eps: T) -> (T, T) {
+        let e = (self.kt_over_eps_t * eps).exp();
+        (
+            self.k2 * (e - T::splat(1.0)),
+            self.k2 * self.kt_over_eps_t * e,
         )
     }
 }

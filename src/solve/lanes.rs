@@ -155,7 +155,8 @@ where
             *s = Newton::Failed;
         }
     }
-    let mut lu = iteration_matrices(sys, &k, &y0, input, hg, lanes, &[true; LANES]);
+    let mut lu = [None, None, None, None];
+    refresh_matrices(sys, &k, &y0, input, hg, lanes, &[true; LANES], &mut lu);
     let mut ks = [SVector::<F64x4, N>::from_element(F64x4::default()); 3];
     let mut y_stage = y0;
     for i in 0..tab.stages {
@@ -191,9 +192,13 @@ where
     })
 }
 
-/// The LU factors of F_K + hγ F_y at (k, y) of the lanes where `refresh` is set (others: the
-/// identity's, never used), each counted in its lane's `jacobians`.
-fn iteration_matrices<L, S, const N: usize>(
+/// Per lane, the LU factors of its iteration matrix F_K + hγ F_y.
+type Factors<const N: usize> = [Option<LU<f64, Const<N>, Const<N>>>; LANES];
+
+/// Set `lu` to the LU factors of F_K + hγ F_y at (k, y) in the active lanes where `refresh` is
+/// set, each counted in its lane's `jacobians`.
+#[allow(clippy::too_many_arguments)]
+fn refresh_matrices<L, S, const N: usize>(
     sys: &L,
     k: &SVector<F64x4, N>,
     y: &SVector<F64x4, N>,
@@ -201,20 +206,19 @@ fn iteration_matrices<L, S, const N: usize>(
     hg: f64,
     lanes: &mut [Option<Lane<'_, S, N>>; LANES],
     refresh: &[bool; LANES],
-) -> [LU<f64, Const<N>, Const<N>>; LANES]
-where
+    lu: &mut Factors<N>,
+) where
     L: LaneSystem<N>,
     S: ImplicitSystem<N>,
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let (f_k, f_y) = sys.jacobian(k, y, input);
-    std::array::from_fn(|l| match &mut lanes[l] {
-        Some(lane) if refresh[l] => {
+    for l in 0..LANES {
+        if let Some(lane) = lanes[l].as_mut().filter(|_| refresh[l]) {
             lane.stats.jacobians += 1;
-            (self::lane(&f_k, l) + self::lane(&f_y, l) * hg).lu()
+            lu[l] = Some((self::lane(&f_k, l) + self::lane(&f_y, l) * hg).lu());
         }
-        _ => SMatrix::<f64, N, N>::identity().lu(),
-    })
+    }
 }
 
 /// One implicit stage on the lanes: each iterating lane's K with F(K, base + hγ K) = 0.
@@ -236,7 +240,7 @@ where
         sys: &L,
         input: &L::Input,
         k: &mut SVector<F64x4, N>,
-        lu: &mut [LU<f64, Const<N>, Const<N>>; LANES],
+        lu: &mut Factors<N>,
         state: &mut [Newton; LANES],
         lanes: &mut [Option<Lane<'_, S, N>>; LANES],
         max_iter: usize,
@@ -254,7 +258,8 @@ where
                     continue;
                 };
                 lane.stats.residuals += 1;
-                let Some(dk) = lu[l].solve(&(-lane_of(&f, l))) else {
+                let solved = lu[l].as_ref().and_then(|lu| lu.solve(&(-lane_of(&f, l))));
+                let Some(dk) = solved else {
                     state[l] = Newton::Failed;
                     continue;
                 };
@@ -274,12 +279,7 @@ where
             }
             if refresh.contains(&true) {
                 let y = self.base + *k * F64x4::splat(hg);
-                let fresh = iteration_matrices(sys, k, &y, input, hg, lanes, &refresh);
-                for (l, m) in fresh.into_iter().enumerate() {
-                    if refresh[l] {
-                        lu[l] = m;
-                    }
-                }
+                refresh_matrices(sys, k, &y, input, hg, lanes, &refresh, lu);
             }
         }
         for s in state.iter_mut().filter(|s| **s == Newton::Iterating) {
