@@ -283,7 +283,7 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn exp(self) -> F64x4 {
-        self.map(exp_lane)
+        exp_lanes(self)
     }
     #[inline(always)]
     fn sin(self) -> F64x4 {
@@ -291,11 +291,7 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (F64x4, F64x4) {
-        let mut s = [0.0; LANES];
-        let mut c = [0.0; LANES];
-        for i in 0..LANES {
-            (s[i], c[i]) = sin_cos_lane(self.0[i]);
-        }
+        let (F64x4(mut s), F64x4(mut c)) = sin_cos_lanes(self);
         // Large or non-finite arguments, lane by lane: libm's (each lane its own, so a lane's
         // result still depends on that lane only).
         let far = self.cmp(F64x4::splat(0.0), |x, _| !(x.abs() <= TRIG_REDUCTION_MAX));
@@ -330,102 +326,114 @@ impl Real for F64x4 {
 /// |t| < 2^51, and the low bits of t + MAGIC hold that integer.
 const MAGIC: f64 = 6_755_399_441_055_744.0;
 
-/// 2^k for an integer-valued k in [−1022, 1023], from the exponent bits.
+/// Each lane's bits, operated on and made f64 again.
 #[inline(always)]
-fn pow2(k: f64) -> f64 {
-    let n = (k + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits());
-    f64::from_bits(n.wrapping_add(1023) << 52)
+fn bits(x: F64x4, f: impl Fn(u64) -> u64) -> F64x4 {
+    x.map(|v| f64::from_bits(f(v.to_bits())))
 }
 
-/// exp(x), branch-free: fdlibm's `e_exp.c` (k = round(x / ln 2), r = x − k ln 2 in two parts,
-/// exp(r) = 1 + 2r / (2 − R(r²)) with fdlibm's Remez polynomial R), scaled by 2^k as two
-/// factors so that subnormal results are reached.
+/// 2^k for integer-valued lanes k in [−1022, 1023], from the exponent bits.
 #[inline(always)]
-fn exp_lane(x: f64) -> f64 {
+fn pow2(k: F64x4) -> F64x4 {
+    let m = MAGIC.to_bits();
+    bits(k + F64x4::splat(MAGIC), |b| {
+        b.wrapping_sub(m).wrapping_add(1023) << 52
+    })
+}
+
+/// `a` where x > t, else `b` (lane by lane).
+#[inline(always)]
+fn above(x: F64x4, t: f64, a: F64x4, b: F64x4) -> F64x4 {
+    F64x4::select(x.gt(F64x4::splat(t)), a, b)
+}
+
+/// exp(x), branch-free, each operation on all four lanes: fdlibm's `e_exp.c` (k = round(x / ln 2),
+/// r = x − k ln 2 in two parts, exp(r) = 1 + 2r / (2 − R(r²)) with fdlibm's Remez polynomial R),
+/// scaled by 2^k as two factors so that subnormal results are reached.
+#[inline(always)]
+fn exp_lanes(x: F64x4) -> F64x4 {
     const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
     const INV_LN2: f64 = std::f64::consts::LOG2_E;
-    const P1: f64 = 1.666_666_666_666_660_190_37e-1;
-    const P2: f64 = -2.777_777_777_701_559_338_42e-3;
-    const P3: f64 = 6.613_756_321_437_934_361_17e-5;
-    const P4: f64 = -1.653_390_220_546_525_153_90e-6;
-    const P5: f64 = 4.138_136_797_057_238_460_39e-8;
+    const P: [f64; 5] = [
+        1.666_666_666_666_660_190_37e-1,
+        -2.777_777_777_701_559_338_42e-3,
+        6.613_756_321_437_934_361_17e-5,
+        -1.653_390_220_546_525_153_90e-6,
+        4.138_136_797_057_238_460_39e-8,
+    ];
     const OVER: f64 = 7.097_827_128_933_840e2;
     const UNDER: f64 = -7.451_332_191_019_412e2;
+    let c = F64x4::splat;
     // NaN passes the clamps (comparisons false) and stays NaN.
-    let xc = if x > 709.78 {
-        709.78
-    } else if x < -745.0 {
-        -745.0
-    } else {
-        x
-    };
-    let k = (xc * INV_LN2 + MAGIC) - MAGIC;
-    let hi = xc - k * LN2_HI;
-    let lo = k * LN2_LO;
+    let low = F64x4::select(x.lt(c(-745.0)), c(-745.0), x);
+    let xc = above(x, 709.78, c(709.78), low);
+    let k = (xc * c(INV_LN2) + c(MAGIC)) - c(MAGIC);
+    let hi = xc - k * c(LN2_HI);
+    let lo = k * c(LN2_LO);
     let r = hi - lo;
     let t = r * r;
-    let c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))));
-    let y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
-    let k1 = (k * 0.5 + MAGIC) - MAGIC;
+    let p = c(P[0]) + t * (c(P[1]) + t * (c(P[2]) + t * (c(P[3]) + t * c(P[4]))));
+    let cc = r - t * p;
+    let y = c(1.0) - ((lo - (r * cc) / (c(2.0) - cc)) - hi);
+    let k1 = (k * c(0.5) + c(MAGIC)) - c(MAGIC);
     let e = y * pow2(k1) * pow2(k - k1);
-    if x > OVER {
-        f64::INFINITY
-    } else if x < UNDER {
-        0.0
-    } else {
-        e
-    }
+    let e = F64x4::select(x.lt(c(UNDER)), c(0.0), e);
+    above(x, OVER, c(f64::INFINITY), e)
 }
 
-/// (sin x, cos x) for |x| ≤ [`TRIG_REDUCTION_MAX`], branch-free: n = round(x / (π/2)),
-/// r = x − n π/2 in three parts (fdlibm's `pio2_1`, `pio2_2`, `pio2_2t`), fdlibm's kernels
-/// `k_sin.c` and `k_cos.c` on r, and the quadrant n mod 4.
+/// (sin x, cos x) for |x| ≤ [`TRIG_REDUCTION_MAX`], branch-free, each operation on all four
+/// lanes: n = round(x / (π/2)), r = x − n π/2 in three parts (fdlibm's `pio2_1`, `pio2_2`,
+/// `pio2_2t`), fdlibm's kernels `k_sin.c` and `k_cos.c` on r, and the quadrant n mod 4.
 #[inline(always)]
-fn sin_cos_lane(x: f64) -> (f64, f64) {
+fn sin_cos_lanes(x: F64x4) -> (F64x4, F64x4) {
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
     const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
     const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
-    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-1,
+        8.333_333_333_322_489_461_24e-3,
+        -1.984_126_982_985_794_931_34e-4,
+        2.755_731_370_707_006_767_89e-6,
+        -2.505_076_025_340_686_341_95e-8,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-2,
+        -1.388_888_888_887_410_957_49e-3,
+        2.480_158_728_947_672_941_78e-5,
+        -2.755_731_435_139_066_330_35e-7,
+        2.087_572_321_298_174_827_90e-9,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+    let c = F64x4::splat;
     // Out-of-range lanes are replaced by the caller; keep their arithmetic finite here.
-    let xr = if x.abs() <= TRIG_REDUCTION_MAX {
-        x
-    } else {
-        0.0
-    };
-    let big = xr * std::f64::consts::FRAC_2_PI + MAGIC;
-    let n = big - MAGIC;
-    let q = big.to_bits();
-    let r = ((xr - n * PIO2_1) - n * PIO2_2) - n * PIO2_2T;
+    let near = x.cmp(c(0.0), |v, _| v.abs() <= TRIG_REDUCTION_MAX);
+    let xr = F64x4::select(near, x, c(0.0));
+    let big = xr * c(std::f64::consts::FRAC_2_PI) + c(MAGIC);
+    let n = big - c(MAGIC);
+    let r = ((xr - n * c(PIO2_1)) - n * c(PIO2_2)) - n * c(PIO2_2T);
     let z = r * r;
     let v = z * r;
-    let sr = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-    let ks = r + v * (S1 + z * sr);
+    let sr = c(S[1]) + z * (c(S[2]) + z * (c(S[3]) + z * (c(S[4]) + z * c(S[5]))));
+    let ks = r + v * (c(S[0]) + z * sr);
     let w2 = z * z;
-    let cr = z * (C1 + z * (C2 + z * C3)) + w2 * w2 * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let kc = w + (((1.0 - w) - hz) + z * cr);
-    // Quadrant q mod 4: 0 (s, c), 1 (c, −s), 2 (−s, −c), 3 (−c, s).
-    let swap = q & 1 == 1;
-    let (s, c) = if swap { (kc, ks) } else { (ks, kc) };
-    let s_sign = (q & 2) << 62;
-    let c_sign = (q.wrapping_add(1) & 2) << 62;
-    (
-        f64::from_bits(s.to_bits() ^ s_sign),
-        f64::from_bits(c.to_bits() ^ c_sign),
-    )
+    let cr = z * (c(C[0]) + z * (c(C[1]) + z * c(C[2])))
+        + w2 * w2 * (c(C[3]) + z * (c(C[4]) + z * c(C[5])));
+    let hz = c(0.5) * z;
+    let w = c(1.0) - hz;
+    let kc = w + (((c(1.0) - w) - hz) + z * cr);
+    // Quadrant q = n mod 4 (the low bits of `big`): 0 (s, c), 1 (c, −s), 2 (−s, −c), 3 (−c, s).
+    let swap = big.cmp(c(0.0), |b, _| b.to_bits() & 1 == 1);
+    let (s, co) = (F64x4::select(swap, kc, ks), F64x4::select(swap, ks, kc));
+    let s_sign = bits(big, |q| (q & 2) << 62);
+    let c_sign = bits(big, |q| (q.wrapping_add(1) & 2) << 62);
+    let flip = |v: F64x4, sign: F64x4| {
+        F64x4(std::array::from_fn(|i| {
+            f64::from_bits(v.0[i].to_bits() ^ sign.0[i].to_bits())
+        }))
+    };
+    (flip(s, s_sign), flip(co, c_sign))
 }
 
 /// A value with a lane type: f64's is [`F64x4`].

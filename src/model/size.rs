@@ -64,6 +64,31 @@ pub trait ModelSize<const M: usize, const N: usize>:
     ) -> Result<Linearization<M, N>, ModelError>;
 }
 
+/// The arguments of `solve::advance_lanes`, for `pulp::Arch::dispatch`: `with_simd` is compiled
+/// once per instruction set and the one the CPU has runs.
+struct LaneStep<'a, 'b, const M: usize, const N: usize> {
+    model: &'a ModelLanes<M>,
+    input: &'a (SVector<F64x4, M>, F64x4),
+    lanes: &'a mut [Option<Lane<'b, Model<M, N>, N>>; LANES],
+    dt: f64,
+    opts: &'a IntegratorOptions,
+}
+
+macro_rules! lane_step {
+    ($m:literal, $n:literal) => {
+        impl pulp::WithSimd for LaneStep<'_, '_, $m, $n> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _simd: S) {
+                solve::advance_lanes(self.model, self.input, self.lanes, self.dt, self.opts)
+            }
+        }
+    };
+}
+
+lane_step!(1, 4);
+lane_step!(2, 6);
+
 macro_rules! model_size {
     ($m:literal, $n:literal, $build:ident) => {
         impl ModelSize<$m, $n> for Model<$m, $n> {
@@ -94,7 +119,14 @@ macro_rules! model_size {
                 dt: f64,
                 opts: &IntegratorOptions,
             ) {
-                solve::advance_lanes(model, input, lanes, dt, opts)
+                // On AVX2 (x86-64-v3) where the CPU has it, else the build's baseline (SSE2).
+                pulp::Arch::new().dispatch(LaneStep {
+                    model,
+                    input,
+                    lanes,
+                    dt,
+                    opts,
+                })
             }
 
             fn linearize(

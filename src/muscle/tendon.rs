@@ -4,7 +4,7 @@
 //! f_t = k_1(ε − ε_t) + f̄_t above ε_t; f_t = k_2(exp(k_t ε/ε_t) − 1) with k_2 = f̄_t/(exp(k_t) − 1)
 //! on the toe; and 0 when slack (ε ≤ 0): a tendon never pushes.
 
-use crate::lanes::{if_else, F64x4, Real, LANES};
+use crate::lanes::{F64x4, Mask, Real, Select, LANES};
 
 /// eq. 4.7 with its constants derived once.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,16 +45,25 @@ impl<T: Real> Tendon<T> {
     #[inline(always)]
     pub fn force(&self, eps: T) -> (T, T) {
         let zero = T::splat(0.0);
-        if_else(eps.le(zero), || (zero, zero), || self.taut(eps))
+        let (slack, linear) = (eps.le(zero), eps.gt(self.eps_t));
+        // The toe's exp only where a lane is on the toe (a plain `if`, which the optimiser
+        // inlines where it would not a closure this size).
+        let toe = if slack.or(linear).all() {
+            (zero, zero)
+        } else {
+            self.toe(eps)
+        };
+        let taut = Select::select(linear, self.linear(eps), toe);
+        Select::select(slack, (zero, zero), taut)
     }
 
-    /// The linear part above ε_t and the toe below (ε > 0).
+    /// Above the toe (ε > ε_t).
     #[inline(always)]
-    fn taut(&self, eps: T) -> (T, T) {
-        let linear = || (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1);
-        if_else(eps.gt(self.eps_t), linear, || self.toe(eps))
+    fn linear(&self, eps: T) -> (T, T) {
+        (self.k1 * (eps - self.eps_t) + self.ft_toe, self.k1)
     }
 
+    /// On the toe (0 < ε ≤ ε_t).
     #[inline(always)]
     fn toe(&self, eps: T) -> (T, T) {
         let e = (self.kt_over_eps_t * eps).exp();

@@ -68,6 +68,10 @@ fn lane<const R: usize, const C: usize>(x: &SMatrix<F64x4, R, C>, l: usize) -> S
 /// by `dt` at constant input, as [`super::advance`] does: ⌈dt / max_step⌉ equal steps, each
 /// tried on the lanes and, where a lane fails, redone on the scalar path; then projected.
 /// `opts.method` must be an SDIRK method; at least one lane must be `Some`.
+///
+/// Always inlined, as everything it calls on the lanes is, so that a caller compiled for AVX2
+/// (`pulp::Arch::dispatch`, `model::ModelSize::advance_lanes`) runs it all on AVX2.
+#[inline(always)]
 pub fn advance_lanes<L, S, const N: usize>(
     sys: &L,
     input: &L::Input,
@@ -120,6 +124,7 @@ enum Newton {
 }
 
 /// One SDIRK step of size h on the lanes: each lane's next state, or `None` where it failed.
+#[inline(always)]
 fn try_sdirk_lanes<L, S, const N: usize>(
     sys: &L,
     input: &L::Input,
@@ -198,6 +203,7 @@ type Factors<const N: usize> = [Option<LU<f64, Const<N>, Const<N>>>; LANES];
 /// Set `lu` to the LU factors of F_K + hγ F_y at (k, y) in the active lanes where `refresh` is
 /// set, each counted in its lane's `jacobians`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn refresh_matrices<L, S, const N: usize>(
     sys: &L,
     k: &SVector<F64x4, N>,
@@ -235,6 +241,7 @@ where
     /// `newton::Stage::solve` lane by lane: the iterating lanes of `state` end `Converged` or
     /// `Failed`; `k` and `lu` are updated in place.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn solve<L: LaneSystem<N>, S: ImplicitSystem<N>>(
         &self,
         sys: &L,
