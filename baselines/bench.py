@@ -11,6 +11,9 @@ the median of ``--repeats`` (5) timed repeats of at least ``--seconds`` each, af
     ``swaygym._core.Batch`` where the vector env is not available) at N = 1, 16, 256, 4096 with
     1 and 2 threads, with constant near-equilibrium excitations [0.13, 0.167] and with random
     excitations (a pre-drawn pool of uniform [0, 1] action arrays, so drawing is not timed);
+    and at N = 4096 once more with ``lanes=True`` (the envs stepped four at a time on SIMD
+    lanes, issue 20), the rows marked ", lanes", which issue 20's goal table sets beside the
+    default scalar step;
 (b) the Stable-Baselines3 VecEnv ``swaygym.sb3.make_vec_env(id, 16)``, ``step()``;
 (c) one ``gymnasium.make("swaygym/QuietStanding-v0")`` env stepped in a Python loop (reset on
     done);
@@ -76,6 +79,8 @@ ENVPOOL_TASKS = ("Pendulum-v1", "Hopper-v4")
 INDEPENDENT_NS = (64, 256, 4096)
 NUMPY_NS = (16, 4096)
 POOL = 16  # pre-drawn random action arrays, cycled
+#: Suffix of the Rust rows stepped on SIMD lanes (``lanes=True``, issue 20).
+LANES_SUFFIX = ", lanes"
 
 Step = Callable[[], object]
 Stats = Callable[[], dict[str, int]] | None
@@ -158,9 +163,16 @@ def envpool_case(task: str, n: int, threads: int) -> Case:
 
 
 def rust_vector_case(
-    n: int, threads: int, kind: str, use_vector: bool, method: str | None = None
+    n: int,
+    threads: int,
+    kind: str,
+    use_vector: bool,
+    method: str | None = None,
+    lanes: bool = False,
 ) -> Case:
-    kw = {} if method is None else {"method": method}
+    kw: dict[str, object] = {} if method is None else {"method": method}
+    if lanes:
+        kw["lanes"] = True
 
     def setup() -> tuple[Step, Callable[[], None], Stats]:
         if use_vector:
@@ -181,7 +193,7 @@ def rust_vector_case(
         return (lambda: batch.step(act())), (lambda: None), batch.stats
 
     impl = "Rust VectorEnv (make_vec)" if use_vector else "Rust _core.Batch"
-    return Case("a", impl, n, setup, threads=threads, actions=kind)
+    return Case("a", impl + LANES_SUFFIX * lanes, n, setup, threads=threads, actions=kind)
 
 
 def sb3_case(n: int) -> Case:
@@ -243,6 +255,11 @@ def build_cases(method: str | None = None) -> tuple[list[Case], list[str]]:
         rust_vector_case(n, t, kind, use_vector, method)
         for kind in ("constant", "random")
         for n in RUST_NS
+        for t in THREADS
+    ]
+    cases += [
+        rust_vector_case(4096, t, kind, use_vector, method, lanes=True)
+        for kind in ("constant", "random")
         for t in THREADS
     ]
     if have_envpool():
@@ -559,29 +576,40 @@ def issue20_goals(cases: list[Case]) -> list[str]:
     by = {c.key: c.median for c in cases}
     rust = next((c.impl for c in cases if c.group == "a"), "")
     lines = ["| measure (issue 20) | goal | measured | met |", "|---|---|---|---|"]
-    rnd2 = by.get((rust, 4096, 2, "random"))
     pend = [by.get(("EnvPool Pendulum-v1", 4096, t, "random")) for t in THREADS]
     best = max((p for p in pend if p), default=None)
-    if rnd2:
-        vs = f"; {rnd2 / best:.2f}x EnvPool Pendulum-v1 ({fmt_rate(best)})" if best else ""
-        met = rnd2 >= 1e6 and (best is None or rnd2 >= 2 * best)
-        lines.append(
-            "| env-steps/s, N = 4096, 2 threads, random | >= 1,000,000 and >= 2x EnvPool "
-            f"Pendulum-v1 at its best thread count | {fmt_rate(rnd2)}{vs} | {yes(met)} |"
-        )
-    rnd1 = by.get((rust, 4096, 1, "random"))
-    if rnd1:
-        us = 1e6 / rnd1
-        lines.append(
-            f"| µs per env-step, N = 4096, 1 thread, random | <= 2.0 | {us:.2f} "
-            f"| {yes(us <= 2.0)} |"
-        )
-    cst2 = by.get((rust, 4096, 2, "constant"))
-    if cst2:
-        lines.append(
-            f"| env-steps/s, N = 4096, 2 threads, constant | >= 2,000,000 | {fmt_rate(cst2)} "
-            f"| {yes(cst2 >= 2e6)} |"
-        )
+    for impl, label in ((rust, "lanes off"), (rust + LANES_SUFFIX, "lanes on")):
+        rnd2 = by.get((impl, 4096, 2, "random"))
+        if rnd2:
+            vs = f"; {rnd2 / best:.2f}x EnvPool Pendulum-v1 ({fmt_rate(best)})" if best else ""
+            met = rnd2 >= 1e6 and (best is None or rnd2 >= 2 * best)
+            lines.append(
+                f"| env-steps/s, N = 4096, 2 threads, random, {label} | >= 1,000,000 and >= 2x "
+                f"EnvPool Pendulum-v1 at its best thread count | {fmt_rate(rnd2)}{vs} "
+                f"| {yes(met)} |"
+            )
+        rnd1 = by.get((impl, 4096, 1, "random"))
+        if rnd1:
+            us = 1e6 / rnd1
+            lines.append(
+                f"| µs per env-step, N = 4096, 1 thread, random, {label} | <= 2.0 | {us:.2f} "
+                f"| {yes(us <= 2.0)} |"
+            )
+        cst2 = by.get((impl, 4096, 2, "constant"))
+        if cst2:
+            lines.append(
+                f"| env-steps/s, N = 4096, 2 threads, constant, {label} | >= 2,000,000 "
+                f"| {fmt_rate(cst2)} | {yes(cst2 >= 2e6)} |"
+            )
+    for kind in ("random", "constant"):
+        for t in THREADS:
+            off = by.get((rust, 4096, t, kind))
+            on = by.get((rust + LANES_SUFFIX, 4096, t, kind))
+            if off and on:
+                lines.append(
+                    f"| lanes on / off, N = 4096, {t} thread(s), {kind} | (ratio) "
+                    f"| {on / off:.2f}x | - |"
+                )
     return lines
 
 

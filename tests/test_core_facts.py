@@ -109,6 +109,7 @@ def test_core_defaults_are_the_documented_ones():
         "max_step": 0.01,
         "observation": "state",
         "sensors": None,
+        "lanes": False,
     }
     assert swaygym.DEFAULT_DISTURBANCE_STD == CORE["disturbance_std"]
 

@@ -175,6 +175,7 @@ class Batch:
         max_step: float = 0.01,
         observation: str = "state",
         sensors: dict[str, dict[str, float] | None] | None = None,
+        lanes: bool = False,
     ) -> Batch: ...
     @property
     def init_kwargs(self) -> dict[str, Any]: ...

@@ -61,7 +61,7 @@ ActArray = npt.NDArray[np.floating[Any]]
 #: The core's ``Batch`` defaults (:func:`swaygym._core.batch_defaults`): ``dt`` (s),
 #: ``max_steps``, ``obs_delay`` (s), ``obs_noise``, ``disturbance_std`` (N m), ``symmetric``,
 #: ``randomize``, ``recoverable_starts``, ``params``, ``force_length``, ``method``, ``max_step``
-#: (s), ``autoreset``.
+#: (s), ``autoreset``, ``lanes``.
 CORE_DEFAULTS: dict[str, Any] = batch_defaults()
 #: Each task's facts (:func:`swaygym._core.task_facts`, the core's task table).
 FACTS: dict[str, dict[str, Any]] = task_facts()
@@ -148,7 +148,9 @@ class EnvOptions:
             "The sensory observation").
         sensors: With ``"sensory"``: ``{channel: {"delay": s, "noise": std} | None}`` overrides
             a channel's default delay (s) and noise std (its unit), or drops it (``None``).
-        extra: Further :class:`swaygym._core.Batch` keywords (``method``, ``max_step``).
+        extra: Further :class:`swaygym._core.Batch` keywords (``method``, ``max_step``, and
+            ``lanes``: ``True`` steps the envs four at a time on SIMD lanes, which agree with the
+            default scalar step to about 1e-15 relative, not bit for bit; docs/performance.md).
     """
 
     render_mode: str | None = None
