@@ -146,11 +146,13 @@ def falling_actions(task, n, seed):
     return actions_for(task, STEPS, n, seed, scale=0.2 if task == "PushRecovery" else 1.0)
 
 
+@pytest.mark.parametrize("lanes", [False, True], ids=["scalar", "lanes"])
 @pytest.mark.parametrize("autoreset", ["next_step", "same_step"])
 @pytest.mark.parametrize("task", TASKS)
-def test_thread_count_batch_size_and_slot_do_not_change_results(task, autoreset):
-    """Env i depends only on seed + i: bit-identical whatever the threads or the batch size."""
-    kw = {"max_steps": 60, "autoreset": autoreset}
+def test_thread_count_batch_size_and_slot_do_not_change_results(task, autoreset, lanes):
+    """Env i depends only on seed + i: bit-identical whatever the threads or the batch size, on
+    the scalar step and on the SIMD lanes (``lanes=True``, four envs to a group)."""
+    kw = {"max_steps": 60, "autoreset": autoreset, "lanes": lanes}
     acts = falling_actions(task, 64, seed=3)
     ref = record(Batch(task, 64, num_threads=2, **kw), acts, seed=100)
     terms = np.array([s["term"] for s in ref[1:]])

@@ -279,14 +279,16 @@ def head(output, k):
     return output[:k]
 
 
+@pytest.mark.parametrize("lanes", [False, True], ids=["scalar", "lanes"])
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
-def test_vector_env_is_bit_identical_across_threads_and_batch_sizes(mode):
+def test_vector_env_is_bit_identical_across_threads_and_batch_sizes(mode, lanes):
     task = "PushRecovery"
     acts = actions_for(task, 300, 64, seed=6)
     acts[:, 32:] = 0.4  # half the envs fall (zero excitation), half stand until truncated
-    ref = record_vector(vector(task, 64, mode, num_threads=2, max_steps=50), acts, 9)
-    one = record_vector(vector(task, 64, mode, num_threads=1, max_steps=50), acts, 9)
-    small = record_vector(vector(task, 8, mode, num_threads=2, max_steps=50), acts[:, :8], 9)
+    kw = {"max_steps": 50, "lanes": lanes}
+    ref = record_vector(vector(task, 64, mode, num_threads=2, **kw), acts, 9)
+    one = record_vector(vector(task, 64, mode, num_threads=1, **kw), acts, 9)
+    small = record_vector(vector(task, 8, mode, num_threads=2, **kw), acts[:, :8], 9)
     for k, (r, o, s) in enumerate(zip(ref, one, small, strict=True)):
         assert_same(o, r, f"threads, step {k}")
         if mode is AutoresetMode.SAME_STEP and k > 0:
