@@ -10,6 +10,10 @@
 //! operation rounds the same on SSE2, AVX2 and AVX-512: a lane's result is the same bits on every
 //! x86-64 and depends on that lane's inputs only, never on its neighbours.
 
+// Index loops over the lanes are what LLVM vectorises; fdlibm's constants are kept with the digits
+// it prints them with.
+#![allow(clippy::needless_range_loop, clippy::excessive_precision)]
+
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -294,7 +298,9 @@ impl Real for F64x4 {
         let (F64x4(mut s), F64x4(mut c)) = sin_cos_lanes(self);
         // Large or non-finite arguments, lane by lane: libm's (each lane its own, so a lane's
         // result still depends on that lane only).
-        let far = self.cmp(F64x4::splat(0.0), |x, _| !(x.abs() <= TRIG_REDUCTION_MAX));
+        let far = self.cmp(F64x4::splat(0.0), |x, _| {
+            x.is_nan() || x.abs() > TRIG_REDUCTION_MAX
+        });
         if far.any() {
             for i in 0..LANES {
                 if far.0[i] {
