@@ -442,21 +442,6 @@ fn sin_cos_lanes(x: F64x4) -> (F64x4, F64x4) {
     (flip(s, s_sign), flip(co, c_sign))
 }
 
-/// A value with a lane type: f64's is [`F64x4`].
-pub trait Lanes: Sized {
-    type Lane;
-    /// The lanes of `x`, one value each.
-    fn gather(x: [Self; LANES]) -> Self::Lane;
-}
-
-impl Lanes for f64 {
-    type Lane = F64x4;
-    #[inline(always)]
-    fn gather(x: [f64; LANES]) -> F64x4 {
-        F64x4(x)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
