@@ -62,6 +62,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -170,7 +171,7 @@ def rust_vector_case(
     method: str | None = None,
     lanes: bool = False,
 ) -> Case:
-    kw: dict[str, object] = {} if method is None else {"method": method}
+    kw: dict[str, Any] = {} if method is None else {"method": method}
     if lanes:
         kw["lanes"] = True
 
