@@ -880,7 +880,8 @@ def markdown(
     lines = [
         f"SwayGym protocol {protocol.VERSION}: {k} training seeds per agent, every run evaluated "
         f"on {_seeds_text(plan.eval_seeds)}, {plan.episode_steps}-step episodes. Normalised "
-        "score: open loop 0, LQR 1 at the same delay (the protocol's reference scores). "
+        "score: open loop 0, LQR 1 at the same delay (the protocol's reference scores; on the "
+        "sensory channels, LQR on the undelayed state). "
         "Intervals: 95% percentile intervals of the crossed two-way bootstrap over training "
         "seeds × evaluation seeds (swaygym.benchmark.stats, "
         f"{stats.N_RESAMPLES:,} resamples); a model-based controller (deterministic, one run) "
