@@ -242,8 +242,9 @@ def test_a_tracker_call_is_asked_again_while_the_actor_is_unavailable(monkeypatc
     """Ray's ActorUnavailableError (a ping timed out on a loaded machine) ended a study's
     driver; the tracker's calls are now tried again, with waits, before it is raised."""
     ray = pytest.importorskip("ray")
-    from baselines import schedule
     from ray.exceptions import ActorDiedError, ActorUnavailableError
+
+    from baselines import schedule
 
     waits = []
     monkeypatch.setattr(schedule.time, "sleep", waits.append)
