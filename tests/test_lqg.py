@@ -347,6 +347,8 @@ def test_sensory_controllers_read_the_channels_settings():
     )
     comp = DelayCompensatedLQRController.for_env(env)
     np.testing.assert_array_equal(comp.model.delay, ctrl.model.delay)
+    with pytest.raises(ValueError, match="do not determine the 6 states"):
+        DelayCompensatedLQRController.for_env(env, channels="states")  # 3 channels: refused
     with pytest.raises(ValueError, match="obs_delay = 0.058"):
         LQGController.for_task("QuietStanding", observation="sensory", obs_delay=0.058)
     with pytest.raises(ValueError, match="sensors and channels apply"):

@@ -1061,6 +1061,7 @@ class DelayCompensatedLQRController(_MemoryController):
             force_length=kw.get("force_length"),
             observation=kw.get("observation", "state"),
             sensors=kw.get("sensors"),
+            channels=channels,
         )
 
     def _estimate(
