@@ -438,11 +438,10 @@ def episode_matrix(group: Sequence[Run], metric: str) -> np.ndarray:
 
 
 def _lqr_of(arm: str) -> str:
-    """The LQR arm at the delay of ``arm``; for the sensory channels, LQR on the whole undelayed
-    state (LQR needs the activations, which they do not observe)."""
-    if arm.endswith("@" + SENSORY):
-        return "lqr"
-    return "lqr" + (arm[arm.index("@") :] if "@" in arm else "")
+    """The LQR arm that ``arm`` is normalised and compared with: LQR at its
+    :func:`reference_delay` (for the sensory channels, LQR on the whole undelayed state)."""
+    _, _, tag = arm.partition("@")
+    return arm_label("lqr", reference_delay(parse_obs_tag(tag)) if tag else 0.0)
 
 
 def per_task(runs: list[Run]) -> list[dict[str, Any]]:
