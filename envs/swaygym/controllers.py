@@ -864,6 +864,18 @@ def _sensory_channels(
                 f"channels {observed}"
             )
     keep = observed if channels is None else [c for c in observed if c in channels]
+    # ∂(tendon forces)/∂x (N per unit of each state), central differences, all muscles at once
+    steps = np.eye(len(states)) * _FD_STEP
+    force_rows = np.array(
+        [
+            np.subtract(
+                model.muscle_quantities(x + h)["tendon_force"],
+                model.muscle_quantities(x - h)["tendon_force"],
+            )
+            / (2.0 * _FD_STEP)
+            for h in steps
+        ]
+    ).T
     rows, delays, noise, y_e, columns = [], [], [], [], []
     for column, (channel, value) in enumerate(zip(names, reference, strict=True)):
         if channel not in keep:
@@ -885,14 +897,7 @@ def _sensory_channels(
         elif sense == "FiberVelocity":
             row = np.array(a[states.index(f"l_{muscle}")], dtype=np.float64)
         elif sense == "TendonForce":
-            i = muscles.index(muscle)
-            for j in range(len(states)):
-                up, down = x.copy(), x.copy()
-                up[j] += _FD_STEP
-                down[j] -= _FD_STEP
-                fu = model.muscle_quantities(up)["tendon_force"][i]
-                fd = model.muscle_quantities(down)["tendon_force"][i]
-                row[j] = (fu - fd) / (2.0 * _FD_STEP)
+            row = force_rows[muscles.index(muscle)].copy()
         else:  # a sense the core has and this map does not: refuse rather than guess
             raise ValueError(f"sensory channel {channel!r} ({sense}) has no linear map here")
         rows.append(row)
