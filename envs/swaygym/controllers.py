@@ -819,6 +819,20 @@ STATE_SENSES = ("Angle", "AngularVelocity", "FiberLength")
 _FD_STEP = 1e-6
 
 
+def _tendon_force_jacobian(model: Any, x: FloatArray) -> FloatArray:
+    """∂f_i/∂x_j of every muscle's tendon force (N per unit of each state) at ``x``, by central
+    differences of :meth:`swaygym.Model.muscle_quantities`, all muscles at once."""
+    columns = [
+        np.subtract(
+            model.muscle_quantities(x + h)["tendon_force"],
+            model.muscle_quantities(x - h)["tendon_force"],
+        )
+        / (2.0 * _FD_STEP)
+        for h in np.eye(len(x)) * _FD_STEP
+    ]
+    return np.array(columns).T
+
+
 def _sensory_channels(
     name: str,
     model: Any,
@@ -864,18 +878,7 @@ def _sensory_channels(
                 f"channels {observed}"
             )
     keep = observed if channels is None else [c for c in observed if c in channels]
-    # ∂(tendon forces)/∂x (N per unit of each state), central differences, all muscles at once
-    steps = np.eye(len(states)) * _FD_STEP
-    force_rows = np.array(
-        [
-            np.subtract(
-                model.muscle_quantities(x + h)["tendon_force"],
-                model.muscle_quantities(x - h)["tendon_force"],
-            )
-            / (2.0 * _FD_STEP)
-            for h in steps
-        ]
-    ).T
+    force_rows = _tendon_force_jacobian(model, x)
     rows, delays, noise, y_e, columns = [], [], [], [], []
     for column, (channel, value) in enumerate(zip(names, reference, strict=True)):
         if channel not in keep:
