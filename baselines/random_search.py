@@ -47,6 +47,8 @@ class Result:
     task: str
     seed: int
     n_envs: int
+    #: Whether the training envs stepped across SIMD lanes (``lanes=True``).
+    lanes: bool = False
     #: Per update: (update, env steps, training wall s, total wall s, dev falls, dev score).
     curve: list[tuple[int, int, float, float, int, float]] = field(default_factory=list)
     stood: bool = False
@@ -70,10 +72,15 @@ def _evaluate(policy: Any, task: str, seeds: tuple[int, ...]) -> tuple[int, floa
 
 
 def time_to_stand(
-    task: str, seed: int = 0, max_updates: int = MAX_UPDATES, progress: bool = True
+    task: str,
+    seed: int = 0,
+    max_updates: int = MAX_UPDATES,
+    progress: bool = True,
+    lanes: bool = False,
 ) -> Result:
     """Train ARS on ``task`` until its W falls on the development seeds no more often than LQR
-    (or ``max_updates``) and evaluate that W and LQR on the test seeds."""
+    (or ``max_updates``) and evaluate that W and LQR on the test seeds; ``lanes`` steps the
+    training envs across SIMD lanes (the evaluations stay on the scalar reference path)."""
     import torch
     from stable_baselines3.common.utils import set_random_seed
     from swaygym.agents import FramedPolicy, frame_of
@@ -86,11 +93,11 @@ def time_to_stand(
     torch.set_num_threads(1)
     set_random_seed(seed)
     n_envs = N_ENVS["ars"]
-    env = make_env(task, n_envs, seed)
+    env = make_env(task, n_envs, seed, lanes=lanes)
     model = new_model("ars", env, seed)
     frame = frame_of(env_id(task))
     policy = FramedPolicy(model, frame)
-    result = Result(task, seed, n_envs, names=list(frame.obs_names))
+    result = Result(task, seed, n_envs, lanes, names=list(frame.obs_names))
     lqr = LQRController.for_task(task, symmetric=True)
     result.lqr_dev_falls = _evaluate(lqr, task, DEV_SEEDS)[0]
     result.lqr_test_falls, result.lqr_test_score, _ = _evaluate(lqr, task, TEST_SEEDS)
@@ -125,7 +132,7 @@ def write(out: Path, results: list[Result], load: str) -> str:
     out.mkdir(parents=True, exist_ok=True)
     lines = [
         f"ARS (sb3-contrib's, candidates batched: baselines.ars; linear policy, "
-        f"{results[0].n_envs} envs; load average {load}). "
+        f"{results[0].n_envs} envs{', lanes' if results[0].lanes else ''}; load average {load}). "
         f"Standing: no more falls than LQR on development seeds {DEV_SEEDS[0]}..{DEV_SEEDS[-1]}; "
         f"then once on test seeds {TEST_SEEDS[0]}..{TEST_SEEDS[-1]}, beside LQR.",
         "",
@@ -172,10 +179,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="training seed")
     p.add_argument("--max-updates", type=int, default=MAX_UPDATES)
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "random_search")
+    p.add_argument("--lanes", action="store_true", help="train on envs stepped across SIMD lanes")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     results = [
-        time_to_stand(t, args.seed, args.max_updates, progress=not args.no_progress)
+        time_to_stand(t, args.seed, args.max_updates, not args.no_progress, args.lanes)
         for t in args.tasks.split(",")
     ]
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())

@@ -189,14 +189,19 @@ def make_env(
     obs_delay: float = 0.0,
     randomize: bool = False,
     sensors: Mapping[str, Any] | None = None,
+    lanes: bool = False,
 ) -> VecMonitor:
     """The training env: ``task``'s SB3 VecEnv in the agents' frame (:mod:`swaygym.frame`,
     observations delayed by ``obs_delay`` s), under ``VecMonitor``; with ``randomize``, each
     episode's subject is drawn from the default ranges (domain randomisation; the frame follows
     each env's own reference). ``sensors`` (a dict, possibly empty: the defaults) observes the
     sensory channels instead of the state (``observation="sensory"``, docs/environments.md), each
-    with its own delay, so ``obs_delay`` must then be 0."""
+    with its own delay, so ``obs_delay`` must then be 0. ``lanes`` steps the envs across SIMD
+    lanes (``swaygym.Batch``'s ``lanes``: the same trajectories to about 1e-13, not bit for bit,
+    docs/model.md)."""
     extra: dict[str, Any] = {"randomize": True} if randomize else {}
+    if lanes:
+        extra["lanes"] = True
     if sensors is not None:
         if obs_delay:
             raise ValueError(f"obs_delay = {obs_delay} with sensors: the channels have their own")

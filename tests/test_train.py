@@ -42,6 +42,20 @@ def test_training_env_is_the_packages_frame_under_vec_monitor():
     np.testing.assert_allclose(z, want, rtol=1e-6, atol=2e-5)
 
 
+def test_training_env_on_lanes_follows_the_scalar_one():
+    # The lane path agrees with the scalar reference to about 1e-13 per step (docs/model.md),
+    # so random excitations over 50 steps leave the frame's observations within 1e-9.
+    envs = [make_env("QuietStanding", n_envs=6, seed=3, lanes=lanes) for lanes in (False, True)]
+    assert [e.unwrapped.init_kwargs.get("lanes", False) for e in envs] == [False, True]
+    z = [e.reset() for e in envs]
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        action = rng.uniform(-1.0, 1.0, size=(6, 2)).astype(np.float32)
+        z = [e.step(action)[0] for e in envs]
+        np.testing.assert_allclose(z[1], z[0], rtol=0, atol=1e-9)
+    assert np.abs(z[0]).max() > 1.0  # the excitations moved the state off the reference
+
+
 def test_a_fresh_episode_starts_at_the_reference_but_for_its_lean():
     # QuietStanding starts at the reference equilibrium with θ + N(0, 0.2°) (src/task.rs).
     env = make_env("QuietStanding", n_envs=64, seed=0)
