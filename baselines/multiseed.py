@@ -271,7 +271,13 @@ def evaluate_job(
 
         agent = load(work / "model.zip") if controller in ALGOS else policy
         ro = rollout(
-            agent, task, seeds, episode_steps=episode_steps, obs_delay=obs_delay, symmetric=True
+            agent,
+            task,
+            seeds,
+            episode_steps=episode_steps,
+            obs_delay=obs_delay,
+            symmetric=True,
+            **extra,
         )
         save_rollout(ro, work / "rollout.npz")
     fit = None

@@ -203,6 +203,30 @@ def test_sensory_runs_are_scored_against_the_undelayed_state():
     assert _lqr_of("ppo@sensory") == "lqr" and _lqr_of("ppo@58ms") == "lqr@58ms"
 
 
+def test_a_kept_rollout_on_the_senses_is_the_evaluated_episode(tmp_path):
+    """The rollout kept for the plots observes what the evaluation observed: its returns are
+    the protocol's per-episode scores (score = return / T)."""
+    from baselines.multiseed import evaluate_job, load_rollout, read_episodes
+
+    seeds, steps = [10000, 10001], 200
+    evaluate_job(
+        tmp_path,
+        lambda n: None,
+        task="QuietStanding",
+        controller="lqg",
+        obs_delay=0.0,
+        seeds=seeds,
+        episode_steps=steps,
+        keep_rollout=True,
+        observation="sensory",
+    )
+    episodes = read_episodes(tmp_path / "episodes.csv")
+    ro = load_rollout(tmp_path / "rollout.npz")
+    assert ro.obs.shape[-1] == 10  # the sensory channels, not the six states
+    returns = np.nansum(np.asarray(ro.reward), axis=-1) / steps
+    np.testing.assert_allclose(returns, episodes["score"], rtol=1e-12)
+
+
 def test_observation_costs_are_paired_score_and_fall_differences():
     """Runs built so that every difference is known: PPO at 58 ms returns 100 less than PPO on
     every seed (score −0.1), the stacked PPO at 58 ms gets 60 of it back (+0.06 against PPO at
