@@ -56,6 +56,7 @@ import tempfile
 import time
 import zlib
 from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -517,13 +518,21 @@ class JobContext:
         return time.monotonic() - self.last_save >= self.checkpoint_s
 
     def save(self, files: Mapping[str, bytes]) -> None:
-
-        _ask(lambda: self.tracker.put_checkpoint.remote(self.key, dict(files)))  # kept on return
+        _ask_from_job(lambda: self.tracker.put_checkpoint.remote(self.key, dict(files)))
         self.last_save = time.monotonic()
 
     def latest(self) -> dict[str, bytes] | None:
+        return _ask_from_job(lambda: self.tracker.checkpoint.remote(self.key))
 
-        return _ask(lambda: self.tracker.checkpoint.remote(self.key))
+
+def _ask_from_job(call: Callable[[], Any]) -> Any:
+    """:func:`_ask` from inside a job, waited for on a helper thread. A Ray task blocked in
+    ``ray.get`` or ``ray.wait`` on its own thread lends its CPU to the next pending task, which
+    goes on running beside it once the wait ends: every checkpoint would start one more job
+    than there are CPUs (three trainings on two cores were seen). A wait on another thread
+    keeps the CPU."""
+    with ThreadPoolExecutor(1, thread_name_prefix="swaygym-tracker") as pool:
+        return pool.submit(_ask, call).result()
 
 
 def _run_one(

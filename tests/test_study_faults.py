@@ -29,7 +29,7 @@ torch = pytest.importorskip("torch")
 from conftest import bit_identical, saved_state  # noqa: E402
 
 from baselines import schedule, study  # noqa: E402
-from baselines.schedule import Job, JobsFailed, run_jobs  # noqa: E402
+from baselines.schedule import Job, JobContext, JobsFailed, run_jobs  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -213,6 +213,37 @@ def _sleeper(work: Path, report, *, seconds: float, fail: bool) -> dict:
         raise ValueError("the bug")
     time.sleep(seconds)
     return {}
+
+
+class _SlowTracker:
+    """A tracker whose checkpoint store answers after 1.5 s (a busy driver)."""
+
+    def checkpoint(self, key):
+        time.sleep(1.5)
+
+    def put_checkpoint(self, key, files):
+        time.sleep(1.5)
+
+
+def _checkpointing_task(tracker) -> tuple[float, float]:
+    start = time.time()
+    context = JobContext(("ckpt",), tracker, 0.0)
+    assert context.latest() is None
+    context.save({"a": b"1"})
+    time.sleep(0.5)
+    return start, time.time()
+
+
+def test_a_job_waiting_on_its_checkpoints_keeps_its_cpu(reference):
+    """A Ray task blocked in ``ray.get`` lends its CPU to the next pending task, which then runs
+    beside it: a job's checkpoint calls to the driver must not. Three one-CPU jobs on the
+    module's two CPUs, each waiting 3 s on checkpoints, run two at a time."""
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    tracker = ray.remote(num_cpus=0)(_SlowTracker).remote()
+    task = ray.remote(num_cpus=1)(_checkpointing_task)
+    spans = ray.get([task.remote(tracker) for _ in range(3)])
+    most = max(sum(s <= t < e for s, e in spans) for t, _ in spans)
+    assert most == 2, f"{most} jobs ran at once on 2 CPUs: {sorted(spans)}"
 
 
 def test_fail_fast_stops_at_the_first_failure(tmp_path, reference):
