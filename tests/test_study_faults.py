@@ -216,13 +216,13 @@ def _sleeper(work: Path, report, *, seconds: float, fail: bool) -> dict:
 
 
 class _SlowTracker:
-    """A tracker whose checkpoint store answers after 1.5 s (a busy driver)."""
+    """A tracker whose checkpoint store answers after 0.75 s (a busy driver)."""
 
     def checkpoint(self, key):
-        time.sleep(1.5)
+        time.sleep(0.75)
 
     def put_checkpoint(self, key, files):
-        time.sleep(1.5)
+        time.sleep(0.75)
 
 
 def _checkpointing_task(tracker) -> tuple[float, float]:
@@ -237,7 +237,7 @@ def _checkpointing_task(tracker) -> tuple[float, float]:
 def test_a_job_waiting_on_its_checkpoints_keeps_its_cpu(reference):
     """A Ray task blocked in ``ray.get`` lends its CPU to the next pending task, which then runs
     beside it: a job's checkpoint calls to the driver must not. Three one-CPU jobs on the
-    module's two CPUs, each waiting 3 s on checkpoints, run two at a time."""
+    module's two CPUs, each waiting on two slow checkpoint calls, run two at a time."""
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
     tracker = ray.remote(num_cpus=0)(_SlowTracker).remote()
     task = ray.remote(num_cpus=1)(_checkpointing_task)
