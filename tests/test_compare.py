@@ -65,11 +65,23 @@ def test_quick_run_writes_outputs(quick_run):
 @pytest.mark.slow
 def test_fall_outcomes_over_20_seeds_and_reproducible(quick_run, tmp_path):
     out, _ = quick_run
-    runs = []
-    for k in range(2):
-        dest = tmp_path / f"load{k}"
-        _run("--load", str(out), "--tasks", "QuietStanding", "--seeds", "20", "--out", str(dest))
-        runs.append(dest / "results.csv")
+    # Two independent processes, at once (one core each: 20 envs step on one thread).
+    args = ["--load", str(out), "--tasks", "QuietStanding", "--seeds", "20"]
+    runs = [tmp_path / f"load{k}" for k in range(2)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "baselines.compare", "--no-progress", *args, "--out", str(d)],
+            cwd=ROOT,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for d in runs
+    ]
+    for proc in procs:
+        _, err = proc.communicate(timeout=TIMEOUT)
+        assert proc.returncode == 0, err[-4000:]
+    runs = [d / "results.csv" for d in runs]
     assert runs[0].read_bytes() == runs[1].read_bytes()
 
     res = _results(runs[0])
