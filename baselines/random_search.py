@@ -183,7 +183,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     results = [
-        time_to_stand(t, args.seed, args.max_updates, not args.no_progress, args.lanes)
+        time_to_stand(
+            t, args.seed, args.max_updates, progress=not args.no_progress, lanes=args.lanes
+        )
         for t in args.tasks.split(",")
     ]
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())

@@ -19,16 +19,31 @@ ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT = 300  # seconds per subprocess (subprocess.run kills it past this)
 
 
-def _run(*args):
-    proc = subprocess.run(
+def _start(*args):
+    """``python -m baselines.compare --no-progress *args``, started in the background."""
+    return subprocess.Popen(
         [sys.executable, "-m", "baselines.compare", "--no-progress", *args],
         cwd=ROOT,
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
-        timeout=TIMEOUT,
     )
-    assert proc.returncode == 0, proc.stderr[-4000:]
-    return proc
+
+
+def _finish(proc):
+    """Wait for :func:`_start`'s process (killed past ``TIMEOUT``), which must succeed."""
+    try:
+        stdout, stderr = proc.communicate(timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise
+    assert proc.returncode == 0, stderr[-4000:]
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def _run(*args):
+    return _finish(_start(*args))
 
 
 def _results(path):
@@ -67,21 +82,10 @@ def test_fall_outcomes_over_20_seeds_and_reproducible(quick_run, tmp_path):
     out, _ = quick_run
     # Two independent processes, at once (one core each: 20 envs step on one thread).
     args = ["--load", str(out), "--tasks", "QuietStanding", "--seeds", "20"]
-    runs = [tmp_path / f"load{k}" for k in range(2)]
-    procs = [
-        subprocess.Popen(
-            [sys.executable, "-m", "baselines.compare", "--no-progress", *args, "--out", str(d)],
-            cwd=ROOT,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        for d in runs
-    ]
-    for proc in procs:
-        _, err = proc.communicate(timeout=TIMEOUT)
-        assert proc.returncode == 0, err[-4000:]
-    runs = [d / "results.csv" for d in runs]
+    dests = [tmp_path / f"load{k}" for k in range(2)]
+    for proc in [_start(*args, "--out", str(d)) for d in dests]:
+        _finish(proc)
+    runs = [d / "results.csv" for d in dests]
     assert runs[0].read_bytes() == runs[1].read_bytes()
 
     res = _results(runs[0])
