@@ -75,18 +75,19 @@ def _published(task: str, arm: str, seed: int) -> dict[str, str]:
 @pytest.mark.parametrize(("task", "delay", "algo"), [("PushRecovery", 0.0, "ppo")])
 def test_a_committed_model_reproduces_the_published_run(task: str, delay: float, algo: str) -> None:
     # The published study evaluates each run on the protocol's test seeds: the same seeds give
-    # its numbers (the tolerances allow for a core build whose trajectories differ in the ninth
-    # digit).
+    # its numbers. The tolerances allow for another torch release, whose float32 kernels differ
+    # in the last bits: against torch 2.16 the score moved 5e-8, the effort 6e-7 and the RMS
+    # sway 1.9e-6 deg (3.4e-5 of it); no fall changed.
     tag = protocol.delay_tag(delay)
     agent = load_sb3(MODELS / task / tag / algo / "seed2" / "model.zip")
     ev = evaluate(agent, task, delay, seeds=protocol.TEST_SEEDS, progress=False)
     row = _published(task, algo if delay == 0 else f"{algo}@{tag}", 2)
-    assert float(ev.episodes["score"].mean()) == pytest.approx(float(row["score"]), abs=1e-7)
+    assert float(ev.episodes["score"].mean()) == pytest.approx(float(row["score"]), abs=1e-6)
     assert float(ev.episodes["fall"].mean()) == float(row["fall_rate"])
     assert float(np.nanmean(ev.episodes["rms_sway_deg"])) == pytest.approx(
-        float(row["rms_sway_deg"]), abs=1e-6
+        float(row["rms_sway_deg"]), rel=3e-4
     )
-    assert float(ev.episodes["effort"].mean()) == pytest.approx(float(row["effort"]), abs=1e-7)
+    assert float(ev.episodes["effort"].mean()) == pytest.approx(float(row["effort"]), rel=3e-5)
 
 
 def test_evaluation_is_deterministic_per_seed() -> None:

@@ -165,4 +165,6 @@ def test_shipped_ppo_row_is_the_score_card_of_the_committed_models() -> None:
     ]  # fmt: skip
     for key in ("normalised", "normalised_low", "normalised_high", "fall_rate", "fall_low",
                 "fall_high", "vs_lqr", "vs_lqr_low", "vs_lqr_high", "p_above_lqr"):  # fmt: skip
-        assert row[key] == pytest.approx(shipped[key], abs=1e-12), key
+        # The policies compute in float32, whose last bits differ between torch releases (the
+        # shipped file against torch 2.16: 5.5e-8 at most, no fall changed): 1e-6, not 1e-12.
+        assert row[key] == pytest.approx(shipped[key], abs=1e-6), key

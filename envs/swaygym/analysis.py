@@ -191,7 +191,7 @@ def plot_fig_3_8(path: Path, seed: int = 0) -> None:
 # --- Tables 5.1 and 5.2 ---------------------------------------------------------------------
 
 
-def table_5_1(model: Model | None = None) -> list[dict[str, float]]:
+def table_5_1(model: Model | None = None) -> list[dict[str, Any]]:
     """SOL-only equilibria at the activations of Table 5.1, with the thesis's values."""
     model = model or Model("SOL")
     p = model.params
@@ -212,7 +212,7 @@ def table_5_1(model: Model | None = None) -> list[dict[str, float]]:
     return rows
 
 
-def mg_only_maximum() -> dict[str, float]:
+def mg_only_maximum() -> dict[str, Any]:
     """MG-only equilibrium at a = 1 (§5.1.3) beside the thesis's values."""
     model = Model("MG")
     eq = model.equilibrium(1.0)
@@ -225,7 +225,7 @@ def mg_only_maximum() -> dict[str, float]:
     }
 
 
-def table_5_2() -> list[dict[str, float]]:
+def table_5_2() -> list[dict[str, Any]]:
     """MG+SOL equilibria (eq. 5.17) at Table 5.2's MG activations, with the thesis's values."""
     model = Model("MG+SOL")
     p = model.params
@@ -456,9 +456,9 @@ def plot_fig_7_3(path: Path) -> None:
 
 
 def _fmt_eigs(lam: np.ndarray) -> str:
-    lam = sorted(lam, key=lambda z: z.real)
     return ", ".join(
-        f"{z.real:.2f}" + (f"{z.imag:+.2f}j" if abs(z.imag) > 1e-9 else "") for z in lam
+        f"{z.real:.2f}" + (f"{z.imag:+.2f}j" if abs(z.imag) > 1e-9 else "")
+        for z in sorted(lam, key=lambda z: z.real)
     )
 
 

@@ -862,7 +862,8 @@ def _sensory_channels(
     """
     from swaygym._core import Batch
 
-    batch = Batch(name, 1, observation="sensory", sensors=sensors)
+    overrides = None if sensors is None else {k: v and dict(v) for k, v in sensors.items()}
+    batch = Batch(name, 1, observation="sensory", sensors=overrides)
     names, reference = batch.obs_names, batch.reference_observation()[0]
     facts = {f["name"]: f for f in _TASK_FACTS[name]["sensors"]}
     states, muscles = model.state_names, model.muscles

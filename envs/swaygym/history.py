@@ -26,7 +26,7 @@ recurrent policy (``swaygym.benchmark.evaluate`` does).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -98,7 +98,8 @@ class VecHistory(VecEnvWrapper):
         self.actions = np.zeros((venv.num_envs, act_space.shape[0]), np.float32)
 
     def reset(self) -> FloatArray:
-        self.z = self.history.start(self.venv.reset())
+        # Box spaces (checked above): the observations are arrays, not dicts or tuples.
+        self.z = self.history.start(cast(np.ndarray, self.venv.reset()))
         return self.z.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -106,7 +107,8 @@ class VecHistory(VecEnvWrapper):
         self.venv.step_async(actions)
 
     def step_wait(self) -> Any:
-        obs, rewards, dones, infos = self.venv.step_wait()
+        vec_obs, rewards, dones, infos = self.venv.step_wait()
+        obs = cast(np.ndarray, vec_obs)
         for i in np.flatnonzero(dones):
             terminal = infos[i].get("terminal_observation")
             if terminal is not None:

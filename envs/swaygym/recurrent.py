@@ -28,8 +28,10 @@ __all__ = ["SequenceLstmPolicy"]
 class SequenceLstmPolicy(RecurrentActorCriticPolicy):
     """sb3-contrib's ``MlpLstmPolicy`` with the LSTM run once per minibatch (module docstring)."""
 
+    # sb3-contrib annotates its return as tuple[Tensor, Tensor], but returns (output, (h, c)),
+    # as this override does: hence the ignore.
     @staticmethod
-    def _process_sequence(
+    def _process_sequence(  # type: ignore[override]
         features: th.Tensor,
         lstm_states: tuple[th.Tensor, th.Tensor],
         episode_starts: th.Tensor,
@@ -38,7 +40,7 @@ class SequenceLstmPolicy(RecurrentActorCriticPolicy):
         n_seq = lstm_states[0].shape[1]
         starts = episode_starts.reshape((n_seq, -1)).swapaxes(0, 1)
         if th.any(starts[1:] != 0.0):  # a start inside a sequence: sb3-contrib's step loop
-            return RecurrentActorCriticPolicy._process_sequence(
+            return RecurrentActorCriticPolicy._process_sequence(  # type: ignore[return-value]
                 features, lstm_states, episode_starts, lstm
             )
         keep = (1.0 - starts[0]).view(1, n_seq, 1)  # reset where a sequence starts an episode

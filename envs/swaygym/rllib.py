@@ -118,9 +118,11 @@ class SwayPPOModule(DefaultPPOTorchRLModule):
 
     def setup(self) -> None:
         super().setup()
+        # RLlib hands a custom module its model_config as a dict (the DefaultModelConfig
+        # dataclass is for its own default modules): hence the ignores.
         config = self.model_config or {}
-        log_std_init = float(config.get("log_std_init", LOG_STD_INIT))
-        gain = float(config.get("mean_gain", MEAN_GAIN))
+        log_std_init = float(config.get("log_std_init", LOG_STD_INIT))  # type: ignore[union-attr]
+        gain = float(config.get("mean_gain", MEAN_GAIN))  # type: ignore[union-attr]
         with torch.no_grad():
             self.pi.log_std.fill_(log_std_init)
             last = [m for m in self.pi.net.modules() if isinstance(m, torch.nn.Linear)][-1]
@@ -231,7 +233,8 @@ def rllib_config(
         env_runner_cls=TimedEnvRunner,
         num_env_runners=int(num_env_runners),
         num_envs_per_env_runner=int(num_envs_per_env_runner),
-        num_cpus_per_env_runner=num_cpus_per_env_runner,
+        # Ray resources may be fractions; RLlib's annotation says int: hence the ignore.
+        num_cpus_per_env_runner=num_cpus_per_env_runner,  # type: ignore[arg-type]
         gym_env_vectorize_mode=vectorize_mode,
     )
     if log_std_init is not None:
@@ -280,7 +283,7 @@ class RLlibAgent:
             dist = self.dist_cls.from_logits(out["action_dist_inputs"])
             if deterministic:
                 dist = dist.to_deterministic()
-            b = dist.sample().numpy().astype(np.float64)
+            b = dist.sample().numpy().astype(np.float64)  # type: ignore[union-attr]  # a tensor
         b = np.clip(b, -1.0, 1.0).reshape(z.shape[:-1] + b.shape[-1:])
         return self.frame.action(b), state
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import importlib
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -414,7 +414,8 @@ class ReferenceFrameVecEnv(VecEnvWrapper):
 
     def reset(self) -> VecEnvObs:
         """Reset the envs; observations in their new episodes' frames."""
-        return self.reference_frame.reset(self.venv.reset())
+        # frame_for took a Box space: the observations are arrays, not dicts or tuples.
+        return self.reference_frame.reset(cast(np.ndarray, self.venv.reset()))
 
     def step_async(self, actions: np.ndarray) -> None:
         """Step with the excitation offsets ``actions`` ``(num_envs, M)``."""
@@ -430,7 +431,7 @@ class ReferenceFrameVecEnv(VecEnvWrapper):
                 info["terminal_observation"] = self.reference_frame.observation(
                     info["terminal_observation"], previous[i]
                 )
-        return self.reference_frame.observation(obs), rewards, dones, infos
+        return self.reference_frame.observation(cast(np.ndarray, obs)), rewards, dones, infos
 
 
 # ``swaygym.frame.ReferenceFrameVecEnv``, its first name, once SB3 is imported here (the frame

@@ -269,7 +269,10 @@ def _baselines_cell(
 
 def _baselines(args: argparse.Namespace) -> int:
     models = Path(args.models)
-    refs, rows, episodes, inter = [], [], [], []
+    refs: list[dict[str, Any]] = []
+    rows: list[dict[str, Any]] = []
+    episodes: list[dict[str, Any]] = []
+    inter: list[dict[str, Any]] = []
     for task in protocol.TASKS:
         for delay in protocol.DELAYS:
             print(f"{task} at {protocol.delay_tag(delay)}", file=sys.stderr)

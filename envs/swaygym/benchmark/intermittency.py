@@ -156,9 +156,10 @@ def fit_switching_law(
         out: FloatArray = np.mean(law != target, axis=-1)
         return out
 
+    # scipy-stubs types neither a vectorized objective nor (low, high) pairs: hence the ignores.
     result = differential_evolution(
-        mismatch,
-        BOUNDS,
+        mismatch,  # type: ignore[arg-type]
+        BOUNDS,  # type: ignore[arg-type]
         seed=seed,
         maxiter=maxiter,
         popsize=popsize,

@@ -111,7 +111,7 @@ def load_agent(agent: str, task: str) -> Any:
         if (zip_path.parent / "run.json").exists():
             import torch
 
-            from swaygym.frame import load_sb3
+            from swaygym.agents import load_sb3
 
             torch.set_num_threads(1)
             return load_sb3(zip_path, device="cpu")

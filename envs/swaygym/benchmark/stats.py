@@ -309,8 +309,7 @@ def iqm(scores: npt.ArrayLike, axis: int | None = None) -> FloatArray | float:
     s = np.asarray(scores, dtype=np.float64)
     if axis is None:
         return float(_sps.trim_mean(s, 0.25, axis=None))
-    out: FloatArray = _sps.trim_mean(s, 0.25, axis=axis)
-    return out
+    return np.asarray(_sps.trim_mean(s, 0.25, axis=axis), dtype=np.float64)
 
 
 #: Aggregates over a (runs, tasks) matrix of run scores, over its flattened last axis.

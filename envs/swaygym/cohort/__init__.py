@@ -127,7 +127,9 @@ def theta_max_deg(params: Mapping[str, float]) -> float:
     """θ_max (deg): the equilibrium angle at a_MG = a_SOL = 1 of the MG+SOL subject ``params``
     (Table 5.2's last row), NaN where it does not solve."""
     try:
-        return math.degrees(Model("MG+SOL", **params).equilibrium_activations(1.0, 1.0).state[0])
+        # params are the subject's floats, never force_length or method (hence the ignore)
+        model = Model("MG+SOL", **params)  # type: ignore[arg-type]
+        return math.degrees(model.equilibrium_activations(1.0, 1.0).state[0])
     except ValueError:
         return math.nan
 
