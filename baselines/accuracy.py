@@ -18,6 +18,7 @@ excitation held constant, so they share nothing with the fixed-step integrators 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import swaygym
@@ -43,7 +44,7 @@ def radau_interval(model: swaygym.Model, y: np.ndarray, u: np.ndarray) -> np.nda
 
 
 def lqr_closed_loop(
-    variant: str, a_from: float, a_to: float, duration: float = 5.0, **model_kw: object
+    variant: str, a_from: float, a_to: float, duration: float = 5.0, **model_kw: Any
 ) -> tuple[float, float]:
     """(global, per-interval) largest |Δθ| in degrees of ``Model.simulate`` under the LQR law
     (Q = I, R = I) from the a_from equilibrium to the a_to one, against Radau."""
@@ -71,7 +72,7 @@ def random_excitations(
     starts: int,
     seed: int = 0,
     duration: float = 1.0,
-    **model_kw: object,
+    **model_kw: Any,
 ) -> dict[str, float]:
     """Largest error over every step of ``starts`` open-loop runs under random excitations.
 

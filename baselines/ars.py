@@ -17,10 +17,11 @@ where sb3-contrib's synchronous loop counts n_envs² per batch step.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from sb3_contrib import ARS
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -48,18 +49,21 @@ class BatchedARS(ARS):
         """Each candidate's summed return over its ``n_eval_episodes`` episodes, all candidates
         stepped together."""
         assert self.env is not None
-        n_act = int(np.prod(self.action_space.shape))  # type: ignore[union-attr]
+        space = cast(spaces.Box, self.action_space)  # a linear policy's: excitations in a box
+        n_act = int(np.prod(space.shape))
         weights = candidate_weights.detach().cpu().numpy().reshape(self.pop_size, n_act, -1)
         per_env = np.repeat(weights, self.n_eval_episodes, axis=0)  # (n_envs, n_act, n_obs)
-        low, high = self.action_space.low, self.action_space.high  # type: ignore[union-attr]
+        low, high = space.low, space.high
         n = self.env.num_envs
         returns, lengths = np.zeros(n), np.zeros(n, np.int64)
         running = np.ones(n, bool)
-        self.ep_info_buffer = []
+        # A list, as sb3-contrib's ARS.evaluate_candidates resets it (SB3 declares a deque).
+        self.ep_info_buffer = []  # type: ignore[assignment]
         callback.on_rollout_start()
         obs = self.env.reset()
         while running.any():
-            actions = np.clip(np.einsum("nao,no->na", per_env, obs), low, high)
+            z = cast(np.ndarray, obs)  # a Box observation space: one array
+            actions = np.clip(np.einsum("nao,no->na", per_env, z), low, high)
             obs, rewards, dones, _ = self.env.step(actions.astype(np.float32))
             returns += np.where(running, rewards, 0.0)
             lengths += running

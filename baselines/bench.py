@@ -62,7 +62,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -70,6 +70,9 @@ import swaygym
 from tqdm import tqdm
 
 from baselines.numpy_model import NumpyQuietStanding, NumpyQuietStandingEnv
+
+if TYPE_CHECKING:
+    from swaygym.vector import SwayVectorEnv
 
 ENV_ID = "swaygym/QuietStanding-v0"
 U_EQ = np.array([0.13, 0.167])
@@ -129,16 +132,17 @@ def have_sb3() -> bool:
 def action_source(n: int, kind: str, dtype: type, seed: int = 0) -> Callable[[], np.ndarray]:
     """Constant equilibrium excitations, or a cycle through POOL pre-drawn random arrays."""
     if kind == "constant":
-        a = np.tile(U_EQ, (n, 1)).astype(dtype)
+        a: np.ndarray = np.tile(U_EQ, (n, 1)).astype(dtype)
         return lambda: a
     rng = np.random.default_rng(seed)
-    pool = itertools.cycle([rng.uniform(0.0, 1.0, (n, 2)).astype(dtype) for _ in range(POOL)])
+    arrays: list[np.ndarray] = [rng.uniform(0.0, 1.0, (n, 2)).astype(dtype) for _ in range(POOL)]
+    pool = itertools.cycle(arrays)
     return lambda: next(pool)
 
 
 def have_envpool() -> bool:
     try:
-        import envpool  # noqa: F401
+        import envpool  # type: ignore[import-not-found]  # noqa: F401  (optional yardstick)
     except ImportError:
         return False
     return True
@@ -186,7 +190,7 @@ def rust_vector_case(
             )
             env.reset(seed=0)
             act = action_source(n, kind, np.float32)
-            batch = env.unwrapped.batch
+            batch = cast("SwayVectorEnv", env.unwrapped).batch  # make_vec's vector_entry_point
             return (lambda: env.step(act())), env.close, batch.stats
         batch = swaygym.Batch("QuietStanding", n, num_threads=threads, **kw)
         batch.reset(seed=0)
@@ -334,7 +338,7 @@ def run(cases: list[Case], seconds: float, repeats: int) -> None:
 
 def worker(n: int, threads: int, seconds: float, repeats: int, method: str | None) -> float:
     """Median env-steps/s of one Rust batch under random excitations."""
-    kw = {} if method is None else {"method": method}
+    kw: dict[str, Any] = {} if method is None else {"method": method}
     batch = swaygym.Batch("QuietStanding", n, num_threads=threads, **kw)
     batch.reset(seed=0)
     act = action_source(n, "random", np.float64)
@@ -492,11 +496,11 @@ def goal_table(cases: list[Case], two_procs: dict[int, tuple[float, float, float
         )
     for kind in ("random", "constant"):
         for n in INDEPENDENT_NS:
-            one, two = by.get((rust, n, 1, kind)), by.get((rust, n, 2, kind))
-            if one and two:
+            single, double = by.get((rust, n, 1, kind)), by.get((rust, n, 2, kind))
+            if single and double:
                 lines.append(
                     f"| speed-up 1 -> 2 threads, N = {n}, {kind} (table (a)) | >= 1.6x "
-                    f"| {two / one:.2f}x | {yes(two / one >= 1.6)} |"
+                    f"| {double / single:.2f}x | {yes(double / single >= 1.6)} |"
                 )
     return lines
 
@@ -618,7 +622,7 @@ def accuracy_rows(method: str | None, starts: int) -> list[str]:
     """The accuracy goals, against Radau (baselines.accuracy)."""
     from baselines.accuracy import lqr_closed_loop, random_excitations
 
-    kw = {} if method is None else {"method": method}
+    kw: dict[str, Any] = {} if method is None else {"method": method}
     lines = []
     for variant, a_from, a_to in (("SOL", 0.2, 0.8), ("MG+SOL", 0.12, 0.47)):
         glob, local = lqr_closed_loop(variant, a_from, a_to, **kw)
@@ -627,7 +631,7 @@ def accuracy_rows(method: str | None, starts: int) -> list[str]:
             f"<= 1e-5 deg | {glob:.1e} deg, per interval {local:.1e} deg "
             f"| {yes(glob < 1e-3 and local <= 1e-5)} |"
         )
-    settings = [(None, "default 10 ms")]
+    settings: list[tuple[float | None, str]] = [(None, "default 10 ms")]
     settings += [(0.0025, "2.5 ms"), (0.000625, "0.625 ms")]
     for variant in ("SOL", "MG+SOL"):
         for max_step, label in settings:

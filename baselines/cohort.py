@@ -44,7 +44,7 @@ import math
 import shutil
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -434,7 +434,7 @@ def sensitivity(res: Result, subjects: Sequence[Any], reps: int = 200) -> list[d
     episodes' falls, pooled over runs, with a 95% bootstrap interval over subjects."""
     names, z = _standardised(subjects)
     falls = res.values["fall"]  # (runs, subjects, episodes)
-    k, n, e = falls.shape
+    k, n, e = map(int, falls.shape)  # (ints: rng.integers(0, n, size=n) is an array)
     y = falls.transpose(1, 0, 2).reshape(n, k * e)  # per subject, its episodes
 
     def fit(idx: np.ndarray) -> np.ndarray:
@@ -481,7 +481,7 @@ def _slopes(x: np.ndarray, theta: np.ndarray, i: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(a, theta[i], rcond=None)[0][1:] * 0.01
 
 
-def tendon_cohort(cohorts: dict[str, Sequence[Any]], reps: int = 2000) -> list[dict[str, Any]]:
+def tendon_cohort(cohorts: Mapping[str, Sequence[Any]], reps: int = 2000) -> list[dict[str, Any]]:
     """Per cohort: the median θ_max (bootstrap interval over subjects), and the least-squares
     slope of θ_max on each tendon's ε0 (deg per 1% strain) with the other drawn parameters
     held in the regression, with a bootstrap interval over subjects."""
@@ -637,7 +637,7 @@ def plot_sensitivity(
 
 
 def plot_tendon(
-    path: Path, cohorts: dict[str, Sequence[Any]], results: dict[tuple[str, str], Result]
+    path: Path, cohorts: Mapping[str, Sequence[Any]], results: dict[tuple[str, str], Result]
 ) -> None:
     """θ_max against ε0 across the cohorts, beside §5.1.4's two points and the default subject's
     curve; and the fall probability against θ_max per controller."""
@@ -760,7 +760,9 @@ def write_episodes(path: Path, plan: Plan, root: Path) -> None:
                     w.writerow([cohort, name, train_seed, *row])
 
 
-def _summary_line(plan: Plan, root: Path, cohorts: dict[str, Sequence[Any]], wall_s: float) -> str:
+def _summary_line(
+    plan: Plan, root: Path, cohorts: Mapping[str, Sequence[Any]], wall_s: float
+) -> str:
     """The report's opening paragraph: the protocol, the intervals and the time taken."""
     k = len(plan.train_seeds)
     return (

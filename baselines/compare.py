@@ -202,6 +202,24 @@ def plan(args: argparse.Namespace, obs_delay: float) -> Any:
     )
 
 
+def trained_plan(the_plan: Any, train_jobs: list[Any], models: Path) -> Any:
+    """``--load``: ``the_plan`` cut to the algorithms whose ``train_jobs`` left a model under
+    ``models`` (each missing one said on stderr); ``SystemExit`` if none did."""
+    missing = [j for j in train_jobs if not (models / j.path / "done.json").exists()]
+    for job in missing:
+        print(f"no model at {models / job.path}; skipped", file=sys.stderr)
+    if len(missing) == len(train_jobs):
+        raise SystemExit(f"--load {models}: none of the models {[j.name for j in missing]}")
+    return dataclasses.replace(
+        the_plan,
+        arms=tuple(
+            arm
+            for arm in the_plan.arms
+            if any(j.kwargs["algo"] == arm[0] for j in train_jobs if j not in missing)
+        ),
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _args(argv)
     import matplotlib
@@ -222,19 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     ray_kw = {"address": args.address, "num_cpus": args.cpus, "progress": not args.no_progress}
     train_jobs = the_plan.train_jobs()
     if args.load:  # evaluate what is there, train nothing
-        missing = [j for j in train_jobs if not (models / j.path / "done.json").exists()]
-        for job in missing:
-            print(f"no model at {models / job.path}; skipped", file=sys.stderr)
-        if len(missing) == len(train_jobs):
-            raise SystemExit(f"--load {models}: none of the models {[j.name for j in missing]}")
-        the_plan = dataclasses.replace(
-            the_plan,
-            arms=tuple(
-                arm
-                for arm in the_plan.arms
-                if any(j.kwargs["algo"] == arm[0] for j in train_jobs if j not in missing)
-            ),
-        )
+        the_plan = trained_plan(the_plan, train_jobs, models)
     try:
         if not args.load:
             run_jobs(train_jobs, out, desc="train", **ray_kw)
@@ -251,7 +257,8 @@ def main(argv: list[str] | None = None) -> int:
     lqr_return: dict[str, float] = {}
     traces: dict[str, dict[str, Any]] = {t: {} for t in args.task_list}
     for run in runs:
-        ro = load_rollout(run.rollout)  # the plan keeps every rollout
+        assert run.rollout is not None  # the plan keeps every rollout
+        ro = load_rollout(run.rollout)
         ranges = metric_ranges(EPISODE_STEPS, ro.dt, len(ro.muscles))
         stats = summarize_metrics(run.episodes, ranges)
         results.setdefault(run.task, {})[run.controller] = stats

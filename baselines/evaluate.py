@@ -354,7 +354,8 @@ def _rollout_of(
     elif not callable(getattr(policy, "switch", None)):
         u_ref = [p["reference_excitation"][mg] for p in params]
         switch = _threshold_switch(excitation[..., mg], u_ref)
-    time = (np.arange(1, t_max + 1) * float(envs.batch.dt))[None, :].repeat(n, axis=0)
+    steps = np.arange(1, t_max + 1, dtype=np.float64)  # (exact integers, as the int64 range)
+    time = (steps * float(envs.batch.dt))[None, :].repeat(n, axis=0)
     time[~(np.arange(t_max)[None, :] < length[:, None])] = np.nan
     return Rollout(
         task=name,

@@ -260,7 +260,7 @@ def evaluate_job(
         policy = load_agent(str(work / "model.zip"), task)
     else:
         policy = controllers(task, SENSORY if observation == SENSORY else obs_delay)[controller]
-    extra = {"observation": SENSORY} if observation == SENSORY else {}
+    extra: dict[str, Any] = {"observation": SENSORY} if observation == SENSORY else {}
     ev = evaluate(
         policy, task, obs_delay, seeds, episode_steps=episode_steps, progress=False, **extra
     )
@@ -325,7 +325,9 @@ def save_rollout(ro: Any, path: Path) -> None:
     """A :class:`baselines.evaluate.Rollout` as ``.npz`` (arrays, and the rest as JSON)."""
     from dataclasses import fields
 
-    arrays, meta = {}, {}
+    # (Any: numpy's stub checks a ** dict of savez_compressed against its allow_pickle: bool.)
+    arrays: dict[str, Any] = {}
+    meta: dict[str, Any] = {}
     for f in fields(ro):
         value = getattr(ro, f.name)
         if isinstance(value, np.ndarray):
@@ -355,7 +357,8 @@ class Run:
     """One evaluated run: an agent's training seed, or a model-based controller (``seed`` None)."""
 
     task: str
-    delay: float
+    #: The observation setting: the delay (s), or ``"sensory"`` (:data:`Obs`).
+    delay: Obs
     controller: str
     seed: int | None
     episodes: dict[str, np.ndarray]
@@ -1069,7 +1072,7 @@ def run_study(
     out.mkdir(parents=True, exist_ok=True)
     kw: dict[str, Any] = {"address": address, "num_cpus": num_cpus, "progress": progress}
     kw |= schedule
-    failures = {}
+    failures: dict[str, str] = {}
     try:
         run_jobs(plan.train_jobs(), out, desc="train", **kw)
     except JobsFailed as error:

@@ -25,7 +25,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from swaygym.benchmark import protocol
@@ -119,7 +119,9 @@ def time_to_stand(
     result.test_falls, result.test_score, result.test_normalised = _evaluate(
         policy, task, TEST_SEEDS
     )
-    weights = model.policy.action_net[0].weight.detach().cpu().numpy()
+    # ARS's linear policy: action_net = Sequential(Linear(n_obs, n_act, bias=False)[, Tanh])
+    action_net = cast("torch.nn.Sequential", model.policy.action_net)
+    weights = cast("torch.nn.Linear", action_net[0]).weight.detach().cpu().numpy()
     result.k_ars = gain(weights, frame.scale)
     result.k_lqr = np.asarray(lqr.k, float)
     return result

@@ -78,7 +78,7 @@ QUICK_HYPERPARAMS = {"train_batch_size_per_learner": 2048, "minibatch_size": 256
 #: Envs per EnvRunner of the default run (the batch's 64 envs × 256 steps make a batch).
 NUM_ENVS = 64
 #: The env keywords of training besides the frame: the SB3 agents' (baselines.train.ENV_KWARGS).
-ENV_KWARGS = {"symmetric": True}
+ENV_KWARGS: dict[str, Any] = {"symmetric": True}
 #: Envs per EnvRunner and modes of the benchmark.
 BENCH_NS = (1, 16, 64)
 BENCH_MODES = ("vector_entry_point", "sync")
@@ -258,7 +258,8 @@ def bench(
 
     rates: dict[tuple[str, int], list[float]] = {}
     for n in ns:
-        runners = {}
+        # Ray's actor handles: their methods' .remote is made at run time (no stub has it).
+        runners: dict[str, Any] = {}
         for mode in modes:
             config = make_config(task, 0, 1, n, vectorize_mode=mode)
             runners[mode] = ray.remote(num_cpus=1)(TimedEnvRunner).remote(config=config)
@@ -383,7 +384,7 @@ def main(argv: list[str] | None = None) -> int:
             rates = bench(args.task, steps=steps, repeats=repeats)
         finally:
             ray.shutdown()
-        table = bench_table(rates)
+        bench_md = bench_table(rates)
         out.mkdir(parents=True, exist_ok=True)
         with open(out / "bench.csv", "w", newline="") as fh:
             w = csv.writer(fh, lineterminator="\n")
@@ -393,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
         text = (
             f"EnvRunner sampling throughput on {args.task}-v0 (env steps/s, median of {repeats} "
             f"calls of {steps} env steps; load average {os.getloadavg()[0]:.1f} at the end)\n\n"
-            f"{table}\n"
+            f"{bench_md}\n"
         )
         (out / "bench.md").write_text(text)
         print(text, end="")

@@ -58,6 +58,7 @@ import zlib
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -367,12 +368,13 @@ class _Run:
         # The tracker keeps progress and checkpoints; it lives on the head node (Ray gives the
         # head the resource below), so that losing any other node loses neither.
         head = {"node:__internal_head__": 0.001}
-        tracker = ray.remote(num_cpus=0, resources=head)(_Tracker).remote()
+        # (Any: an actor handle's methods get their .remote at run time; Ray's stubs lack it.)
+        tracker: Any = ray.remote(num_cpus=0, resources=head)(_Tracker).remote()
         self.by_key = {job.key: job for job in pending}
         for job in pending:
             stored = read_checkpoint(self.root / job.path, spec(self.root, job))
             if stored is not None:
-                _ask(lambda job=job, stored=stored: tracker.put_checkpoint.remote(job.key, stored))
+                _ask(partial(tracker.put_checkpoint.remote, job.key, stored))
                 _notice(f"{job.name}: resuming from the checkpoint in {self.root / job.path}")
         self.seen_version = _ask(tracker.version.remote)
         self.max_retries = max_retries
@@ -617,6 +619,8 @@ class _Display:
         self.enabled = progress
         self.interactive = progress and sys.stderr.isatty()
         self.bars: dict[tuple[str, ...], Any] = {}
+        #: Each open bar's terminal line, back to ``free`` when it closes.
+        self.positions: dict[tuple[str, ...], int] = {}
         self.free: list[int] = []
         self.overall = (
             tqdm(total=total, initial=done, desc=desc, unit="job", position=0, dynamic_ncols=True)
@@ -653,14 +657,13 @@ class _Display:
                     leave=False,
                     dynamic_ncols=True,
                 )
-                bar.position_ = position
-                self.bars[job.key] = bar
+                self.bars[job.key], self.positions[job.key] = bar, position
             bar.update(min(n, job.total) - bar.n)
 
     def _close_bar(self, job: Job) -> None:
         bar = self.bars.pop(job.key, None)
         if bar is not None:
-            self.free.append(bar.position_)
+            self.free.append(self.positions.pop(job.key))
             self.free.sort()
             bar.close()
 

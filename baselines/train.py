@@ -77,7 +77,7 @@ import pickle
 import random
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 import swaygym  # noqa: F401  (registers the ids)
@@ -362,7 +362,8 @@ def restore(
     ):
         raise RuntimeError("replaying the checkpoint's actions did not give its observations")
     model._last_obs, model._last_episode_starts = obs, state["last_episode_starts"]
-    if state.get("last_lstm_states") is not None:
+    if state.get("last_lstm_states") is not None:  # only RecurrentPPO's checkpoints have them
+        assert isinstance(model, RecurrentPPO)
         model._last_lstm_states = state["last_lstm_states"]
     if isinstance(model, OffPolicyAlgorithm):
         model.replay_buffer = pickle.loads(files["replay_buffer.pkl"])
@@ -505,7 +506,9 @@ def train(
         _join_logs(before, out / "progress.csv")
     path = out / "model.zip"
     model.save(path)
-    write_frame(out, env.unwrapped.reference_frame)
+    frame = cast(swaygym.sb3.SwayVecEnv, env.unwrapped).reference_frame
+    assert frame is not None  # ENV_KWARGS: reference_frame=True
+    write_frame(out, frame)
     write_run(out, _run_facts(settings, int(model.num_timesteps)))
     _write_curves(out, cb.episodes, max(total, model.num_timesteps))
     env.close()

@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -181,8 +181,11 @@ class MgSolNumpy:
     """
 
     def __init__(self, substep: float = 0.001, **params: float) -> None:
+        # (mypy matches a ** dict's values against every keyword of Model, the strings
+        # force_length and method too; these are only the floats of **params.)
+        model_params = cast("dict[str, Any]", params)
         #: The Rust model with the same parameters (for the equilibria and the cross-checks).
-        self.rust = swaygym.Model("MG+SOL", **params)
+        self.rust = swaygym.Model("MG+SOL", **model_params)
         self.params: dict[str, Any] = self.rust.params
         self.k = _constants(self.params)
         self.substep = substep
