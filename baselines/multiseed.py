@@ -18,6 +18,7 @@ import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -721,6 +722,26 @@ def job_seconds(plan: Plan, root: Path) -> dict[str, tuple[int, float]]:
     return out
 
 
+#: The distributions whose releases move a learned agent's figures: its float32 kernels (torch)
+#: and training code (SB3, sb3-contrib), the env and its checks (swaygym, Gymnasium, NumPy).
+SOFTWARE = ("swaygym", "torch", "stable-baselines3", "sb3-contrib", "gymnasium", "numpy")
+
+
+def software_text() -> str:
+    """``"swaygym 0.1.0, torch 2.16.0, ..."``: the releases of :data:`SOFTWARE` installed here.
+
+    Re-evaluating the same models under another torch release moves the learned agents' returns
+    in their last digits and, where an episode is near a fall, its outcome (docs/sensing.md), so
+    a table says which releases made it."""
+    found = []
+    for name in SOFTWARE:
+        try:
+            found.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            continue
+    return ", ".join(found)
+
+
 def _seeds_text(seeds: Sequence[int]) -> str:
     first, last = seeds[0], seeds[-1]
     if set(seeds) <= set(TEST_SEEDS):
@@ -895,7 +916,8 @@ def markdown(
         f"{stats.N_RESAMPLES:,} resamples); a model-based controller (deterministic, one run) "
         "gets the bootstrap over evaluation seeds; differences with LQR and P(X > Y) are paired "
         "on the same evaluation seeds. "
-        f"This invocation's wall time {wall_s:.0f} s.{cost}",
+        f"This invocation's wall time {wall_s:.0f} s.{cost} Software (the driver's): "
+        f"{software_text()}.",
         "",
         "### Aggregate normalised score over tasks",
         "",

@@ -297,3 +297,22 @@ def test_a_tracker_call_is_asked_again_while_the_actor_is_unavailable(monkeypatc
     with pytest.raises(ActorDiedError):
         schedule._ask(lambda: died)
     assert len(waits) == 5  # a dead actor is not waited for
+
+
+def test_the_tables_name_the_releases_that_made_them():
+    # The releases the imported modules report themselves (torch's without its local build tag).
+    import gymnasium
+    import torch
+
+    from baselines.multiseed import markdown, software_text
+
+    text = software_text()
+    for name, version in (
+        ("torch", torch.__version__.split("+")[0]),
+        ("gymnasium", gymnasium.__version__),
+        ("numpy", np.__version__),
+    ):
+        assert f"{name} {version}" in text
+    tables = {k: [] for k in ("aggregate", "per_task", "improvement", "observation_costs")}
+    tables |= {k: [] for k in ("intermittency", "intermittency_runs", "intermittency_sensitivity")}
+    assert f"Software (the driver's): {text}." in markdown(SMALL, tables, 1.0)
