@@ -39,9 +39,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
-import shutil
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -62,7 +60,7 @@ from baselines.multiseed import (
     train_job,
 )
 from baselines.multiseed import write_csv as study_write_csv
-from baselines.schedule import DONE, Job, JobsFailed, job_seed, run_jobs
+from baselines.schedule import Job, JobsFailed, job_seed, reuse, run_jobs
 
 #: The task of the protocol.
 TASK = "QuietStanding"
@@ -876,24 +874,6 @@ def _tendon_tables(claim: list[dict[str, Any]], tendon: list[dict[str, Any]]) ->
 # --- the command -------------------------------------------------------------------------------
 
 
-def reuse(plan: Plan, root: Path, sources: Sequence[Path]) -> int:
-    """Copy into ``root`` every finished training run of ``plan`` found under ``sources`` with
-    the same settings (and not already in ``root``); returns how many were copied."""
-    from baselines.schedule import spec
-
-    copied = 0
-    for job in plan.train_jobs():
-        if (root / job.path / DONE).exists():
-            continue
-        for src in sources:
-            done = src / job.path / DONE
-            if done.exists() and json.loads(done.read_text()).get("spec") == spec(src, job):
-                shutil.copytree(src / job.path, root / job.path, dirs_exist_ok=True)
-                copied += 1
-                break
-    return copied
-
-
 def run(
     plan: Plan,
     out: str | Path,
@@ -906,7 +886,7 @@ def run(
     """Train and evaluate ``plan`` under ``out``, resuming finished jobs."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    n = reuse(plan, out, [Path(s) for s in sources])
+    n = reuse(plan.train_jobs(), out, sources)
     if n:
         print(
             f"reusing {n} finished training runs from {', '.join(map(str, sources))}",

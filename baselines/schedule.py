@@ -202,6 +202,26 @@ def _changed_files(out: Path, hashes: Mapping[str, str]) -> list[str]:
     return bad
 
 
+def reuse(jobs: Iterable[Job], root: Path, sources: Iterable[Path]) -> int:
+    """Copy into ``root`` each job of ``jobs`` that is not finished there but is under one of
+    ``sources`` (the first that has it), finished with the same settings (its stored spec);
+    returns how many were copied. This is how a run starts from the published models
+    (``docs/study``, ``docs/sensing``) instead of training them again; :func:`finished` then
+    verifies each copy as it verifies any stored result."""
+    sources = [Path(s) for s in sources]
+    copied = 0
+    for job in jobs:
+        if (root / job.path / DONE).exists():
+            continue
+        for src in sources:
+            done = src / job.path / DONE
+            if done.exists() and json.loads(done.read_text()).get("spec") == spec(src, job):
+                shutil.copytree(src / job.path, root / job.path, dirs_exist_ok=True)
+                copied += 1
+                break
+    return copied
+
+
 def finished(root: Path, job: Job) -> dict[str, Any] | None:
     """The stored result of ``job`` under ``root``, verified (``None``: run it, and a notice
     says why when a stored result is rejected).

@@ -5,6 +5,7 @@
     python -m baselines.study --address auto  # the same study on a running Ray cluster
     python -m baselines.study --train-seeds 10 --tasks QuietStanding --algos ppo --obs-delay 0,0.058
     python -m baselines.study --sensing       # issue 21: PPO and memory agents, state and senses
+    python -m baselines.study --sensing --reuse docs/study docs/sensing  # train only what's missing
     python -m baselines.study --fail-fast     # stop at the first failed job
 
 A job whose worker or node dies is run again (``--max-retries``, default 3), training from its
@@ -70,7 +71,7 @@ from baselines.multiseed import (
     train_job,
     write_study,
 )
-from baselines.schedule import CHECKPOINT_S, MAX_RETRIES, JobsFailed
+from baselines.schedule import CHECKPOINT_S, MAX_RETRIES, JobsFailed, reuse
 
 __all__ = [
     "DEFAULT_PLAN",
@@ -139,6 +140,15 @@ def _parser() -> argparse.ArgumentParser:
         help="evaluate on development seeds 0..E-1 instead of the test seeds (tuning only)",
     )
     p.add_argument("--out", default="runs/study", help="study directory (default runs/study)")
+    p.add_argument(
+        "--reuse",
+        nargs="+",
+        type=Path,
+        default=[],
+        metavar="DIR",
+        help="study directories whose finished training runs with the same settings are copied "
+        "in first, instead of trained again (the published ones: docs/study docs/sensing)",
+    )
     p.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     p.add_argument("--cpus", type=int, default=None, help="CPUs of a local Ray (default: all)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -197,6 +207,9 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
     first = 0 if a.dev_seeds else TEST_SEEDS[0]
     if a.cpus is not None and a.cpus < 1:
         p.error(f"--cpus {a.cpus} must be at least 1")
+    missing = [str(d) for d in a.reuse if not d.is_dir()]
+    if missing:
+        p.error(f"--reuse {' '.join(missing)}: no such directory")
     if a.max_retries < 0:
         p.error(f"--max-retries {a.max_retries} must be at least 0")
     if not a.checkpoint_every >= 0:
@@ -221,6 +234,11 @@ def main(argv: list[str] | None = None) -> int:
     args, plan = _args(argv)
     start = time.perf_counter()
     out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    n = reuse(plan.train_jobs(), out, args.reuse)
+    if args.reuse:
+        print(f"reusing {n} finished training runs from {', '.join(map(str, args.reuse))}",
+              file=sys.stderr)  # fmt: skip
     try:
         runs = run_study(
             plan,

@@ -316,3 +316,42 @@ def test_the_tables_name_the_releases_that_made_them():
     tables = {k: [] for k in ("aggregate", "per_task", "improvement", "observation_costs")}
     tables |= {k: [] for k in ("intermittency", "intermittency_runs", "intermittency_sensitivity")}
     assert f"Software (the driver's): {text}." in markdown(SMALL, tables, 1.0)
+
+
+def test_reuse_copies_finished_runs_with_the_same_settings_only(tmp_path):
+    import json
+
+    from baselines.schedule import DONE, finished, reuse, spec
+
+    src, root = tmp_path / "published", tmp_path / "run"
+    same, other = SMALL.train_jobs()[:2]
+    for job, kwargs in ((same, dict(same.kwargs)), (other, {**other.kwargs, "timesteps": 1})):
+        (src / job.path).mkdir(parents=True)
+        (src / job.path / "model.zip").write_bytes(b"weights")
+        stored = {
+            "result": {"seed": job.kwargs["seed"]},
+            "spec": {**spec(src, job), "kwargs": kwargs},
+        }
+        (src / job.path / DONE).write_text(json.dumps(stored))
+    assert reuse(SMALL.train_jobs(), root, [tmp_path / "absent", src]) == 1
+    assert (root / same.path / "model.zip").read_bytes() == b"weights"
+    assert finished(root, same) == {"seed": same.kwargs["seed"]}  # verified as any stored run
+    assert not (root / other.path).exists()  # other settings: trained again, not copied
+    assert reuse(SMALL.train_jobs(), root, [src]) == 0  # already there
+
+
+def test_the_published_models_are_reused_by_the_sensing_study(tmp_path):
+    """Every model under docs/study and docs/sensing that the sensing plan trains has the plan's
+    settings, so ``--reuse docs/study docs/sensing`` trains none of them again."""
+    from pathlib import Path
+
+    from baselines.schedule import reuse
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    _, plan = study._args(["--sensing"])
+    published = [
+        j for j in plan.train_jobs() if any((docs / d / j.path / "done.json").exists()
+                                            for d in ("study", "sensing"))
+    ]  # fmt: skip
+    assert len(published) >= 90  # PPO at 0 and 58 ms, on the senses, the memory agents' arms
+    assert reuse(published, tmp_path, [docs / "study", docs / "sensing"]) == len(published)
