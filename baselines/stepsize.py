@@ -41,6 +41,7 @@ from swaygym import options
 from swaygym.benchmark import stats
 
 from baselines import multiseed
+from baselines.arms import SENSORY
 from baselines.multiseed import DEFAULT_PLAN, Plan, Run, arm_label, parse_delay_tag
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -120,10 +121,11 @@ def read_csv(path: Path) -> list[dict[str, str]]:
 def published_episodes(path: Path) -> dict[tuple[str, str, str, int], dict[str, float]]:
     """The published episodes' return and fall (1.0 or 0.0) by (task, arm label, training seed
     or "", evaluation seed). The file's header is its first row's (QuietStanding's): the later
-    ForwardSway rows carry two more, unnamed, columns, which are not read."""
+    ForwardSway rows carry two more, unnamed, columns, which are not read. A sensing study's
+    rows on the senses (``delay_s`` ``"sensory"``) are read as the arms on the senses."""
     out = {}
     for r in read_csv(path):
-        arm = arm_label(r["arm"], float(r["delay_s"]))
+        arm = arm_label(r["arm"], SENSORY if r["delay_s"] == SENSORY else float(r["delay_s"]))
         key = (r["task"], arm, r["train_seed"], int(r["eval_seed"]))
         out[key] = {"return": float(r["return"]), "fall": float(r["fall"] == "True")}
     return out

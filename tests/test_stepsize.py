@@ -92,3 +92,18 @@ def test_command_on_one_model_and_lqr(tmp_path):
         return [r[:3] + r[-1:] for r in rows]
 
     assert counts(again) == counts(md) and len(counts(md)) == 2
+
+
+def test_the_published_episodes_of_the_sensing_study_are_read():
+    # docs/sensing/episodes.csv holds rows on the senses, whose delay_s is "sensory".
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "sensing" / "episodes.csv"
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    episodes = stepsize.published_episodes(path)
+    assert len(episodes) == len(rows)
+    first = next(r for r in rows if r["delay_s"] == "sensory" and r["arm"] == "ppo")
+    key = ("QuietStanding", "ppo@sensory", first["train_seed"], int(first["eval_seed"]))
+    assert first["task"] == key[0]
+    assert episodes[key]["return"] == float(first["return"])
