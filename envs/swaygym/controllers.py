@@ -942,15 +942,27 @@ def _observed(
     return _sensory_channels(name, model, eq, a, sensors, channels)
 
 
-def _env_settings(env: Any) -> dict[str, Any]:
-    """The task and the settings of a swaygym env the controllers are designed for."""
+def _env_design(env: Any, *, noise: bool) -> tuple[str, bool, dict[str, Any]]:
+    """The task, ``symmetric`` and the other ``for_task`` keywords of the memory controllers
+    for the swaygym env ``env``: its delay, control step, subject and observation model, and
+    with ``noise`` its sensor noise and disturbance (which the LQG models)."""
     kw = _env_batch(env).init_kwargs
     if kw.get("randomize"):
         raise ValueError(
             f"randomize = {kw['randomize']!r}: each env has a subject of its own, and these "
             "controllers hold one model (make the env without randomize)"
         )
-    return kw
+    design = {
+        "obs_delay": kw["obs_delay"],
+        "dt": kw["dt"],
+        "params": kw.get("params"),
+        "force_length": kw.get("force_length"),
+        "observation": kw.get("observation", "state"),
+        "sensors": kw.get("sensors"),
+    }
+    if noise:
+        design |= {"obs_noise": kw["obs_noise"], "disturbance_std": kw["disturbance_std"]}
+    return kw["task"], bool(kw["symmetric"]), design
 
 
 class DelayCompensatedLQRController(_MemoryController):
@@ -1058,20 +1070,8 @@ class DelayCompensatedLQRController(_MemoryController):
     ) -> DelayCompensatedLQRController:
         """:meth:`for_task` with the task, delay, control step, action range and subject of the
         swaygym env ``env`` (a Gymnasium env, vector env or SB3 VecEnv)."""
-        kw = _env_settings(env)
-        return cls.for_task(
-            kw["task"],
-            q,
-            r,
-            bool(kw["symmetric"]),
-            obs_delay=kw["obs_delay"],
-            dt=kw["dt"],
-            params=kw.get("params"),
-            force_length=kw.get("force_length"),
-            observation=kw.get("observation", "state"),
-            sensors=kw.get("sensors"),
-            channels=channels,
-        )
+        task, symmetric, design = _env_design(env, noise=False)
+        return cls.for_task(task, q, r, symmetric, channels=channels, **design)
 
     def _estimate(
         self, dy: FloatArray, start: npt.NDArray[np.bool_], mem: ControllerMemory
@@ -1257,22 +1257,8 @@ class LQGController(_MemoryController):
     ) -> LQGController:
         """:meth:`for_task` with the task, delay, noise, disturbance, control step, action range
         and subject of the swaygym env ``env`` (a Gymnasium env, vector env or SB3 VecEnv)."""
-        kw = _env_settings(env)
-        return cls.for_task(
-            kw["task"],
-            q,
-            r,
-            bool(kw["symmetric"]),
-            obs_delay=kw["obs_delay"],
-            obs_noise=kw["obs_noise"],
-            disturbance_std=kw["disturbance_std"],
-            dt=kw["dt"],
-            params=kw.get("params"),
-            force_length=kw.get("force_length"),
-            observation=kw.get("observation", "state"),
-            sensors=kw.get("sensors"),
-            channels=channels,
-        )
+        task, symmetric, design = _env_design(env, noise=True)
+        return cls.for_task(task, q, r, symmetric, channels=channels, **design)
 
     def _estimate(
         self, dy: FloatArray, start: npt.NDArray[np.bool_], mem: ControllerMemory
