@@ -574,7 +574,10 @@ def observation_costs(runs: list[Run]) -> list[dict[str, Any]]:
       state (LQR for the prediction and the filter, which are LQR at 0 ms; PPO for the agents
       with memory);
     - ``answer``: a delay-compensated LQR or LQG minus LQR at the same setting, and an agent
-      with memory minus plain PPO at the same setting."""
+      with memory minus plain PPO at the same setting;
+    - ``own_cost``: an agent with memory at a delay or on the senses minus the same agent on the
+      undelayed state (what the setting costs it; for the model-based answers, which are LQR at
+      0 ms, that is ``cost``)."""
     groups = _groups(runs)
     rows = []
     for (task, arm), group in groups.items():
@@ -585,6 +588,8 @@ def observation_costs(runs: list[Run]) -> list[dict[str, Any]]:
         against = []
         if tag:
             against.append(("cost", ANSWERS.get(name, name)))
+            if name in ALGOS and name in ANSWERS:
+                against.append(("own_cost", name))
         if name in ANSWERS:
             against.append(("answer", ANSWERS[name] + suffix))
         for kind, ref in against:

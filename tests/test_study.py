@@ -230,7 +230,8 @@ def test_a_kept_rollout_on_the_senses_is_the_evaluated_episode(tmp_path):
 def test_observation_costs_are_paired_score_and_fall_differences():
     """Runs built so that every difference is known: PPO at 58 ms returns 100 less than PPO on
     every seed (score −0.1), the stacked PPO at 58 ms gets 60 of it back (+0.06 against PPO at
-    58 ms), and the LQG at 58 ms falls where LQR does not on one seed in four (+0.25)."""
+    58 ms) and returns 30 less than itself at 0 ms (−0.03), and the LQG at 58 ms falls where LQR
+    does not on one seed in four (+0.25)."""
     from baselines.multiseed import Run, observation_costs
 
     rng = np.random.default_rng(3)
@@ -244,6 +245,7 @@ def test_observation_costs_are_paired_score_and_fall_differences():
     runs = [run("ppo", 0.0, k, base) for k in range(2)]
     runs += [run("ppo", 0.058, k, base - 100.0) for k in range(2)]
     runs += [run("ppo_stack", 0.058, k, base - 40.0) for k in range(2)]
+    runs += [run("ppo_stack", 0.0, k, base - 10.0) for k in range(2)]
     runs += [run("lqr", 0.0, None, base), run("lqr", 0.058, None, base)]
     runs += [run("lqg", 0.058, None, base, falls=(0, 1, 0, 0))]
     rows = {(r["arm"], r["against"], r["metric"]): r for r in observation_costs(runs)}
@@ -251,6 +253,8 @@ def test_observation_costs_are_paired_score_and_fall_differences():
         ("ppo@58ms", "ppo", "score"): -0.1,
         ("ppo_stack@58ms", "ppo", "score"): -0.04,
         ("ppo_stack@58ms", "ppo@58ms", "score"): 0.06,
+        ("ppo_stack@58ms", "ppo_stack", "score"): -0.03,
+        ("ppo_stack", "ppo", "score"): -0.01,
         ("lqg@58ms", "lqr@58ms", "fall_rate"): 0.25,
         ("lqg@58ms", "lqr", "score"): 0.0,
     }.items():
@@ -259,6 +263,8 @@ def test_observation_costs_are_paired_score_and_fall_differences():
         assert r["ci_low"] <= want + 1e-12 and r["ci_high"] >= want - 1e-12
     assert rows[("ppo_stack@58ms", "ppo@58ms", "score")]["kind"] == "answer"
     assert rows[("ppo@58ms", "ppo", "score")]["kind"] == "cost"
+    assert rows[("ppo_stack@58ms", "ppo_stack", "score")]["kind"] == "own_cost"
+    assert not any(r[1] == "lqg" for r in rows)  # the LQG's own cost is its cost: LQR at 0 ms
     assert ("lqr", "lqr", "score") not in rows  # no setting, nothing to compare
 
 
