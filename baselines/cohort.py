@@ -886,12 +886,7 @@ def run(
     """Train and evaluate ``plan`` under ``out``, resuming finished jobs."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    n = reuse(plan.train_jobs(), out, sources)
-    if n:
-        print(
-            f"reusing {n} finished training runs from {', '.join(map(str, sources))}",
-            file=sys.stderr,
-        )
+    reuse(plan.train_jobs(), out, sources)
     kw: dict[str, Any] = {"address": address, "num_cpus": num_cpus, "progress": progress}
     run_jobs(plan.train_jobs(), out, desc="train", **kw)
     run_jobs(plan.eval_jobs(), out, desc="evaluate", **kw)

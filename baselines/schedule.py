@@ -205,9 +205,9 @@ def _changed_files(out: Path, hashes: Mapping[str, str]) -> list[str]:
 def reuse(jobs: Iterable[Job], root: Path, sources: Iterable[Path]) -> int:
     """Copy into ``root`` each job of ``jobs`` that is not finished there but is under one of
     ``sources`` (the first that has it), finished with the same settings (its stored spec);
-    returns how many were copied. This is how a run starts from the published models
-    (``docs/study``, ``docs/sensing``) instead of training them again; :func:`finished` then
-    verifies each copy as it verifies any stored result."""
+    returns how many were copied, and says so on standard error. This is how a run starts
+    from the published models (``docs/study``, ``docs/sensing``) instead of training them
+    again; :func:`finished` then verifies each copy as it verifies any stored result."""
     sources = [Path(s) for s in sources]
     copied = 0
     for job in jobs:
@@ -219,6 +219,8 @@ def reuse(jobs: Iterable[Job], root: Path, sources: Iterable[Path]) -> int:
                 shutil.copytree(src / job.path, root / job.path, dirs_exist_ok=True)
                 copied += 1
                 break
+    if copied:
+        _notice(f"reusing {copied} finished training runs from {', '.join(map(str, sources))}")
     return copied
 
 

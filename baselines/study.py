@@ -235,10 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    n = reuse(plan.train_jobs(), out, args.reuse)
-    if args.reuse:
-        print(f"reusing {n} finished training runs from {', '.join(map(str, args.reuse))}",
-              file=sys.stderr)  # fmt: skip
+    reuse(plan.train_jobs(), out, args.reuse)
     try:
         runs = run_study(
             plan,
