@@ -99,12 +99,15 @@ def test_saved_model_predicts_through_the_packages_frame(tmp_path):
 
 
 @pytest.mark.slow  # trains
-@pytest.mark.parametrize("algo, steps", [("ppo", 2048), ("sac", 2400)])
-def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, algo, steps):
-    # SAC's 2400 steps pass its 2000 learning_starts, so gradient steps are taken and compared.
+@pytest.mark.parametrize("algo, steps", [("ppo", 2048), ("sac", 400)])
+def test_training_with_the_same_seed_gives_the_same_weights(tmp_path, monkeypatch, algo, steps):
+    # SAC's 400 steps pass its learning_starts, 200 here (2000 in a real run, whose random
+    # steps would only make the test slower), so gradient steps are taken and compared.
     import torch
     from stable_baselines3 import SAC
 
+    if algo == "sac":
+        monkeypatch.setitem(HYPERPARAMS["sac"], "learning_starts", 200)
     cls = {"ppo": PPO, "sac": SAC}[algo]
     weights = []
     for k in range(2):
@@ -157,12 +160,13 @@ class _MemoryCheckpoints:
 @pytest.mark.parametrize(
     "algo, steps, every, n_steps",
     # PPO: rollouts of 2 × 1024 steps, a checkpoint at the second's start; SAC: one at step
-    # 2 × 1200, after its 2000 learning_starts, so the optimizers and replay buffer are in use.
+    # 2 × 150, after its learning_starts (200 here, 2000 in a real run), so the optimizers and
+    # the replay buffer are in use.
     # RecurrentPPO's LSTM state and PPO's history stack carry over the checkpoint too (on
     # rollouts of 2 × 128 steps: the LSTM is slow on this CPU).
     [
         ("ppo", 6144, 2, None),
-        ("sac", 2600, 1200, None),
+        ("sac", 500, 150, None),
         ("rppo", 768, 1, 128),
         ("ppo_stack", 768, 1, 128),
     ],
@@ -172,6 +176,8 @@ def test_a_resumed_run_ends_as_an_uninterrupted_one(
 ):
     if n_steps is not None:
         monkeypatch.setitem(HYPERPARAMS[algo], "n_steps", n_steps)
+    if algo == "sac":
+        monkeypatch.setitem(HYPERPARAMS["sac"], "learning_starts", 200)
     kw = {"seed": 4, "n_envs": 2, "progress": False}
     whole = train(algo, "QuietStanding", steps, out=tmp_path / "whole", **kw)
     store = _MemoryCheckpoints(every, crash=True)
