@@ -40,11 +40,12 @@ medians, and, unless ``--no-accuracy``, the integrator's error against scipy's R
 
 Episodes end and reset inside the timed loops as they would in training (autoreset for the
 vector envs). ``--floor-ns X`` takes the criterion cost of one control step's residual and
-Jacobian work (``cargo bench --bench step``, not run here) and prints the achieved per-env step
-time at N = 4096, 1 thread, as a multiple of it. The Rust rows also list the integrator's work
-per integrated step (residuals, Jacobians, step splits, from ``Batch.stats()``): random
-excitations cost several times the Newton work of near-equilibrium ones, and the criterion step
-need not match either; ``--residual-ns R --jacobian-ns J`` prints a floor scaled to that work.
+Jacobian work (``cargo bench --features bench --bench step``, not run here) and prints the
+achieved per-env step time at N = 4096, 1 thread, as a multiple of it. The Rust rows also list
+the integrator's work per integrated step (residuals, Jacobians, step splits, from
+``Batch.stats()``): random excitations cost several times the Newton work of near-equilibrium
+ones, and the criterion step need not match either; ``--residual-ns R --jacobian-ns J`` prints
+a floor scaled to that work.
 
 Other processes on the machine slow the numbers, and not all alike (the 2-thread rows most):
 the load average is printed at start and end.
@@ -657,7 +658,7 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         default=None,
         help="criterion residual+Jacobian cost of one control step (ns), from "
-        "`cargo bench --bench step` (not run here)",
+        "`cargo bench --features bench --bench step` (not run here)",
     )
     ap.add_argument(
         "--residual-ns",

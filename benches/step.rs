@@ -3,7 +3,7 @@
 //! slightly, with excitations near the equilibrium's; and of the residual and the residual with
 //! its analytic Jacobians alone, the floor under every Newton iteration.
 //!
-//! Run with `cargo bench --bench step` (or `-- --quick` for a short run).
+//! Run with `cargo bench --features bench --bench step` (or `-- --quick` for a short run).
 
 use std::hint::black_box;
 
