@@ -18,13 +18,13 @@ import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from swaygym.benchmark import intermittency as bench_intermittency
 from swaygym.benchmark import protocol, stats
+from swaygym.benchmark.scorecard import software_text
 
 from baselines.arms import ALGOS, DEFAULT_TIMESTEPS, SENSORY
 from baselines.schedule import DONE, Job, JobsFailed, job_seed, run_jobs
@@ -725,26 +725,6 @@ def job_seconds(plan: Plan, root: Path) -> dict[str, tuple[int, float]]:
         walls = [json.loads((root / j.path / DONE).read_text())["wall_s"] for j in jobs]
         out[kind] = (len(walls), float(sum(walls)))
     return out
-
-
-#: The distributions whose releases move a learned agent's figures: its float32 kernels (torch)
-#: and training code (SB3, sb3-contrib), the env and its checks (swaygym, Gymnasium, NumPy).
-SOFTWARE = ("swaygym", "torch", "stable-baselines3", "sb3-contrib", "gymnasium", "numpy")
-
-
-def software_text() -> str:
-    """``"swaygym 0.1.0, torch 2.16.0, ..."``: the releases of :data:`SOFTWARE` installed here.
-
-    Re-evaluating the same models under another torch release moves the learned agents' returns
-    in their last digits and, where an episode is near a fall, its outcome (docs/sensing.md), so
-    a table says which releases made it."""
-    found = []
-    for name in SOFTWARE:
-        try:
-            found.append(f"{name} {metadata.version(name)}")
-        except metadata.PackageNotFoundError:
-            continue
-    return ", ".join(found)
 
 
 def _seeds_text(seeds: Sequence[int]) -> str:

@@ -4,6 +4,7 @@ the card's numbers equal to evaluate + stats."""
 from __future__ import annotations
 
 import csv
+import json
 import subprocess
 import sys
 import types
@@ -79,6 +80,11 @@ def test_module_callable_lqr_scores_one(tmp_path: Path) -> None:
     # reference's in [-1, 1]: equal up to rounding), and it equals itself paired.
     assert float(row["normalised"]) == pytest.approx(1.0, abs=1e-6)
     assert float(row["vs_lqr"]) == pytest.approx(0.0, abs=1e-6)
+    # Both files name the releases that made the card, as the modules report themselves.
+    (card,) = json.loads((tmp_path / "scorecard.json").read_text())
+    for software in (row["software"], card["software"]):
+        assert f"gymnasium {gym.__version__}" in software
+        assert f"numpy {np.__version__}" in software
 
 
 def _bad(tmp_path: Path, agent: str, capsys: pytest.CaptureFixture[str], task: str) -> str:

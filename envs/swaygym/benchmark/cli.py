@@ -9,8 +9,9 @@
 training seeds of one method, scored with the crossed bootstrap) and LQR on the test seeds and
 prints each task's normalised score and fall rate with 95% intervals, the paired difference with
 LQR and P(agent > LQR), beside the shipped baselines; it writes ``scorecard.csv`` and
-``scorecard.json`` to ``--out``. ``baselines`` rewrites the package's reference scores and
-baseline table and the per-episode CSVs. This module is a leaf: nothing imports it.
+``scorecard.json`` to ``--out``, each row with the releases that made it (``software``).
+``baselines`` rewrites the package's reference scores and baseline table and the per-episode CSVs.
+This module is a leaf: nothing imports it.
 """
 
 from __future__ import annotations
@@ -129,6 +130,7 @@ def _score(args: argparse.Namespace) -> int:
               f"({protocol.N_TEST_EPISODES})", file=sys.stderr)  # fmt: skip
     rows = []
     name = args.name or Path(args.agent[0]).stem.replace(":", "_")
+    software = scorecard.software_text()  # the releases that made the card, on every row
     for task in args.tasks:
         try:
             policies = [scorecard.load_agent(a, task) for a in args.agent]
@@ -141,8 +143,9 @@ def _score(args: argparse.Namespace) -> int:
         row, _, _ = scorecard.score_task(
             policies, name, protocol.task_name(task), delay, seeds, progress=not args.no_progress
         )
-        rows.append(row)
+        rows.append(row | {"software": software})
     print(card_text(rows, scorecard.baseline_rows()))
+    print(f"\nSoftware: {software}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_rows(out / "scorecard.csv", rows)

@@ -15,7 +15,8 @@
 not fit the task or whose actions leave the env's action space. :func:`score_task` evaluates the
 agent's runs (several AGENTs of one method are its training seeds) and LQR on the same seeds and
 gives the card's rows: the normalised score and fall rate with intervals, the paired difference
-with LQR and P(agent > LQR), all from :mod:`swaygym.benchmark.stats`.
+with LQR and P(agent > LQR), all from :mod:`swaygym.benchmark.stats`. :func:`software_text`
+names the releases that made a result (the card's ``software`` column, a study's tables).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import importlib
 import inspect
 import json
 from collections.abc import Sequence
-from importlib import resources
+from importlib import metadata, resources
 from pathlib import Path
 from typing import Any
 
@@ -38,11 +39,13 @@ from swaygym.benchmark.evaluate import Evaluation, evaluate
 __all__ = [
     "BASELINES_FILE",
     "SB3_ALGOS",
+    "SOFTWARE",
     "AgentError",
     "baseline_rows",
     "check_policy",
     "load_agent",
     "score_task",
+    "software_text",
     "summary_rows",
 ]
 
@@ -50,10 +53,29 @@ __all__ = [
 SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
 #: The shipped baseline results (package data, ``python -m swaygym.benchmark baselines``).
 BASELINES_FILE = "benchmark_v1_baselines.csv"
+#: The distributions whose releases move a learned agent's figures: its float32 kernels (torch)
+#: and training code (SB3, sb3-contrib), the env and its checks (swaygym, Gymnasium, NumPy).
+SOFTWARE = ("swaygym", "torch", "stable-baselines3", "sb3-contrib", "gymnasium", "numpy")
 
 
 class AgentError(ValueError):
     """An AGENT that cannot be scored; the message names it and says why."""
+
+
+def software_text() -> str:
+    """``"swaygym 0.1.0, torch 2.16.0, ..."``: the releases of :data:`SOFTWARE` installed here
+    (read from their metadata, so nothing is imported); those not installed are left out.
+
+    Re-evaluating the same models under another torch release moves the learned agents' returns
+    in their last digits and, where an episode is near a fall, its outcome (docs/sensing.md), so
+    a result says which releases made it."""
+    found = []
+    for name in SOFTWARE:
+        try:
+            found.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            continue
+    return ", ".join(found)
 
 
 def _call_factory(spec: str, task: str) -> Any:
