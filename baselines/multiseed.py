@@ -699,14 +699,18 @@ def write_csv(
     path: Path, rows: list[dict[str, Any]], float_format: Callable[[float], str] = repr
 ) -> None:
     """``rows`` as CSV, floats as ``float_format`` gives them (``repr`` by default, so that two
-    studies compare byte for byte)."""
+    studies compare byte for byte). The header is the union of the rows' keys in the order they
+    first appear (ForwardSway's episodes add ``settling_time_s`` and ``overshoot_deg`` to the
+    other tasks' metrics); a row without a column leaves its cell empty."""
     with open(path, "w", newline="") as fh:
         if not rows:
             return
+        keys = list(dict.fromkeys(k for row in rows for k in row))
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow(list(rows[0]))
+        w.writerow(keys)
         for row in rows:
-            w.writerow([float_format(v) if isinstance(v, float) else v for v in row.values()])
+            cells = (row.get(k, "") for k in keys)
+            w.writerow([float_format(v) if isinstance(v, float) else v for v in cells])
 
 
 def cell(mean: float, lo: float, hi: float, fmt: str = "{:.3f}") -> str:

@@ -120,9 +120,8 @@ def read_csv(path: Path) -> list[dict[str, str]]:
 
 def published_episodes(path: Path) -> dict[tuple[str, str, str, int], dict[str, float]]:
     """The published episodes' return and fall (1.0 or 0.0) by (task, arm label, training seed
-    or "", evaluation seed). The file's header is its first row's (QuietStanding's): the later
-    ForwardSway rows carry two more, unnamed, columns, which are not read. A sensing study's
-    rows on the senses (``delay_s`` ``"sensory"``) are read as the arms on the senses."""
+    or "", evaluation seed). A sensing study's rows on the senses (``delay_s`` ``"sensory"``)
+    are read as the arms on the senses."""
     out = {}
     for r in read_csv(path):
         arm = arm_label(r["arm"], SENSORY if r["delay_s"] == SENSORY else float(r["delay_s"]))
