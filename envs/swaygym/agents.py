@@ -14,7 +14,10 @@ and :func:`write_frame`, and read them back with :func:`read_run` and :func:`loa
 - anything else the writer records (``timesteps``, ``seed``, ``n_envs``, ``randomize``, timings),
   which the reader keeps in :attr:`SavedAgent.run`.
 
-Stable-Baselines3 is imported only by :func:`load_sb3`, so this module loads without it.
+Stable-Baselines3 is imported only by :func:`load_sb3`, so this module loads without it. It
+reads a ``model.zip`` without running the code a zip can hold (:mod:`swaygym.sb3_zip`: JSON and
+``weights_only`` tensors, the policy rebuilt by SB3's own allowlisted classes) unless told to
+trust it (``trust=True``: SB3's ``load``, which unpickles).
 """
 
 from __future__ import annotations
@@ -156,7 +159,8 @@ class SavedAgent:
     ``make_vec(n)`` / ``make_sb3(n)`` build that env in the frame, ``predict`` is the model's (on
     frame observations, returning frame actions)."""
 
-    #: The stable-baselines3 model.
+    #: The model: its policy rebuilt without running the zip's code
+    #: (:class:`swaygym.sb3_zip.ZipModel`), or SB3's whole model where loaded with ``trust``.
     model: Any
     #: The registered id of its task (``"swaygym/QuietStanding-v0"``).
     env_id: str
@@ -211,7 +215,7 @@ class SavedAgent:
         return FramedPolicy(self.model, frame)
 
 
-def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
+def load_sb3(path: str | Path, device: str = "cpu", trust: bool = False) -> SavedAgent:
     """Load a stable-baselines3 ``model.zip`` saved with a ``run.json`` beside it.
 
     ``run.json`` names the ``algo`` (``"ppo"``, ``"sac"``, or another SB3 class) or the class
@@ -223,13 +227,23 @@ def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
     observations and keeps the stack in SB3's ``state`` (:class:`swaygym.history.HistoryPolicy`).
     A ``frame.json`` is checked against this package's frame (:meth:`ReferenceFrame.check_json`).
 
+    The model is read without running any code the zip holds (:func:`swaygym.sb3_zip.load_zip`:
+    its ``data`` as JSON, its tensors with ``torch.load(weights_only=True)``, the policy rebuilt
+    by SB3's own class from an allowlist), so ``model`` is a :class:`swaygym.sb3_zip.ZipModel`
+    with the SB3 model's spaces and ``predict``. ``trust=True`` loads it with the algorithm's
+    own ``load`` instead, which unpickles the zip's settings and so runs whatever they name: for
+    your own files, or for what the policy alone cannot do (training on).
+
     Args:
         path: The ``model.zip`` (or its directory).
         device: The torch device to load onto.
+        trust: Load with SB3's ``load`` (the whole algorithm, running the zip's pickles).
 
     Raises:
         FileNotFoundError: The model or its ``run.json`` is missing.
         ValueError: ``run.json`` names an unknown algorithm or task, or the frame differs.
+        swaygym.sb3_zip.ZipError: (a ValueError; not with ``trust``) The zip's readable parts do
+            not determine its policy.
     """
     path = Path(path)
     if path.is_dir():
@@ -246,7 +260,12 @@ def load_sb3(path: str | Path, device: str = "cpu") -> SavedAgent:
         observed = {k: env_kwargs[k] for k in ("observation", "sensors") if k in env_kwargs}
         frame = ReferenceFrame(Batch(spec.kwargs["task"], 1, **observed))
         frame.check_json(json.loads(frame_path.read_text()))
-    model = cls.load(path, device=device)
+    if trust:
+        model = cls.load(path, device=device)
+    else:
+        from swaygym.sb3_zip import load_zip
+
+        model = load_zip(path, device=device)
     if run.get("history"):
         from swaygym.history import HistoryPolicy
 
