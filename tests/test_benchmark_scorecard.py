@@ -117,14 +117,14 @@ def test_bad_agents_are_refused_by_name(tmp_path: Path, capsys: pytest.CaptureFi
 
 def test_wrong_action_space_is_refused() -> None:
     wide = types.SimpleNamespace(
-        predict=lambda obs, deterministic=True: (np.zeros((len(obs), 3)), None)
+        symmetric=True, predict=lambda obs, deterministic=True: (np.zeros((len(obs), 3)), None)
     )
     with pytest.raises(AgentError, match=r"'wide'.*shape \(2, 3\)"):
         check_policy(wide, "wide", "QuietStanding")
     big = types.SimpleNamespace(
-        predict=lambda obs, deterministic=True: (np.full((len(obs), 2), 5.0), None)
+        symmetric=True, predict=lambda obs, deterministic=True: (np.full((len(obs), 2), 5.0), None)
     )
-    with pytest.raises(AgentError, match="'big'.*leave the action space"):
+    with pytest.raises(AgentError, match=r"'big'.*leave the action space \[-1, 1\]"):
         check_policy(big, "big", "QuietStanding")
     boxed = types.SimpleNamespace(
         action_space=gym.spaces.Discrete(3), predict=lambda o, deterministic=True: (o, None)

@@ -1,7 +1,7 @@
 """``python -m swaygym.benchmark``: the score card, the shipped baselines, the recoverable region.
 
     python -m swaygym.benchmark score AGENT [AGENT ...] [--tasks T ...] [--delay S]
-        [--episodes N] [--out DIR] [--no-progress]
+        [--episodes N] [--out DIR] [--trust-agent] [--no-progress]
     python -m swaygym.benchmark baselines [--models docs/study/models] [--episodes-out DIR]
     python -m swaygym.benchmark region [--out DIR]
 
@@ -133,7 +133,7 @@ def _score(args: argparse.Namespace) -> int:
     software = scorecard.software_text()  # the releases that made the card, on every row
     for task in args.tasks:
         try:
-            policies = [scorecard.load_agent(a, task) for a in args.agent]
+            policies = [scorecard.load_agent(a, task, args.trust_agent) for a in args.agent]
             for a, p in zip(args.agent, policies, strict=True):
                 scorecard.check_policy(p, a, task)
         except scorecard.AgentError as exc:
@@ -252,7 +252,8 @@ def _baselines_cell(
         runs, budgets = [], []
         for p in paths:
             t0 = time.perf_counter()
-            ev = evaluate(scorecard.load_agent(str(p), task), task, delay, seeds, progress=progress)
+            policy = scorecard.load_agent(str(p), task, trust=True)  # the project's own models
+            ev = evaluate(policy, task, delay, seeds, progress=progress)
             _renormalise(ev, ref)
             runs.append(ev)
             budgets.append(_budget(p) | {"eval_wall_s": time.perf_counter() - t0})
@@ -320,6 +321,12 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--episodes", type=int, default=protocol.N_TEST_EPISODES)
     s.add_argument("--name", default=None, help="the agent's row label")
     s.add_argument("--out", default="scorecard")
+    s.add_argument(
+        "--trust-agent",
+        action="store_true",
+        help="load SB3 zips with SB3's own load, which runs the code their pickles "
+        "name: only for files you trust (default: read without running any)",
+    )
     b = sub.add_parser("baselines", help="rewrite the shipped baseline results")
     b.add_argument("--models", default="docs/study/models")
     b.add_argument("--data", default=None, help="where the data files go (default the package's)")

@@ -3,20 +3,32 @@
 :func:`load_agent` reads AGENT, one of
 
 - an SB3 ``model.zip`` (or its directory): with a ``run.json`` beside it through
-  :func:`swaygym.frame.load_sb3` (its frame, delay and action range), otherwise as a plain SB3
-  model of the first class in :data:`SB3_ALGOS` that loads it (for example a
-  ``PPO("MlpPolicy", gym.make(id))`` saved with ``model.save``);
+  :func:`swaygym.agents.load_sb3` (its frame, delay and action range), otherwise as a plain SB3
+  model (for example a ``PPO("MlpPolicy", gym.make(id))`` saved with ``model.save``). Either
+  way it is read without running any code the zip holds (:func:`swaygym.sb3_zip.load_zip`:
+  ``data`` as JSON, ``policy.pth`` with ``torch.load(weights_only=True)``, the policy rebuilt
+  by SB3's own class for PPO, A2C, SAC, TD3, DDPG, RecurrentPPO and TQC with SB3's
+  FlattenExtractor); a zip whose readable parts do not determine its policy (a custom policy
+  class, extractor or activation) is refused, naming what it lacks. ``trust=True``
+  (``--trust-agent``) loads it with SB3's own ``load``, trying the classes of
+  :data:`SB3_ALGOS` in turn for a plain zip: SB3's load unpickles the zip's settings and so runs
+  whatever they name, so trust only your own files;
 - an RLlib checkpoint directory saved by :func:`swaygym.rllib.save_agent` (``run.json`` and
   ``module/``), through :func:`swaygym.rllib.load_agent`;
 - ``module:callable``: the callable is called with the task name (or with no argument if it
-  takes none) and must return an object with ``predict``.
+  takes none) and must return an object with ``predict`` that declares the actions it returns:
+  ``symmetric = True`` (in [−1, 1], the env's 2u − 1), ``symmetric = False`` (excitations u in
+  [0, 1]) or an ``action_space`` Box with one of those ranges. One that declares neither is
+  refused: an undeclared range would be guessed, and actions of the other would be clipped.
 
 :func:`check_policy` refuses, naming the agent, a policy whose observation or action shape does
-not fit the task or whose actions leave the env's action space. :func:`score_task` evaluates the
-agent's runs (several AGENTs of one method are its training seeds) and LQR on the same seeds and
-gives the card's rows: the normalised score and fall rate with intervals, the paired difference
-with LQR and P(agent > LQR), all from :mod:`swaygym.benchmark.stats`. :func:`software_text`
-names the releases that made a result (the card's ``software`` column, a study's tables).
+not fit the task or whose actions leave the range the evaluation runs it in ([−1, 1] or [0, 1],
+as :func:`swaygym.benchmark.evaluate.evaluate` decides from what it declares; the values are in
+the message). :func:`score_task` evaluates the agent's runs (several AGENTs of one method are
+its training seeds) and LQR on the same seeds and gives the card's rows: the normalised score and
+fall rate with intervals, the paired difference with LQR and P(agent > LQR), all from
+:mod:`swaygym.benchmark.stats`. :func:`software_text` names the releases that made a result (the
+card's ``software`` column, a study's tables).
 """
 
 from __future__ import annotations
@@ -34,7 +46,7 @@ from gymnasium import spaces
 
 from swaygym import options
 from swaygym.benchmark import protocol, stats
-from swaygym.benchmark.evaluate import Evaluation, evaluate
+from swaygym.benchmark.evaluate import Evaluation, _as_policy, _symmetric, evaluate
 
 __all__ = [
     "BASELINES_FILE",
@@ -49,7 +61,7 @@ __all__ = [
     "summary_rows",
 ]
 
-#: SB3 classes tried, in order, for a ``model.zip`` without ``run.json``.
+#: SB3 classes tried, in order, for a trusted ``model.zip`` without ``run.json``.
 SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
 #: The shipped baseline results (package data, ``python -m swaygym.benchmark baselines``).
 BASELINES_FILE = "benchmark_v1_baselines.csv"
@@ -98,10 +110,15 @@ def _call_factory(spec: str, task: str) -> Any:
     policy = factory(task) if takes_arg else factory()
     if not callable(getattr(policy, "predict", None)):
         raise AgentError(f"AGENT {spec!r} returned a {type(policy).__name__} without predict()")
+    _action_range(_as_policy(policy), spec)
     return policy
 
 
-def _plain_sb3(path: Path) -> Any:
+def _plain_sb3(path: Path, trust: bool) -> Any:
+    if not trust:
+        from swaygym.sb3_zip import load_zip
+
+        return load_zip(path, device="cpu")
     import stable_baselines3
 
     errors = []
@@ -113,9 +130,32 @@ def _plain_sb3(path: Path) -> Any:
     raise AgentError(f"AGENT {str(path)!r} is not a model.zip of {list(SB3_ALGOS)} ({errors})")
 
 
-def load_agent(agent: str, task: str) -> Any:
+def _sb3_zip(agent: str, zip_path: Path, trust: bool) -> Any:
+    """The SB3 AGENT ``zip_path``: through :func:`swaygym.agents.load_sb3` where a ``run.json``
+    lies beside it, else as a plain model; read safely unless ``trust``."""
+    import torch
+
+    from swaygym.sb3_zip import ZipError
+
+    torch.set_num_threads(1)
+    try:
+        if (zip_path.parent / "run.json").exists():
+            from swaygym.agents import load_sb3
+
+            return load_sb3(zip_path, device="cpu", trust=trust)
+        return _plain_sb3(zip_path, trust)
+    except ZipError as exc:
+        raise AgentError(
+            f"AGENT {agent!r} is refused: {exc}; score it with --trust-agent (SB3's own load, "
+            "which runs the zip's pickles) only if you trust its code"
+        ) from None
+
+
+def load_agent(agent: str, task: str, trust: bool = False) -> Any:
     """The policy of AGENT (see the module docstring) for ``task``; :class:`AgentError` names a
-    missing file, an unknown module or attribute, or a non-callable."""
+    missing file, an unknown module or attribute, a non-callable, a callable's policy that
+    declares no action space, or an SB3 zip that cannot be read without running its code
+    (``trust``: load it with SB3's own ``load``, which can)."""
     path = Path(agent)
     if path.is_dir() and (path / "module").is_dir() and (path / "run.json").exists():
         from swaygym.rllib import load_agent as load_rllib
@@ -130,14 +170,7 @@ def load_agent(agent: str, task: str) -> Any:
         zip_path = path / "model.zip" if path.is_dir() else path
         if not zip_path.exists():
             raise AgentError(f"AGENT {agent!r}: {zip_path} does not exist")
-        if (zip_path.parent / "run.json").exists():
-            import torch
-
-            from swaygym.agents import load_sb3
-
-            torch.set_num_threads(1)
-            return load_sb3(zip_path, device="cpu")
-        return _plain_sb3(zip_path)
+        return _sb3_zip(agent, zip_path, trust)
     if ":" in agent and not path.exists():
         return _call_factory(agent, task)
     raise AgentError(
@@ -161,10 +194,36 @@ def _space_of(policy: Any, name: str) -> Any:
     return space if space is not None else getattr(model, name, None)
 
 
+def _action_range(run: Any, agent: str) -> tuple[float, float]:
+    """The action range that :func:`evaluate` runs ``run`` (the policy as it runs it) in: [−1, 1]
+    where it is symmetric (the env's 2u − 1), else the excitations' [0, 1]
+    (:func:`swaygym.benchmark.evaluate._symmetric`). :class:`AgentError` where ``run`` declares
+    neither a bool ``symmetric`` nor a Box ``action_space``, or a Box of other bounds."""
+    symmetric = getattr(run, "symmetric", None)
+    space = getattr(run, "action_space", None)
+    if not isinstance(symmetric, (bool, np.bool_)) and not isinstance(space, spaces.Box):
+        raise AgentError(
+            f"AGENT {agent!r} declares no action space: give its policy `symmetric = True` (it "
+            "acts in [-1, 1], the env's 2u - 1) or `symmetric = False` (excitations u in "
+            "[0, 1]), or an `action_space` Box with those bounds"
+        )
+    low, high = (-1.0, 1.0) if _symmetric(run) else (0.0, 1.0)
+    if isinstance(space, spaces.Box) and not (
+        np.all(space.low == low) and np.all(space.high == high)
+    ):
+        raise AgentError(
+            f"AGENT {agent!r}: action space {space} is not the [{low:g}, {high:g}] it is run in "
+            "(give [-1, 1] for the env's 2u - 1, [0, 1] for excitations)"
+        )
+    return low, high
+
+
 def check_policy(policy: Any, agent: str, task: str) -> None:
     """Refuse (:class:`AgentError`, naming ``agent``) a policy that does not fit ``task``: its
     declared observation space has another shape, its action space is not a Box of one action
-    per muscle, or its actions on the task's observations have the wrong shape or leave [−1, 1]."""
+    per muscle, it declares no action range (neither ``symmetric`` nor an ``action_space``), or
+    its actions on the task's observations, as :func:`evaluate` runs it, have the wrong shape or
+    leave the range it is run in: [−1, 1] if symmetric, else [0, 1] (the env would clip them)."""
     facts = options.FACTS[protocol.task_name(task)]
     d, m = len(facts["obs_names"]), len(facts["muscles"])
     obs_space = _space_of(policy, "observation_space")
@@ -181,8 +240,10 @@ def check_policy(policy: Any, agent: str, task: str) -> None:
             f"AGENT {agent!r}: action space {act_space} is not a Box of shape ({m},), one "
             f"excitation per muscle {facts['muscles']} of {task}"
         )
+    run = _as_policy(policy)
+    low, high = _action_range(run, agent)
     try:
-        action, _ = policy.predict(np.zeros((2, d), np.float32), deterministic=True)
+        action, _ = run.predict(np.zeros((2, d), np.float32), deterministic=True)
     except Exception as exc:  # noqa: BLE001 (any failure is the agent's)
         raise AgentError(
             f"AGENT {agent!r}: predict() fails on {task}'s ({d},) observations: {exc}"
@@ -193,8 +254,11 @@ def check_policy(policy: Any, agent: str, task: str) -> None:
             f"AGENT {agent!r}: predict() returns actions of shape {a.shape} for 2 observations; "
             f"{task} takes ({m},) per env"
         )
-    if not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0 + 1e-6):
-        raise AgentError(f"AGENT {agent!r}: actions {a.tolist()} leave the action space [-1, 1]")
+    if not np.all(np.isfinite(a)) or np.any(a < low - 1e-6) or np.any(a > high + 1e-6):
+        raise AgentError(
+            f"AGENT {agent!r}: actions {a.tolist()} leave the action space [{low:g}, {high:g}] "
+            "it is run in"
+        )
 
 
 def _matrix(evals: Sequence[Evaluation], key: str) -> np.ndarray:
