@@ -453,6 +453,22 @@ where
         }
     }
 
+    /// `f(i, env)` of every env, in order, on the pool when the batch steps in parallel (the
+    /// expert's planning, `env::expert`); the envs are read, not moved.
+    pub fn map_envs<T, F>(&mut self, f: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(usize, &Env<M, N>) -> T + Sync,
+    {
+        let parallel = self.ensure_pool();
+        let envs = &self.envs;
+        let work = || envs.par_iter().enumerate().map(|(i, e)| f(i, e)).collect();
+        match self.pool.as_ref().filter(|_| parallel) {
+            Some((_, pool)) => pool.install(work),
+            None => envs.iter().enumerate().map(|(i, e)| f(i, e)).collect(),
+        }
+    }
+
     /// Every env's info of the last call (`Env::info`), evaluated now, on the pool when the
     /// batch steps in parallel.
     pub fn infos(&mut self) -> Vec<EnvInfo<M>> {

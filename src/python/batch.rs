@@ -8,7 +8,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 
 use super::arrays::{self, In};
+use super::expert::{ExpertInputs, ExpertOutputs};
 use super::{integrator_options, set_params, to_py};
+use crate::env::ExpertSettings;
 use crate::env::{
     batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
     DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_LANES, DEFAULT_MAX_STEPS,
@@ -53,6 +55,8 @@ trait AnyBatch: Send + Sync {
     /// One row per env: its true state, its reference state or its reference excitation.
     fn rows<'py>(&self, py: Python<'py>, what: Rows) -> Bound<'py, PyArray2<f64>>;
     fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()>;
+    /// The expert's planning step of every env (`super::expert`).
+    fn expert(&mut self, inp: &ExpertInputs, s: &ExpertSettings) -> ExpertOutputs;
 }
 
 /// Which per-env vector `AnyBatch::rows` gives.
@@ -137,6 +141,9 @@ where
         let y = arrays::svector_unchecked("state", state)?;
         self.set_state_for_test(index, y);
         Ok(())
+    }
+    fn expert(&mut self, inp: &ExpertInputs, s: &ExpertSettings) -> ExpertOutputs {
+        super::expert::expert_step(self, inp, s)
     }
 }
 
@@ -243,6 +250,13 @@ fn info_dict<'py, const M: usize>(
     )?;
     Ok(d)
 }
+
+/// The expert's excitations, plans and predicted returns (`Batch.expert_step`).
+type ExpertArrays<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
 
 type StepOutputs<'py> = (
     Bound<'py, PyAny>,
@@ -744,6 +758,57 @@ impl PyBatch {
     fn _set_state(&mut self, index: i64, state: In<'_>) -> PyResult<()> {
         let index = self.env_index(index)?;
         self.inner.set_state(index, &state)
+    }
+
+    /// The expert's excitations now (`env::expert`): every env's plan optimised on its own true
+    /// state and model, correcting the per-env feedback u = u_e − K(x − x_e) (`x_e` (n, S),
+    /// `u_e` (n, M), `k` (n, M, S)), warm-started from `plan` (n, knots, M). Returns the
+    /// excitations (n, M) in [0, 1], the plans to pass back next step and the predicted returns
+    /// (n,; NaN between replanning instants). The settings are `expert_defaults()`'s keywords.
+    #[pyo3(signature = (x_e, u_e, k, plan, *, knot_steps=10, knots=3, tail_steps=50,
+                        samples=16, iterations=3, elites=4, sigma=0.1, clairvoyant=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn expert_step<'py>(
+        &mut self,
+        py: Python<'py>,
+        x_e: In<'py>,
+        u_e: In<'py>,
+        k: In<'py>,
+        plan: In<'py>,
+        knot_steps: i64,
+        knots: i64,
+        tail_steps: i64,
+        samples: i64,
+        iterations: i64,
+        elites: i64,
+        sigma: f64,
+        clairvoyant: bool,
+    ) -> PyResult<ExpertArrays<'py>> {
+        let s = super::expert::settings(
+            knot_steps,
+            knots,
+            tail_steps,
+            samples,
+            iterations,
+            elites,
+            sigma,
+            clairvoyant,
+        )?;
+        let (n, m) = (self.inner.config().num_envs, self.muscles.len());
+        let dim = 2 + 2 * m; // θ, θ̇, the fibre lengths and the activations (`crate::model`)
+        let inp = super::expert::inputs([&x_e, &u_e, &k, &plan], n, m, dim, s.knots)?;
+        let b = &mut self.inner;
+        let out = py.detach(|| b.expert(&inp, &s));
+        let shaped = |v: Vec<f64>, cols: usize| {
+            Array2::from_shape_vec((n, cols), v)
+                .expect("shape")
+                .into_pyarray(py)
+        };
+        Ok((
+            shaped(out.excitation, m),
+            shaped(out.plan, s.knots * m),
+            Array1::from_vec(out.value).into_pyarray(py),
+        ))
     }
 
     /// Integrator work counters summed over envs since construction.

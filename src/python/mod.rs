@@ -5,6 +5,7 @@
 mod arrays;
 mod batch;
 mod controllers;
+mod expert;
 mod force_length;
 mod model;
 
@@ -188,6 +189,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(force_length::force_length_names, m)?)?;
     m.add_function(wrap_pyfunction!(batch::batch_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(batch::task_facts, m)?)?;
+    m.add_function(wrap_pyfunction!(expert::expert_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(batch::profile, m)?)?;
     m.add(
         "DEFAULT_DISTURBANCE_STD",

@@ -194,6 +194,9 @@ def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -
     active, fell = np.ones(n, bool), np.zeros(n, bool)
     length = np.zeros(n, np.int64)
     obs, _ = envs.reset(seed=seeds[0])
+    bind = getattr(policy, "bind", None)
+    if callable(bind):  # a controller that reads the envs themselves (swaygym.expert)
+        bind(envs)
     act = stateful(policy)
     memory, starts = None, np.ones(n, bool)
     for k in _steps(steps, progress):
