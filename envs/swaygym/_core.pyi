@@ -21,6 +21,7 @@ __all__ = [
     "parameter_table",
     "batch_defaults",
     "task_facts",
+    "expert_defaults",
     "profile",
     "force_length",
     "force_length_optimum",
