@@ -10,7 +10,7 @@ passes on). The statistics are the study's own (:func:`baselines.multiseed.per_t
 over training seeds × evaluation seeds), and each figure at the fine step is set beside the
 published one (``docs/study/per_task.csv``, ``aggregate.csv``): it *agrees* where its mean lies
 inside the published 95% interval. The paired difference fine − default (the same models on the
-same seeds; :func:`swaygym.benchmark.stats.paired_difference`) says by how much it moved, and
+same seeds, paired by run and seed: :func:`paired_by_run`) says by how much it moved, and
 the re-evaluation at the default step is checked against the published per-episode records
 (``docs/study/episodes.csv``, 7 significant digits).
 
@@ -55,6 +55,10 @@ DEFAULT_STEP = float(options.CORE_DEFAULTS["max_step"])
 FINE_STEP = 0.000625
 #: The metrics compared (the study's per-episode metrics and its paired rows against LQR).
 METRICS = ("fall_rate", "normalised", "score", "rms_sway_deg", "effort")
+#: Relative tolerance of *agrees* on episodes read back (``--rerender``): half a unit of the
+#: seventh significant digit that ``episodes_*.csv`` keeps, so that a zero-width published
+#: interval (the constant excitation's effort) still holds the rounded mean.
+REREAD_TOL = 5e-7
 
 
 def eval_jobs(plan: Plan, study: Path, names: Sequence[str] | None = None) -> list[Any]:
@@ -172,12 +176,13 @@ def _published_rows(path: Path, keys: Sequence[str]) -> dict[tuple[str, ...], di
 
 
 def compare_per_task(
-    default: list[Run], fine: list[Run], published: Path | None = None
+    default: list[Run], fine: list[Run], published: Path | None = None, rel_tol: float = 1e-12
 ) -> list[dict[str, Any]]:
     """Rows per task × arm × metric: the default step's figure (the published one where
     ``published``, the study's ``per_task.csv``, has it, else the re-evaluation's), the fine
-    step's, their paired difference (the same runs on the same seeds), the fall counts and
-    whether the fine mean lies in the default's interval."""
+    step's, their paired difference (:func:`paired_by_run`), the fall counts and whether the
+    fine mean lies in the default's interval, widened by ``rel_tol`` relative (so that a
+    zero-width interval holds its own mean; :data:`REREAD_TOL` for episodes read back)."""
     pub = _published_rows(published, ("task", "arm", "metric")) if published else {}
     at_default = {(r["task"], r["arm"], r["metric"]): r for r in multiseed.per_task(default)}
     at_fine = {(r["task"], r["arm"], r["metric"]): r for r in multiseed.per_task(fine)}
@@ -189,12 +194,12 @@ def compare_per_task(
             if f is None:
                 continue
             d = pub.get((task, arm, metric)) or at_default[(task, arm, metric)]
+            _check_paired(group, groups_d[(task, arm)])
             x = multiseed.episode_matrix(group, metric)
             y = multiseed.episode_matrix(groups_d[(task, arm)], metric)
-            ok = np.isfinite(x) & np.isfinite(y)
-            diff = stats.paired_difference(np.where(ok, x, 0.0), np.where(ok, y, 0.0))
-            rows.append(_comparison_row(task, arm, metric, d, f, diff, "published" if (
-                task, arm, metric) in pub else "re-evaluated"))  # fmt: skip
+            diff = paired_by_run(x, y)
+            source = "published" if (task, arm, metric) in pub else "re-evaluated"
+            rows.append(_comparison_row(task, arm, metric, d, f, diff, source, rel_tol))
             if metric == "fall_rate":
                 rows[-1] |= {"falls_default": int(np.nansum(y)), "falls_fine": int(np.nansum(x))}
                 rows[-1]["flips"] = int(np.sum(x != y))
@@ -202,12 +207,34 @@ def compare_per_task(
     return rows
 
 
+def paired_by_run(x: np.ndarray, y: np.ndarray) -> stats.Interval:
+    """mean(X − Y) of the same runs on the same seeds, ``(R, E)`` each (row i of both is
+    training seed i, column j evaluation seed j), with the crossed bootstrap of the per-(run,
+    seed) differences (:func:`swaygym.benchmark.stats.crossed_bootstrap`: training seeds and
+    evaluation seeds drawn jointly for both steps). An entry undefined at either step (the sway
+    of a fall) is left out. :func:`~swaygym.benchmark.stats.paired_difference` pairs only the
+    columns: it treats the two steps' runs as independent draws of training seeds, which for
+    the agents makes the interval as wide as the spread between training seeds."""
+    return stats.crossed_bootstrap(np.asarray(x, float) - np.asarray(y, float))
+
+
+def _check_paired(fine: Sequence[Run], default: Sequence[Run]) -> None:
+    """Refuse to pair runs that are not the same training seeds on the same evaluation seeds."""
+    a = [(r.seed, r.eval_seeds) for r in fine]
+    b = [(r.seed, r.eval_seeds) for r in default]
+    if a != b:
+        raise ValueError(
+            f"{fine[0].task} {fine[0].controller}: the fine step's runs (training seed, "
+            f"evaluation seeds) {a} are not the default step's {b}"
+        )
+
+
 def _comparison_row(
-    task: str, arm: str, metric: str, d: dict, f: dict, diff: Any, source: str
+    task: str, arm: str, metric: str, d: dict, f: dict, diff: Any, source: str, rel_tol: float
 ) -> dict[str, Any]:
     lo, hi = float(d["ci_low"]), float(d["ci_high"])
     mean = float(f["mean"])
-    tol = 1e-12 * max(1.0, abs(mean))  # a zero-width interval (no falls) holds its own mean
+    tol = rel_tol * max(1.0, abs(mean))  # a zero-width interval (no falls) holds its own mean
     return {
         "task": task, "arm": arm, "metric": metric, "default_source": source,
         "default_mean": float(d["mean"]), "default_low": lo, "default_high": hi,
@@ -219,10 +246,15 @@ def _comparison_row(
 
 
 def compare_aggregate(
-    default: list[Run], fine: list[Run], tasks: Sequence[str], published: Path | None = None
+    default: list[Run],
+    fine: list[Run],
+    tasks: Sequence[str],
+    published: Path | None = None,
+    rel_tol: float = 1e-12,
 ) -> list[dict[str, Any]]:
     """Rows per arm × estimator (IQM, mean, median over tasks): default (published where it
-    is) and fine figures and whether the fine point lies in the default's interval."""
+    is) and fine figures and whether the fine point lies in the default's interval (widened
+    by ``rel_tol`` relative, as in :func:`compare_per_task`)."""
     pub = _published_rows(published, ("arm", "estimator")) if published else {}
     at_default = {(r["arm"], r["estimator"]): r for r in multiseed.aggregate(default, tasks)}
     rows = []
@@ -230,11 +262,12 @@ def compare_aggregate(
         key = (f["arm"], f["estimator"])
         d = pub.get(key) or at_default[key]
         lo, hi = float(d["ci_low"]), float(d["ci_high"])
+        tol = rel_tol * max(1.0, abs(float(f["point"])))
         rows.append(
             {"arm": key[0], "estimator": key[1], "default_point": float(d["point"])}
             | {"default_low": lo, "default_high": hi, "fine_point": float(f["point"])}
             | {"fine_low": float(f["ci_low"]), "fine_high": float(f["ci_high"])}
-            | {"agrees": bool(lo - 1e-12 <= float(f["point"]) <= hi + 1e-12)}
+            | {"agrees": bool(lo - tol <= float(f["point"]) <= hi + tol)}
         )
     return rows
 
@@ -243,8 +276,10 @@ def _cell(mean: float, lo: float, hi: float, fmt: str) -> str:
     return multiseed.cell(mean, lo, hi, fmt)
 
 
-#: Formats of the Markdown table's metrics.
+#: Formats of the Markdown table's metrics, and of their paired differences (a fall flip moves
+#: a rate by 0.002; the normalised score moves by 1e-4 where it moves at all).
 FORMATS = {"fall_rate": "{:.2f}", "normalised": "{:.3f}"}
+DIFF_FORMATS = {"fall_rate": "{:+.3f}", "normalised": "{:+.4f}"}
 
 
 def markdown(rows: list[dict[str, Any]], agg: list[dict[str, Any]], meta: dict[str, Any]) -> str:
@@ -258,8 +293,10 @@ def markdown(rows: list[dict[str, Any]], agg: list[dict[str, Any]], meta: dict[s
             else "the re-evaluation at the default step"
         )
         + " with its 95% crossed-bootstrap interval; Δ is the paired "
-        "difference fine − default (same runs, same seeds); *agrees*: the fine mean lies in the "
-        f"default's interval. Re-evaluation at the default step against docs/study/episodes.csv: "
+        "difference fine − default (paired by run and seed: each model's two evaluations of one "
+        "start, training and evaluation seeds resampled together); *agrees*: the fine mean lies "
+        "in the default's interval. Re-evaluation at the default step against "
+        f"docs/study/episodes.csv: "
         f"{meta['repro']['episodes']} episodes, {meta['repro']['fall_flags_differ']} fall flags "
         f"differ, largest relative return difference {meta['repro']['max_rel_return_diff']:.1e}. "
         f"Wall time {meta['wall_s']:.0f} s (load average {meta['load']}).",
@@ -281,7 +318,7 @@ def markdown(rows: list[dict[str, Any]], agg: list[dict[str, Any]], meta: dict[s
             cells += [
                 _cell(r["default_mean"], r["default_low"], r["default_high"], fmt),
                 _cell(r["fine_mean"], r["fine_low"], r["fine_high"], fmt),
-                _cell(r["diff_mean"], r["diff_low"], r["diff_high"], "{:+.3f}"),
+                _cell(r["diff_mean"], r["diff_low"], r["diff_high"], DIFF_FORMATS[metric]),
             ]
         agree = all(r["agrees"] for r in (fr, nr) if r is not None)
         counts = "–"
@@ -327,8 +364,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--rerender", action="store_true",
         help="recompute the tables from --out's episodes_*.csv and meta.json, evaluating nothing "
-        "(the episodes have 7 digits: differences below ~1e-7 are lost, and a zero-width "
-        "interval may no longer hold its rounded mean)",
+        "(the episodes have 7 significant digits: differences below ~1e-6 of a value near 1 "
+        "are lost, and *agrees* allows for the rounding, REREAD_TOL)",
     )  # fmt: skip
     return p
 
@@ -357,10 +394,11 @@ def run(args: argparse.Namespace) -> str:
         repro = reproduction(default, published_episodes(args.study / "episodes.csv"))
     full = args.seeds == len(multiseed.TEST_SEEDS) and args.train_seeds == len(
         DEFAULT_PLAN.train_seeds)  # fmt: skip
-    rows = compare_per_task(default, fine, args.study / "per_task.csv" if full else None)
+    tol = REREAD_TOL if args.rerender else 1e-12
+    rows = compare_per_task(default, fine, args.study / "per_task.csv" if full else None, tol)
     complete = full and all(t in plan.tasks for t in DEFAULT_PLAN.tasks)
     agg = compare_aggregate(
-        default, fine, plan.tasks, args.study / "aggregate.csv" if complete else None
+        default, fine, plan.tasks, args.study / "aggregate.csv" if complete else None, tol
     )
     args.out.mkdir(parents=True, exist_ok=True)
     write = multiseed.write_csv
@@ -369,7 +407,7 @@ def run(args: argparse.Namespace) -> str:
     write(args.out / "comparison.csv", rows)
     write(args.out / "aggregate.csv", agg)
     meta = {"default_ms": DEFAULT_STEP * 1e3, "fine_ms": args.fine_step * 1e3, "repro": repro}
-    meta |= {"runs": len(jobs), "seeds": args.seeds, "wall_s": wall}
+    meta |= {"runs": len(default), "seeds": args.seeds, "wall_s": wall}
     meta["load"] = load
     saved = {"wall_s": wall, "load": load, "repro": repro}
     (args.out / "meta.json").write_text(json.dumps(saved) + "\n")

@@ -6,7 +6,8 @@ from __future__ import annotations
 import csv
 
 import numpy as np
-from swaygym.benchmark import protocol
+import pytest
+from swaygym.benchmark import protocol, stats
 
 from baselines import stepsize
 from baselines.multiseed import Run
@@ -46,6 +47,26 @@ def test_an_unchanged_figure_agrees_and_a_moved_one_does_not():
     assert rows["score"]["diff_mean"] == (300.0 - 990.0) / 4 / protocol.EPISODE_STEPS
     # the sway of a fall is undefined: compared over the episodes that stand at both steps
     assert rows["rms_sway_deg"]["diff_mean"] == 0.0
+
+
+def test_the_difference_is_paired_by_run():
+    # two training seeds far apart, each moved by the same 1 at the fine step: the interval is
+    # that of the shift, not of the spread between the seeds (columns-only pairing gave ±0.25)
+    default = [_run(0, [990.0, 980.0], [False] * 2), _run(1, [500.0, 510.0], [False] * 2)]
+    fine = [_run(0, [989.0, 979.0], [False] * 2), _run(1, [499.0, 509.0], [False] * 2)]
+    score = {r["metric"]: r for r in stepsize.compare_per_task(default, fine)}["score"]
+    shift = -1.0 / protocol.EPISODE_STEPS
+    assert score["diff_low"] == pytest.approx(shift) and score["diff_high"] == pytest.approx(shift)
+    unpaired = stats.paired_difference(
+        np.array([[989.0, 979.0], [499.0, 509.0]]), np.array([[990.0, 980.0], [500.0, 510.0]])
+    )
+    assert unpaired.high - unpaired.low > 100
+
+
+def test_runs_of_other_training_seeds_are_not_paired():
+    default = [_run(0, [990.0, 990.0], [False, False])]
+    with pytest.raises(ValueError, match="training seed"):
+        stepsize.compare_per_task(default, [_run(1, [990.0, 990.0], [False, False])])
 
 
 def test_the_default_step_is_the_control_step():
