@@ -246,12 +246,14 @@ def _policy_kwargs(data: Mapping[str, Any]) -> dict[str, Any]:
 
 def _bounds(value: Any, shape: tuple[int, ...], dtype: str, where: str) -> np.ndarray:
     """A Box's ``low`` or ``high``: NumPy's printed array (or a JSON list), at ``shape``."""
+    if not isinstance(value, (str, list)):
+        raise ZipError(f"{where} = {value!r} is not a readable array")
     if isinstance(value, str):
         if "..." in value:
             raise ZipError(f"{where} = {value[:40]!r}... is summarised: its values are unreadable")
-        value = value.replace("[", " ").replace("]", " ").split()
+    numbers = value.replace("[", " ").replace("]", " ").split() if isinstance(value, str) else value
     try:
-        array = np.asarray(value, dtype=np.float64).astype(dtype)
+        array = np.asarray(numbers, dtype=np.float64).astype(dtype)
     except (TypeError, ValueError):
         raise ZipError(f"{where} = {value!r} is not readable numbers") from None
     if array.size == 1:
