@@ -81,3 +81,18 @@ def test_the_study_writer_takes_the_union_of_the_rows_keys(tmp_path):
         "QuietStanding,False,0.5,",
         "ForwardSway,True,0.25,nan",
     ]
+
+
+def test_the_recoverable_flags_are_those_of_the_region_module():
+    # docs/benchmark/recoverable_v1.csv, behind "22 of the 100 PushRecovery starts cannot be
+    # recovered": full excitation from the first step, each test seed with its own disturbance
+    import numpy as np
+    from swaygym.benchmark import protocol
+    from swaygym.benchmark.region import impossible_starts
+
+    with open(ROOT / "docs" / "benchmark" / "recoverable_v1.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["seed"]) for r in rows] == list(protocol.TEST_SEEDS)
+    shipped = np.array([r["recoverable"] == "1" for r in rows])
+    assert np.array_equal(shipped, impossible_starts(protocol.TEST_SEEDS) == 0.0)
+    assert int((~shipped).sum()) == 22
