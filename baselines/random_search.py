@@ -7,15 +7,19 @@ one update at a time. After each update the current W is evaluated deterministic
 protocol's development seeds 0..99 (:func:`swaygym.benchmark.evaluate.evaluate`); the first W
 that falls there no more often than LQR does (never on QuietStanding; PushRecovery-v0 pushes
 some starts past what any controller recovers, and LQR falls on 21 of the 100) is the standing
-policy, and it is then evaluated once on the first 20 test seeds, beside LQR on the same seeds
-(nothing is tuned on them). Reported: the updates, env steps and wall time to that W
+policy, and it is then evaluated once on the first 20 test seeds, beside LQR on the same seeds.
+That stopping rule was tightened once after a result on those 20 test seeds (development seeds
+0..19 before: docs/performance.md), so the 20-seed figures are a timing, not a clean test
+score; ``--rescore`` scores the shipped final gains on all 100 test seeds with the protocol's
+intervals, retraining nothing. Reported: the updates, env steps and wall time to that W
 (training alone, and with the development evaluations), its falls and score on the test
 seeds, and W as a gain in the units of swaygym's LQR gain K (:func:`baselines.ars.gain`)
 beside K.
 
 Writes under ``--out`` (default ``docs/random_search``): ``curve_<task>.csv`` (per update: env
 steps, wall time, development falls and score), ``gain_<task>.csv`` (K_ARS and K_LQR entry by
-entry) and ``results.md``.
+entry) and ``results.md``; with ``--rescore``, ``test_seeds.csv``, ``test_seeds_episodes.csv``
+and ``test_seeds.md`` (:func:`rescore`).
 """
 
 from __future__ import annotations
@@ -174,6 +178,126 @@ def _muscles(r: Result) -> list[str]:
     return [n.removeprefix("a_") for n in r.names if n.startswith("a_")]
 
 
+#: The training seeds of the shipped runs and the folder of each under ``--out``.
+SHIPPED_SEEDS = {0: ".", 1: "seed1", 2: "seed2"}
+
+
+def read_gain(path: Path, names: list[str]) -> np.ndarray:
+    """K_ARS of a ``gain_<task>.csv`` (:func:`write`) as a (muscles, states) array, its columns
+    in the order ``names`` (the frame's observation names)."""
+    import csv
+
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    muscles = list(dict.fromkeys(r["muscle"] for r in rows))
+    k = {(r["muscle"], r["state"]): float(r["k_ars"]) for r in rows}
+    return np.array([[k[(m, n)] for n in names] for m in muscles])
+
+
+def gain_policy(task: str, k: np.ndarray) -> Any:
+    """The linear policy whose gain (:func:`baselines.ars.gain`) is ``k``, as training ran it:
+    an ARS model of :func:`baselines.train.new_model` with W = −K diag(s), through the frame
+    (:class:`swaygym.agents.FramedPolicy`), so that its actions are clipped as in training."""
+    import torch
+    from swaygym.agents import FramedPolicy, frame_of
+
+    from baselines.train import N_ENVS, env_id, make_env, new_model
+
+    env = make_env(task, N_ENVS["ars"], 0)
+    model = new_model("ars", env, 0)
+    env.close()
+    frame = frame_of(env_id(task))
+    action_net = cast("torch.nn.Sequential", model.policy.action_net)
+    layer = cast("torch.nn.Linear", action_net[0])
+    w = -np.asarray(k, float) * np.asarray(frame.scale, float)[None, :]
+    with torch.no_grad():
+        layer.weight.copy_(torch.as_tensor(w, dtype=layer.weight.dtype))
+    return FramedPolicy(model, frame)
+
+
+def rescore(out: Path, tasks: list[str], progress: bool = False) -> str:
+    """The shipped final gains (training seeds 0-2 under ``out``) on all of protocol v1's test
+    seeds, beside LQR on the same seeds, with the protocol's intervals
+    (:func:`swaygym.benchmark.scorecard.summary_rows`: crossed bootstrap over the 3 training
+    seeds × the test seeds, paired with LQR), and the fall difference from LQR (paired) and the
+    falls on PushRecovery's recoverable starts. Nothing is retrained or selected: each W is the
+    one its run stopped at. Writes ``test_seeds.csv`` (the rows), ``test_seeds_episodes.csv``
+    (every episode) and ``test_seeds.md``; returns the Markdown."""
+    from swaygym.agents import frame_of
+    from swaygym.benchmark import scorecard, stats
+    from swaygym.benchmark.region import impossible_starts
+
+    from baselines.multiseed import cell, short_float, write_csv
+    from baselines.train import env_id
+
+    seeds = tuple(protocol.TEST_SEEDS)
+    possible = impossible_starts(seeds) == 0.0
+    rows, episodes = [], []
+    lines = [
+        f"ARS's final W of each shipped run (training seeds {', '.join(map(str, SHIPPED_SEEDS))}; "
+        f"the stopping rule of {DEV_SEEDS[0]}..{DEV_SEEDS[-1]}, fixed before this evaluation) on "
+        f"test seeds {seeds[0]}..{seeds[-1]}, no retraining; LQR on the same seeds. Intervals: "
+        "crossed bootstrap over the 3 training seeds × the test seeds (the protocol's "
+        "`summary_rows`), differences paired with LQR on the seeds. The first 20 test seeds "
+        "repeat each run's own report.",
+        "",
+        "| task | runs × episodes | normalised | minus LQR (paired) | P(> LQR) | fall rate "
+        "| falls minus LQR (paired) | falls, recoverable starts | per seed: falls, normalised "
+        "(first 20: falls, score) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for task in tasks:
+        names = list(frame_of(env_id(task)).obs_names)
+        k = {s: read_gain(out / d / f"gain_{task}.csv", names) for s, d in SHIPPED_SEEDS.items()}
+        policies = [gain_policy(task, k[s]) for s in SHIPPED_SEEDS]
+        row, runs, lqr = scorecard.score_task(policies, "ars", task, 0.0, seeds, progress=progress)
+        falls = np.stack([np.asarray(r.episodes["fall"], float) for r in runs])
+        lqr_falls = np.asarray(lqr.episodes["fall"], float)[None, :]
+        d = stats.paired_difference(falls, lqr_falls)
+        row |= {"falls_vs_lqr": d.point, "falls_vs_lqr_low": d.low, "falls_vs_lqr_high": d.high}
+        rec = stats.crossed_bootstrap(falls[:, possible], bounds=(0.0, 1.0))
+        row |= {"recoverable_fall_rate": rec.point, "recoverable_low": rec.low}
+        row |= {"recoverable_high": rec.high, "lqr_fall_rate": float(lqr_falls.mean())}
+        row["lqr_normalised"] = float(np.mean(lqr.episodes["normalised"]))
+        rows.append(row)
+        per_seed = []
+        for s, r in zip(SHIPPED_SEEDS, runs, strict=True):
+            e = r.episodes
+            first = f"{int(e['fall'][:20].sum())}, {float(np.mean(e['score'][:20])):.4f}"
+            per_seed.append(
+                f"seed {s}: {int(e['fall'].sum())}, {float(np.mean(e['normalised'])):.3f} ({first})"
+            )
+            episodes += [
+                {"task": task, "arm": "ars", "train_seed": s, "seed": int(e["seed"][i])}
+                | {"normalised": float(e["normalised"][i]), "score": float(e["score"][i])}
+                | {"fall": bool(e["fall"][i]), "recoverable": bool(possible[i])}
+                for i in range(len(seeds))
+            ]
+        e = lqr.episodes
+        episodes += [
+            {"task": task, "arm": "lqr", "train_seed": "", "seed": int(e["seed"][i])}
+            | {"normalised": float(e["normalised"][i]), "score": float(e["score"][i])}
+            | {"fall": bool(e["fall"][i]), "recoverable": bool(possible[i])}
+            for i in range(len(seeds))
+        ]
+        lqr_first = f"{int(e['fall'][:20].sum())}, {float(np.mean(e['score'][:20])):.4f}"
+        lines.append(
+            f"| {task} | {len(runs)} × {len(seeds)} "
+            f"| {cell(row['normalised'], row['normalised_low'], row['normalised_high'])} "
+            f"| {cell(row['vs_lqr'], row['vs_lqr_low'], row['vs_lqr_high'], '{:+.3f}')} "
+            f"| {cell(row['p_above_lqr'], row['p_low'], row['p_high'], '{:.2f}')} "
+            f"| {cell(row['fall_rate'], row['fall_low'], row['fall_high'], '{:.2f}')} "
+            f"| {cell(d.point, d.low, d.high, '{:+.3f}')} "
+            f"| {cell(rec.point, rec.low, rec.high)} of {int(possible.sum())} "
+            f"| {'; '.join(per_seed)}; LQR {int(lqr_falls.sum())} ({lqr_first}) |"
+        )
+    write_csv(out / "test_seeds.csv", rows)
+    write_csv(out / "test_seeds_episodes.csv", episodes, short_float)
+    md = "\n".join(lines) + "\n"
+    (out / "test_seeds.md").write_text(md)
+    return md
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m baselines.random_search", description=__doc__.split(
         "\n\n")[0])  # fmt: skip
@@ -183,7 +307,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "random_search")
     p.add_argument("--lanes", action="store_true", help="train on envs stepped across SIMD lanes")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--rescore", action="store_true",
+        help="train nothing: score --out's shipped final gains (training seeds 0-2) on all "
+        "100 test seeds with the protocol's intervals (test_seeds.csv, .md)",
+    )  # fmt: skip
     args = p.parse_args(argv)
+    if args.rescore:
+        print(rescore(args.out, args.tasks.split(","), progress=not args.no_progress))
+        return 0
     results = [
         time_to_stand(
             t, args.seed, args.max_updates, progress=not args.no_progress, lanes=args.lanes
