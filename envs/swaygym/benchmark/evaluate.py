@@ -41,7 +41,7 @@ default subject (as the study harness does), and torch is set to one thread
 from __future__ import annotations
 
 import inspect
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -182,8 +182,28 @@ class _Recorder:
         self.excitation = np.full((n, steps, m), np.nan)
 
 
-def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -> dict[str, Any]:
-    """Step every env to its end; the raw arrays of the episodes."""
+def _reset_subjects(envs: Any, seeds: list[int], subjects: Sequence[Mapping[str, Any]]) -> Any:
+    """Reset every env again from ``seeds[0]`` with its subject of ``subjects`` (envs with equal
+    subjects in one masked reset); the first observations."""
+    groups: dict[str, list[int]] = {}
+    for i, p in enumerate(subjects):
+        groups.setdefault(repr(sorted(p.items())), []).append(i)
+    obs = None
+    for idx in groups.values():
+        mask = np.zeros(len(seeds), dtype=np.bool_)
+        mask[idx] = True
+        obs, _ = envs.reset(
+            seed=seeds[0], options={"reset_mask": mask, "params": dict(subjects[idx[0]])}
+        )
+    return obs
+
+
+def _run(
+    policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool,
+    subjects: Sequence[Mapping[str, Any]] | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """Step every env to its end (each on its subject of ``subjects`` where given); the raw
+    arrays of the episodes."""
     base = envs.unwrapped
     batch = base.batch
     n, m = len(seeds), len(base.muscles)
@@ -194,6 +214,8 @@ def _run(policy: Any, envs: Any, seeds: list[int], steps: int, progress: bool) -
     active, fell = np.ones(n, bool), np.zeros(n, bool)
     length = np.zeros(n, np.int64)
     obs, _ = envs.reset(seed=seeds[0])
+    if subjects is not None:
+        obs = _reset_subjects(envs, seeds, subjects)
     bind = getattr(policy, "bind", None)
     if callable(bind):  # a controller that reads the envs themselves (swaygym.expert)
         bind(envs)
@@ -307,6 +329,7 @@ def evaluate(
     *,
     episode_steps: int = protocol.EPISODE_STEPS,
     progress: bool = True,
+    subjects: Sequence[Mapping[str, Any]] | None = None,
     **env_kwargs: Any,
 ) -> Evaluation:
     """Run ``policy`` for one episode per seed of ``task`` at observation delay ``delay`` (s).
@@ -321,6 +344,9 @@ def evaluate(
         seeds: Consecutive seeds, one episode each (default the test seeds).
         episode_steps: Episode length (control steps).
         progress: Show a tqdm bar over the steps.
+        subjects: One subject per seed (:class:`swaygym.Model` keywords each, as
+            ``reset(options={"params": ...})`` takes; a cohort's), or ``None`` for the task's
+            own subject.
         **env_kwargs: Further env options (``disturbance_std``, ...).
     """
     name = protocol.task_name(task)
@@ -328,7 +354,9 @@ def evaluate(
     policy = _as_policy(policy)
     envs = _make(name, len(seeds), int(episode_steps), delay, policy, **env_kwargs)
     try:
-        raw = _run(policy, envs, seeds, int(episode_steps), progress)
+        if subjects is not None and len(subjects) != len(seeds):
+            raise ValueError(f"{len(subjects)} subjects for {len(seeds)} seeds: give one per seed")
+        raw = _run(policy, envs, seeds, int(episode_steps), progress, subjects)
         muscles, dt = list(envs.unwrapped.muscles), float(envs.unwrapped.batch.dt)
         params = [envs.unwrapped.params(i) for i in range(len(seeds))]
     finally:

@@ -175,3 +175,137 @@ def normalise(
     ref = reference(task, delay)
     out = (np.asarray(score, dtype=np.float64) - ref.open_loop) / (ref.lqr - ref.open_loop)
     return float(out) if out.ndim == 0 else out
+
+
+# --- protocol v2 ---------------------------------------------------------------------------------
+#
+# Protocol v1 above stays exactly as it is. Protocol v2 adds the settings that separate agents, a
+# ceiling for each (the expert, swaygym.expert) and references measured on seeds of their own.
+
+#: The version protocol v2 is cited as.
+VERSION_V2 = "v2"
+#: The first test seed of protocol v2 (disjoint from v1's, the references' and development's).
+TEST_SEED_START_V2 = 40_000
+#: Test episodes per run of protocol v2: one per seed, and on a cohort setting one per subject of
+#: the shipped test cohort (200 subjects).
+N_TEST_EPISODES_V2 = 200
+#: Protocol v2's test seeds.
+TEST_SEEDS_V2: tuple[int, ...] = tuple(
+    range(TEST_SEED_START_V2, TEST_SEED_START_V2 + N_TEST_EPISODES_V2)
+)
+#: The first reference seed: the normalisation's open loop and LQR, the expert and the clairvoyant
+#: reference are measured on these, never on a test seed.
+REFERENCE_SEED_START_V2 = 50_000
+#: Reference episodes of the open loop and LQR per setting (at least 1,000).
+N_REFERENCE_EPISODES_V2 = 1000
+#: Protocol v2's reference seeds (the expert's and the clairvoyant's are the first
+#: :data:`N_EXPERT_REFERENCE_EPISODES_V2` of them).
+REFERENCE_SEEDS_V2: tuple[int, ...] = tuple(
+    range(REFERENCE_SEED_START_V2, REFERENCE_SEED_START_V2 + N_REFERENCE_EPISODES_V2)
+)
+#: Reference episodes of the expert and of the clairvoyant reference per setting (their cost: see
+#: docs/benchmark.md).
+N_EXPERT_REFERENCE_EPISODES_V2 = 200
+#: Seeds on which the expert's settings were chosen (development; disjoint from every set above).
+EXPERT_DEVELOPMENT_SEEDS = range(20_000, 20_100)
+#: The shipped reference scores of protocol v2 (package data).
+REFERENCES_FILE_V2 = "benchmark_v2_references.csv"
+#: The cohort of the generalisation settings (``swaygym.cohort``'s shipped test cohort).
+COHORT_V2 = "test"
+
+
+class Setting(NamedTuple):
+    """One row of protocol v2's suite: a task, what the agent observes, and whose bodies."""
+
+    #: The setting's name, ``"<task>/<observation>"``, e.g. ``"PushRecovery-v1/58ms"``.
+    name: str
+    #: The env id it runs.
+    env_id: str
+    #: The task name (the core's).
+    task: str
+    #: ``"state"`` or ``"sensory"`` (``observation=`` of the envs, at its defaults).
+    observation: str
+    #: The observation delay of the state (s); 0 on the senses, whose channels carry their own.
+    delay: float
+    #: The cohort whose subjects the episodes run (episode i on subject i mod its size), or None
+    #: for the task's nominal subject.
+    cohort: str | None
+
+    @property
+    def env_kwargs(self) -> dict[str, object]:
+        """The env options of this setting beyond the id's (as :func:`evaluate` takes them)."""
+        kw = {k: v for k, v in REGISTERED_V2[self.env_id].items() if k != "task"}
+        if self.observation != "state":
+            kw["observation"] = self.observation
+        return kw
+
+    @property
+    def lqr_delay(self) -> float:
+        """The delay of the LQR that normalises this setting: the setting's own on the state;
+        on the senses, 0 (LQR on the whole undelayed state, as docs/sensing.md: LQR needs the
+        activations, which the senses do not give)."""
+        return self.delay if self.observation == "state" else 0.0
+
+
+REGISTERED_V2: dict[str, dict[str, object]] = dict(options.REGISTERED_IDS)
+_V2_TASKS = {"QuietStanding": "swaygym/QuietStanding-v0", "ForwardSway": "swaygym/ForwardSway-v0",
+             "PushRecovery-v1": "swaygym/PushRecovery-v1"}  # fmt: skip
+
+
+def _setting(task: str, observation: str, delay: float, cohort: str | None) -> Setting:
+    env_id = _V2_TASKS[task]
+    tag = "cohort" if cohort else ("sensory" if observation == "sensory" else delay_tag(delay))
+    core = str(REGISTERED_V2[env_id]["task"])
+    return Setting(f"{task}/{tag}", env_id, core, observation, delay, cohort)
+
+
+#: Protocol v2's suite, one row per setting: each task on the state at 0 and 58 ms and on the
+#: senses, then each task at 0 ms on the shipped test cohort of unseen subjects (generalisation).
+SETTINGS_V2: tuple[Setting, ...] = tuple(
+    [_setting(t, o, d, None) for t in _V2_TASKS for o, d in
+     (("state", 0.0), ("state", 0.058), ("sensory", 0.0))]
+    + [_setting(t, "state", 0.0, COHORT_V2) for t in _V2_TASKS]
+)  # fmt: skip
+
+
+def setting(name: str) -> Setting:
+    """The v2 setting called ``name``; an unknown name raises ``ValueError`` listing them."""
+    for s in SETTINGS_V2:
+        if s.name == name:
+            return s
+    raise ValueError(f"setting = {name!r} is not one of {[s.name for s in SETTINGS_V2]}")
+
+
+class ReferenceV2(NamedTuple):
+    """A v2 setting's reference scores (mean return / T on the reference seeds)."""
+
+    open_loop: float
+    lqr: float
+    expert: float
+    clairvoyant: float
+    static_bound: float
+
+
+@cache
+def _references_v2() -> dict[str, ReferenceV2]:
+    text = resources.files("swaygym").joinpath("data", REFERENCES_FILE_V2).read_text()
+    return {
+        r["setting"]: ReferenceV2(*(float(r[k]) for k in ReferenceV2._fields))
+        for r in csv.DictReader(text.splitlines())
+    }
+
+
+def reference_v2(name: str) -> ReferenceV2:
+    """The shipped v2 reference scores of setting ``name``."""
+    refs = _references_v2()
+    if setting(name).name not in refs:
+        raise ValueError(f"no shipped v2 reference for {name!r}: run the v2 baselines")
+    return refs[name]
+
+
+def normalise_v2(score: npt.ArrayLike, name: str) -> npt.NDArray[np.float64] | float:
+    """(score − s_open) / (s_LQR − s_open) on v2 setting ``name``, with its references measured on
+    :data:`REFERENCE_SEEDS_V2`: 0 for the open loop, 1 for LQR, on average over those seeds."""
+    ref = reference_v2(name)
+    out = (np.asarray(score, dtype=np.float64) - ref.open_loop) / (ref.lqr - ref.open_loop)
+    return float(out) if out.ndim == 0 else out

@@ -68,6 +68,7 @@ __all__ = [
     "crossed_bootstrap",
     "crossed_counts",
     "eval_seed_bootstrap",
+    "gap_closed",
     "iqm",
     "paired_difference",
     "probability_of_improvement",
@@ -401,3 +402,42 @@ def aggregate_probability_of_improvement(
         )
     low, high = _percentile(np.mean(samples, axis=0), confidence)
     return _clamp(Interval(float(np.mean(points)), low, high), (0.0, 1.0))
+
+
+def gap_closed(
+    x: npt.ArrayLike,
+    low: npt.ArrayLike,
+    high: npt.ArrayLike,
+    *,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = SEED,
+    confidence: float = CONFIDENCE,
+) -> Interval:
+    """The share of the gap from ``low`` to ``high`` that ``x`` closes, (mean X − mean L) /
+    (mean H − mean L), on the same evaluation seeds (protocol v2: L = LQR, H = the expert), with
+    the paired crossed bootstrap: one set of columns for all three arms, rows per arm.
+
+    0 is L's score and 1 H's; below 0 is worse than L, above 1 better than H. It is meant where
+    H is detectably above L (the denominator's interval excludes 0); a resample whose gap is not
+    positive gives NaN and is left out.
+
+    Args:
+        x, low, high: ``(R, E)`` per-episode scores of the arm and of the two references on the
+            same E evaluation seeds.
+    """
+    a, lo = _paired(x, low)
+    _, hi = _paired(x, high)
+    rng = np.random.default_rng(seed)
+    rows_a, cols = crossed_counts(a.shape[0], a.shape[1], n_resamples, rng)
+    rows_l, _ = crossed_counts(lo.shape[0], lo.shape[1], n_resamples, rng)
+    rows_h, _ = crossed_counts(hi.shape[0], hi.shape[1], n_resamples, rng)
+    m_a = resampled_means(a, rows_a, cols)
+    m_l = resampled_means(lo, rows_l, cols)
+    m_h = resampled_means(hi, rows_h, cols)
+    gap = m_h - m_l
+    with np.errstate(invalid="ignore", divide="ignore"):
+        samples = np.where(gap > 0, (m_a - m_l) / np.where(gap > 0, gap, 1.0), np.nan)
+    point_gap = _nanmean(hi) - _nanmean(lo)
+    point = (_nanmean(a) - _nanmean(lo)) / point_gap if point_gap > 0 else math.nan
+    low_q, high_q = _percentile(samples, confidence)
+    return Interval(point, low_q, high_q)

@@ -1,0 +1,183 @@
+"""Protocol v2's references and shipped baselines, measured on seeds of their own.
+
+For every setting of :data:`~swaygym.benchmark.protocol.SETTINGS_V2`:
+
+- the normalisation's open loop and LQR on :data:`~swaygym.benchmark.protocol.REFERENCE_SEEDS_V2`
+  (1,000 episodes), disjoint from the v2 and v1 test seeds and from development's 0-999;
+- the expert and the clairvoyant reference on the first
+  :data:`~swaygym.benchmark.protocol.N_EXPERT_REFERENCE_EPISODES_V2` of them;
+- the static bound (:func:`swaygym.benchmark.suite.static_bound`; on a cohort, the mean of the
+  subjects' own);
+
+then every baseline of :func:`swaygym.benchmark.suite.baselines` on the v2 test seeds, normalised
+with those references, each a card row: the normalised score, falls, the paired differences from
+LQR and from the expert, the share of the gap from LQR to the expert that it closes (where the
+expert is detectably above LQR), and P(arm > LQR).
+
+The expert reads the envs' true states, so its episodes on the state at 0 and 58 ms and on the
+senses of one task and subjects are the same episodes (tests/test_expert.py): they are run once
+per task and subjects and scored on each setting.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from swaygym.benchmark import protocol, stats, suite
+from swaygym.benchmark.evaluate import Evaluation
+from swaygym.benchmark.protocol import Setting
+
+__all__ = ["EXPERT_ARMS", "card_row", "reference_row", "run"]
+
+#: The arms whose episodes do not depend on what the envs observe.
+EXPERT_ARMS = ("expert", "clairvoyant")
+#: Threads of the expert's planning (the machine's 2 cores).
+EXPERT_THREADS = 2
+
+_Cache = dict[tuple[Any, ...], tuple[Evaluation, float]]
+_Rows = list[dict[str, Any]]
+
+
+def _evaluate(
+    s: Setting, arm: str, policy: Any, on_state: bool, seeds: Sequence[int], cache: _Cache,
+    progress: bool,
+) -> tuple[Evaluation, float]:  # fmt: skip
+    """The arm's evaluation on ``seeds`` and its wall time (s), once per task and subjects for the
+    expert's arms."""
+    key = (s.task, s.env_id, s.cohort, arm, tuple(seeds)) if arm in EXPERT_ARMS else None
+    if key is not None and key in cache:
+        return cache[key]
+    t0 = time.perf_counter()
+    threads = EXPERT_THREADS if arm in EXPERT_ARMS else 1
+    ev = suite.evaluate_setting(
+        policy, s, seeds, on_state=on_state, progress=progress, num_threads=threads
+    )
+    out = (ev, time.perf_counter() - t0)
+    if key is not None:
+        cache[key] = out
+    return out
+
+
+def _static_bound(s: Setting) -> float:
+    subjects = (
+        suite.subjects_of(s, range(len(suite._cohort(s.cohort, s.task)))) if s.cohort else None
+    )
+    if subjects is None:
+        return suite.static_bound(s.task)
+    return float(np.mean([suite.static_bound(s.task, p) for p in subjects]))
+
+
+def reference_row(
+    s: Setting, cache: _Cache, progress: bool = False, log: Callable[[str], None] = print
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Setting ``s``'s reference scores (mean score on the reference seeds) and their episodes."""
+    arms = suite.baselines(s)
+    seeds = protocol.REFERENCE_SEEDS_V2
+    n_exp = protocol.N_EXPERT_REFERENCE_EPISODES_V2
+    row: dict[str, Any] = {"setting": s.name}
+    episodes: list[dict[str, Any]] = []
+    for arm in ("open_loop", "lqr", *EXPERT_ARMS):
+        policy, on_state = arms[arm]
+        use = seeds[:n_exp] if arm in EXPERT_ARMS else seeds
+        ev, wall = _evaluate(s, arm, policy, on_state, use, cache, progress)
+        log(f"  reference {s.name} {arm}: {len(use)} episodes, {wall:.0f} s")
+        row[arm] = float(ev.episodes["score"].mean())
+        row[f"{arm}_episodes"] = len(use)
+        episodes += [
+            {"setting": s.name, "arm": arm, "seed": int(sd), "score": float(sc), "fall": bool(f)}
+            for sd, sc, f in zip(ev.episodes["seed"], ev.episodes["score"], ev.episodes["fall"],
+                                 strict=True)
+        ]  # fmt: skip
+    row["static_bound"] = _static_bound(s)
+    row["first_seed"] = seeds[0]
+    return row, episodes
+
+
+def card_row(
+    arm: str, s: Setting, runs: Sequence[Evaluation], lqr: Evaluation, expert: Evaluation,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """One v2 card row of ``arm``'s runs (one per training seed) on setting ``s``, paired with
+    LQR's and the expert's episodes on the same test seeds."""
+    from swaygym.benchmark.scorecard import summary_rows
+
+    row = {"setting": s.name} | summary_rows(arm, s.task, s.delay, runs, lqr, extra)
+    norm = np.stack([np.asarray(r.episodes["normalised"], float) for r in runs])
+    e = np.asarray(expert.episodes["normalised"], float)[None, :]
+    l_ = np.asarray(lqr.episodes["normalised"], float)[None, :]
+    d = stats.paired_difference(norm, e)
+    row |= {"vs_expert": d.point, "vs_expert_low": d.low, "vs_expert_high": d.high}
+    margin = stats.paired_difference(e, l_)
+    row["expert_above_lqr"] = bool(margin.low > 0.0)
+    if row["expert_above_lqr"]:
+        g = stats.gap_closed(norm, l_, e)
+        row |= {"gap_closed": g.point, "gap_closed_low": g.low, "gap_closed_high": g.high}
+    else:
+        row |= {"gap_closed": float("nan"), "gap_closed_low": float("nan"),
+                "gap_closed_high": float("nan")}  # fmt: skip
+    return row
+
+
+def _normalise(ev: Evaluation, ref: dict[str, Any]) -> None:
+    span = ref["lqr"] - ref["open_loop"]
+    ev.episodes["normalised"] = (ev.episodes["score"] - ref["open_loop"]) / span
+
+
+def baseline_rows(
+    s: Setting, ref: dict[str, Any], cache: _Cache, progress: bool = False,
+    log: Callable[[str], None] = print,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], dict[str, Evaluation]]:  # fmt: skip
+    """Every baseline of setting ``s`` on the v2 test seeds: card rows, episodes, evaluations."""
+    seeds = protocol.TEST_SEEDS_V2
+    evals: dict[str, Evaluation] = {}
+    walls: dict[str, float] = {}
+    for arm, (policy, on_state) in suite.baselines(s).items():
+        ev, walls[arm] = _evaluate(s, arm, policy, on_state, seeds, cache, progress)
+        # a copy: the expert's cached evaluation is normalised on each setting anew
+        ev = Evaluation(ev.task, ev.delay, ev.dt, {k: v.copy() for k, v in ev.episodes.items()})
+        _normalise(ev, ref)
+        evals[arm] = ev
+        log(f"  test {s.name} {arm}: {walls[arm]:.0f} s")
+    rows, episodes = [], []
+    for arm, ev in evals.items():
+        budget = (
+            f"model; {walls[arm] / len(seeds):.2f} s per episode" if arm in EXPERT_ARMS else "model"
+        )
+        rows.append(card_row(arm, s, [ev], evals["lqr"], evals["expert"], {"budget": budget}))
+        episodes += episode_rows(s, arm, "", ev)
+    return rows, episodes, evals
+
+
+def episode_rows(s: Setting, arm: str, train_seed: Any, ev: Evaluation) -> list[dict[str, Any]]:
+    """The per-episode rows of one evaluation on setting ``s`` (one field count for every task:
+    the metrics every task has)."""
+    keys = ("seed", "score", "normalised", "fall", "rms_sway_deg", "effort", "mg_duty",
+            "mg_switch_rate")  # fmt: skip
+    n = len(ev.episodes["seed"])
+    return [
+        {"setting": s.name, "arm": arm, "train_seed": train_seed}
+        | {k: (bool(ev.episodes[k][i]) if k == "fall" else ev.episodes[k][i].item()) for k in keys}
+        for i in range(n)
+    ]
+
+
+def run(
+    settings: Sequence[Setting] = protocol.SETTINGS_V2, progress: bool = False,
+    log: Callable[[str], None] = print,
+) -> tuple[_Rows, _Rows, _Rows, _Rows]:  # fmt: skip
+    """References, reference episodes, baseline rows and test episodes of ``settings``."""
+    cache: _Cache = {}
+    refs, ref_eps, rows, eps = [], [], [], []
+    for s in settings:
+        log(s.name)
+        ref, e = reference_row(s, cache, progress, log)
+        refs.append(ref)
+        ref_eps += e
+        r, e2, _ = baseline_rows(s, ref, cache, progress, log)
+        rows += r
+        eps += e2
+    return refs, ref_eps, rows, eps
