@@ -4,7 +4,6 @@ a seed, one expert whatever the observation, and clear errors."""
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from swaygym.benchmark.evaluate import evaluate
 from swaygym.controllers import LQRController
 from swaygym.expert import SETTINGS, ExpertController
