@@ -2,7 +2,9 @@
 
     python -m swaygym.benchmark score AGENT [AGENT ...] [--tasks T ...] [--delay S]
         [--episodes N] [--out DIR] [--trust-agent] [--no-progress]
+    python -m swaygym.benchmark score AGENT [AGENT ...] --suite v2 [--settings S ...] [--out DIR]
     python -m swaygym.benchmark baselines [--models docs/study/models] [--episodes-out DIR]
+    python -m swaygym.benchmark baselines --suite v2 [--data DIR] [--episodes-out DIR]
     python -m swaygym.benchmark region [--out DIR]
 
 ``score`` evaluates AGENT (:func:`swaygym.benchmark.scorecard.load_agent`; several AGENTs are
@@ -11,6 +13,11 @@ prints each task's normalised score and fall rate with 95% intervals, the paired
 LQR and P(agent > LQR), beside the shipped baselines; it writes ``scorecard.csv`` and
 ``scorecard.json`` to ``--out``, each row with the releases that made it (``software``).
 ``baselines`` rewrites the package's reference scores and baseline table and the per-episode CSVs.
+With ``--suite v2`` both run protocol v2 (:mod:`swaygym.benchmark.card`,
+:mod:`swaygym.benchmark.references`): ``score`` prints one row per setting of the suite (skipping,
+with the reason, those the agent cannot run on) and the aggregates, and writes
+``scorecard_v2.csv``, ``scorecard_v2_aggregate.csv`` and ``scorecard_v2.json``; ``baselines``
+measures the references on their own seeds and every baseline on the v2 test seeds.
 This module is a leaf: nothing imports it.
 """
 
@@ -123,7 +130,38 @@ def write_rows(path: Path, rows: Sequence[dict[str, Any]]) -> None:
             )
 
 
+def _score_v2(args: argparse.Namespace) -> int:
+    from swaygym.benchmark import card
+
+    settings = [protocol.setting(n) for n in args.settings] if args.settings else None
+    name = args.name or Path(args.agent[0]).stem.replace(":", "_")
+    try:
+        rows, skipped, agg = card.score_agent(
+            args.agent, name, settings or protocol.SETTINGS_V2, trust=args.trust_agent,
+            progress=not args.no_progress,
+        )  # fmt: skip
+    except (scorecard.AgentError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(card.text(rows, skipped, agg))
+    print(f"\nSoftware: {scorecard.software_text()}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(out / "scorecard_v2.csv", [*rows, *skipped])
+    write_rows(out / "scorecard_v2_aggregate.csv", agg)
+    (out / "scorecard_v2.json").write_text(
+        "{\n\"rows\": " + scorecard.jsonable(list(rows)) + ",\n\"skipped\": "
+        + scorecard.jsonable(list(skipped)) + ",\n\"aggregate\": " + scorecard.jsonable(agg)
+        + "\n}\n"
+    )  # fmt: skip
+    print(f"\nwrote {out / 'scorecard_v2.csv'}, {out / 'scorecard_v2_aggregate.csv'} and "
+          f"{out / 'scorecard_v2.json'}")  # fmt: skip
+    return 0
+
+
 def _score(args: argparse.Namespace) -> int:
+    if args.suite == "v2":
+        return _score_v2(args)
     seeds = protocol.TEST_SEEDS[: args.episodes]
     if len(seeds) < protocol.N_TEST_EPISODES:
         print(f"note: {len(seeds)} episodes per run is off protocol {protocol.VERSION} "
@@ -271,7 +309,33 @@ def _baselines_cell(
     return ref, rows, episodes, inter
 
 
+def _baselines_v2(args: argparse.Namespace) -> int:
+    from swaygym.benchmark import references
+
+    def log(msg: str) -> None:
+        print(f"[{time.perf_counter() - t0:.0f} s] {msg}", file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    refs, ref_eps, rows, eps = references.run(progress=not args.no_progress, log=log)
+    data = Path(args.data) if args.data else Path(str(resources.files("swaygym"))) / "data"
+    write_rows(data / protocol.REFERENCES_FILE_V2, refs)
+    write_rows(data / references.BASELINES_FILE, rows)
+    paired = [
+        {k: e[k] for k in ("setting", "arm", "seed", "score", "fall")}
+        for e in eps if e["arm"] in references.PAIRED_ARMS
+    ]  # fmt: skip
+    write_rows(data / references.EPISODES_FILE, paired)
+    out = Path(args.episodes_out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(out / "episodes_v2.csv", eps)
+    write_rows(out / "reference_episodes_v2.csv", ref_eps)
+    print(f"wrote {data}/benchmark_v2_*.csv and {out}/*_v2.csv in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
 def _baselines(args: argparse.Namespace) -> int:
+    if args.suite == "v2":
+        return _baselines_v2(args)
     models = Path(args.models)
     refs: list[dict[str, Any]] = []
     rows: list[dict[str, Any]] = []
@@ -314,13 +378,14 @@ def parser() -> argparse.ArgumentParser:
         prog="python -m swaygym.benchmark", description=__doc__.split("\n")[0]
     )
     sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("score", help="score an agent on protocol v1")
+    s = sub.add_parser("score", help="score an agent on protocol v1 or v2")
     s.add_argument("agent", nargs="+", help="model.zip, RLlib checkpoint dir, or module:callable")
     s.add_argument("--tasks", nargs="+", default=list(protocol.TASKS))
     s.add_argument("--delay", type=float, default=None, help="s (default: the agent's own, else 0)")
     s.add_argument("--episodes", type=int, default=protocol.N_TEST_EPISODES)
     s.add_argument("--name", default=None, help="the agent's row label")
     s.add_argument("--out", default="scorecard")
+    s.add_argument("--settings", nargs="+", default=None, help="v2 settings (default: all)")
     s.add_argument(
         "--trust-agent",
         action="store_true",
@@ -328,6 +393,8 @@ def parser() -> argparse.ArgumentParser:
         "name: only for files you trust (default: read without running any)",
     )
     b = sub.add_parser("baselines", help="rewrite the shipped baseline results")
+    for q in (s, b):
+        q.add_argument("--suite", choices=("v1", "v2"), default="v1", help="the protocol")
     b.add_argument("--models", default="docs/study/models")
     b.add_argument("--data", default=None, help="where the data files go (default the package's)")
     b.add_argument("--episodes-out", default="docs/benchmark")

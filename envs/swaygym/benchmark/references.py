@@ -22,16 +22,20 @@ per task and subjects and scored on each setting.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from swaygym import options
 from swaygym.benchmark import protocol, stats, suite
 from swaygym.benchmark.evaluate import Evaluation
 from swaygym.benchmark.protocol import Setting
 
-__all__ = ["EXPERT_ARMS", "card_row", "reference_row", "run"]
+__all__ = [
+    "EXPERT_ARMS", "aggregate_rows", "card_row", "reference_row", "run", "score_setting",
+    "shipped_episodes", "shipped_rows",
+]  # fmt: skip
 
 #: The arms whose episodes do not depend on what the envs observe.
 EXPERT_ARMS = ("expert", "clairvoyant")
@@ -181,3 +185,82 @@ def run(
         rows += r
         eps += e2
     return refs, ref_eps, rows, eps
+
+
+# --- scoring an agent on the suite ---------------------------------------------------------------
+
+#: The shipped per-episode test scores of the arms an agent is paired with (package data).
+EPISODES_FILE = "benchmark_v2_episodes.csv"
+#: The shipped v2 baseline rows (package data).
+BASELINES_FILE = "benchmark_v2_baselines.csv"
+#: The arms whose test episodes ship in :data:`EPISODES_FILE`.
+PAIRED_ARMS = ("lqr", "expert")
+
+
+def _package_csv(name: str) -> list[dict[str, str]]:
+    import csv
+    from importlib import resources
+
+    res = resources.files("swaygym").joinpath("data", name)
+    if not res.is_file():
+        raise FileNotFoundError(f"swaygym/data/{name} is not shipped: run the v2 baselines")
+    return list(csv.DictReader(res.read_text().splitlines()))
+
+
+def shipped_episodes(setting_name: str, arm: str) -> Evaluation:
+    """The shipped test episodes (score, fall) of ``arm`` on v2 setting ``setting_name``,
+    normalised with the setting's references, in test-seed order."""
+    s = protocol.setting(setting_name)
+    rows = [r for r in _package_csv(EPISODES_FILE) if r["setting"] == s.name and r["arm"] == arm]
+    if [int(r["seed"]) for r in rows] != list(protocol.TEST_SEEDS_V2):
+        raise ValueError(f"{EPISODES_FILE} lacks {arm}'s test episodes on {s.name}")
+    score = np.array([float(r["score"]) for r in rows])
+    episodes = {
+        "seed": np.array(protocol.TEST_SEEDS_V2), "score": score,
+        "normalised": np.asarray(protocol.normalise_v2(score, s.name)),
+        "fall": np.array([r["fall"] == "True" for r in rows]),
+        "rms_sway_deg": np.full(len(rows), np.nan),
+    }  # fmt: skip
+    return Evaluation(s.task, s.delay, float(options.CORE_DEFAULTS["dt"]), episodes)
+
+
+def shipped_rows() -> list[dict[str, Any]]:
+    """The shipped v2 baseline rows (strings become numbers where they are)."""
+    out = []
+    for r in _package_csv(BASELINES_FILE):
+        row: dict[str, Any] = {}
+        for k, v in r.items():
+            try:
+                row[k] = v if k in ("setting", "task", "arm", "budget") else float(v)
+            except ValueError:
+                row[k] = v
+        out.append(row)
+    return out
+
+
+def score_setting(
+    policies: Sequence[Any], arm: str, s: Setting, seeds: Sequence[int] = protocol.TEST_SEEDS_V2,
+    progress: bool = False,
+) -> tuple[dict[str, Any], list[Evaluation]]:  # fmt: skip
+    """The v2 card row of ``policies`` (one per training seed) on setting ``s``, paired with the
+    shipped LQR and expert episodes on the same test seeds, and the runs' evaluations."""
+    runs = [suite.evaluate_setting(p, s, seeds, progress=progress) for p in policies]
+    lqr, expert = (shipped_episodes(s.name, a) for a in PAIRED_ARMS)
+    if len(seeds) != len(lqr.episodes["seed"]):
+        idx = [list(protocol.TEST_SEEDS_V2).index(sd) for sd in seeds]
+        for ev in (lqr, expert):
+            ev.episodes = {k: v[idx] for k, v in ev.episodes.items()}
+    return card_row(arm, s, runs, lqr, expert), runs
+
+
+def aggregate_rows(arm: str, runs: Mapping[str, Sequence[Evaluation]]) -> list[dict[str, Any]]:
+    """IQM and mean of the normalised scores over the settings in ``runs`` (setting → the runs'
+    evaluations), with the crossed bootstrap stratified by setting (rliable's aggregates)."""
+    mats = [np.stack([np.asarray(r.episodes["normalised"], float) for r in rs])
+            for rs in runs.values()]  # fmt: skip
+    out = []
+    for est in ("iqm", "mean"):
+        iv = stats.aggregate(mats, est)
+        out.append({"arm": arm, "aggregate": est, "settings": len(mats),
+                    "value": iv.point, "low": iv.low, "high": iv.high})  # fmt: skip
+    return out

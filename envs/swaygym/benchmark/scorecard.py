@@ -218,7 +218,7 @@ def _action_range(run: Any, agent: str) -> tuple[float, float]:
     return low, high
 
 
-def check_policy(policy: Any, agent: str, task: str) -> None:
+def check_policy(policy: Any, agent: str, task: str, obs_dim: int | None = None) -> None:
     """Refuse (:class:`AgentError`, naming ``agent``) a policy that does not fit ``task``: its
     declared observation space has another shape, its action space is not a Box of one action
     per muscle, it declares no action range (neither ``symmetric`` nor an ``action_space``), or
@@ -226,11 +226,13 @@ def check_policy(policy: Any, agent: str, task: str) -> None:
     leave the range it is run in: [−1, 1] if symmetric, else [0, 1] (the env would clip them)."""
     facts = options.FACTS[protocol.task_name(task)]
     d, m = len(facts["obs_names"]), len(facts["muscles"])
+    what = f"{task}'s ({d},) observations {facts['obs_names']}"
+    if obs_dim is not None and obs_dim != d:  # another observation (protocol v2's senses)
+        d, what = int(obs_dim), f"the ({obs_dim},) observations of this setting"
     obs_space = _space_of(policy, "observation_space")
     if obs_space is not None and tuple(obs_space.shape) != (d,):
         raise AgentError(
-            f"AGENT {agent!r}: observation shape {tuple(obs_space.shape)} does not fit {task}'s "
-            f"({d},) observations {facts['obs_names']}"
+            f"AGENT {agent!r}: observation shape {tuple(obs_space.shape)} does not fit {what}"
         )
     act_space = _space_of(policy, "action_space")
     if act_space is not None and (
