@@ -626,6 +626,61 @@ def probability_of_improvement(runs: list[Run], tasks: Sequence[str]) -> list[di
     return rows
 
 
+#: Designs of :func:`coverage`: (what it stands for, training seeds R, evaluation seeds E, sd of
+#: the training-seed effect, true fall rate). The evaluation-seed effect has sd 1 and the
+#: interaction sd 0.5, as in ``tests/test_benchmark_stats.py`` (whose design is the first row).
+COVERAGE_DESIGNS = (
+    ("the earlier study: seeds differ little", 5, 20, 0.3, 0.20),
+    ("this study's design, seeds differ little", 5, 100, 0.3, 0.20),
+    ("seeds differ as much as starts", 5, 100, 1.0, 0.20),
+    ("seeds differ as much as starts, rate 0.45 (SAC on ForwardSway)", 5, 100, 1.0, 0.45),
+    ("seeds differ three times as much as starts, rate 0.45", 5, 100, 3.0, 0.45),
+    ("three training seeds (the random search), seeds differ as much as starts", 3, 100, 1.0, 0.20),
+)
+
+
+def coverage(
+    runs: int,
+    episodes: int,
+    sd_train: float,
+    rate: float,
+    reps: int = 1000,
+    n_resamples: int = 2000,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """How often the study's 95% interval for a fall rate (the crossed bootstrap,
+    :func:`swaygym.benchmark.stats.crossed_bootstrap`) holds the true rate, and its mean width,
+    over ``reps`` synthetic studies of ``runs`` training seeds × ``episodes`` shared evaluation
+    seeds: fall_re = 1[u_e + v_r + ε_re > c] with u_e ~ N(0, 1) the start, v_r ~ N(0,
+    ``sd_train``²) the training seed, ε ~ N(0, 0.5²), c set so that the population rate (over
+    starts and training seeds) is ``rate``."""
+    from scipy import stats as sps
+
+    sigma = math.sqrt(1.0 + sd_train**2 + 0.25)
+    c = sigma * float(sps.norm.ppf(1.0 - rate))
+    rng = np.random.default_rng(seed)
+    hits, widths = 0, []
+    for i in range(reps):
+        u = rng.normal(0.0, 1.0, episodes)[None, :]
+        v = rng.normal(0.0, sd_train, runs)[:, None]
+        x = (u + v + rng.normal(0.0, 0.5, (runs, episodes)) > c).astype(np.float64)
+        iv = stats.crossed_bootstrap(x, bounds=(0.0, 1.0), n_resamples=n_resamples, seed=i)
+        hits += iv.low <= rate <= iv.high
+        widths.append(iv.high - iv.low)
+    return hits / reps, float(np.mean(widths))
+
+
+def coverage_rows(reps: int = 1000) -> list[dict[str, Any]]:
+    """:func:`coverage` of each of :data:`COVERAGE_DESIGNS`."""
+    rows = []
+    for what, r, e, sd, rate in COVERAGE_DESIGNS:
+        cover, width = coverage(r, e, sd, rate, reps)
+        rows.append({"design": what, "train_seeds": r, "eval_seeds": e, "sd_train": sd}
+                    | {"sd_start": 1.0, "sd_noise": 0.5, "rate": rate, "reps": reps}
+                    | {"coverage": cover, "mean_width": width})  # fmt: skip
+    return rows
+
+
 #: The columns of a run's row in the per-seed intermittency table.
 INTERMITTENCY_COLUMNS = (
     "agreement", "kappa", "best_constant", "gain", "duty", "law_duty", "switch_rate", "kp", "kd",

@@ -7,6 +7,7 @@
     python -m baselines.study --sensing       # issue 21: PPO and memory agents, state and senses
     python -m baselines.study --sensing --reuse docs/study docs/sensing  # train only what's missing
     python -m baselines.study --fail-fast     # stop at the first failed job
+    python -m baselines.study --coverage docs/benchmark/coverage_v1.csv  # the intervals' coverage
 
 A job whose worker or node dies is run again (``--max-retries``, default 3), training from its
 latest checkpoint (``--checkpoint-every`` s); a job that raises is reported and the rest go on,
@@ -62,6 +63,7 @@ from baselines.multiseed import (
     Run,
     aggregate,
     collect,
+    coverage_rows,
     delay_tag,
     evaluate_job,
     intermittency,
@@ -69,6 +71,7 @@ from baselines.multiseed import (
     probability_of_improvement,
     run_study,
     train_job,
+    write_csv,
     write_study,
 )
 from baselines.schedule import CHECKPOINT_S, MAX_RETRIES, JobsFailed, reuse
@@ -162,6 +165,15 @@ def _parser() -> argparse.ArgumentParser:
         help=f"reruns of a job whose worker or node died (default {MAX_RETRIES})",
     )
     p.add_argument(
+        "--coverage",
+        type=Path,
+        default=None,
+        metavar="CSV",
+        help="train nothing: simulate how often the study's 95%% crossed interval holds a known "
+        "fall rate (multiseed.COVERAGE_DESIGNS, 1,000 synthetic studies each, about a minute) "
+        "and write the table to CSV",
+    )
+    p.add_argument(
         "--checkpoint-every",
         type=float,
         default=CHECKPOINT_S,
@@ -232,6 +244,15 @@ def _args(argv: list[str] | None) -> tuple[argparse.Namespace, Plan]:
 
 def main(argv: list[str] | None = None) -> int:
     args, plan = _args(argv)
+    if args.coverage is not None:
+        rows = coverage_rows()
+        write_csv(args.coverage, rows)
+        print("| design | R × E | sd of the training seed | rate | coverage | mean width |")
+        print("|---|---|---|---|---|---|")
+        for r in rows:
+            print(f"| {r['design']} | {r['train_seeds']} × {r['eval_seeds']} | {r['sd_train']} "
+                  f"| {r['rate']} | {r['coverage']:.3f} | {r['mean_width']:.2f} |")  # fmt: skip
+        return 0
     start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
