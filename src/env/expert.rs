@@ -177,7 +177,7 @@ where
     ) -> f64 {
         let model = &self.subject.model;
         let theta_ref = self.subject.theta_ref();
-        let mut z = self.plant.z.clone();
+        let mut z = self.plant.z;
         let mut dist = self.plant.dist;
         let mut rng = self.rng.clone(); // replayed only by the clairvoyant planner
         let phi = (-cfg.dt / dist.tau).exp();
@@ -221,7 +221,7 @@ where
     ) -> ExpertStep<M> {
         let step = self.episode.steps as usize;
         let x = &self.plant.z.y;
-        if step % s.knot_steps != 0 {
+        if !step.is_multiple_of(s.knot_steps) {
             let u = fb.excitation(x, &warm[0]);
             return ExpertStep {
                 excitation: u.into(),
