@@ -316,21 +316,72 @@ def _baselines_v2(args: argparse.Namespace) -> int:
         print(f"[{time.perf_counter() - t0:.0f} s] {msg}", file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    refs, ref_eps, rows, eps = references.run(progress=not args.no_progress, log=log)
     data = Path(args.data) if args.data else Path(str(resources.files("swaygym"))) / "data"
-    write_rows(data / protocol.REFERENCES_FILE_V2, refs)
-    write_rows(data / references.BASELINES_FILE, rows)
-    paired = [
-        {k: e[k] for k in ("setting", "arm", "seed", "score", "fall")}
-        for e in eps if e["arm"] in references.PAIRED_ARMS
-    ]  # fmt: skip
-    write_rows(data / references.EPISODES_FILE, paired)
     out = Path(args.episodes_out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.learned_only:  # the model-based rows and the references as shipped
+        rows = [r for r in references.shipped_rows() if r["arm"] in _MODEL_BASED_V2]
+        with open(out / "episodes_v2.csv", newline="") as fh:
+            eps = [e for e in csv.DictReader(fh) if e["arm"] in _MODEL_BASED_V2]
+    else:
+        refs, ref_eps, rows, eps = references.run(progress=not args.no_progress, log=log)
+        write_rows(data / protocol.REFERENCES_FILE_V2, refs)
+        paired = [
+            {k: e[k] for k in ("setting", "arm", "seed", "score", "fall")}
+            for e in eps if e["arm"] in references.PAIRED_ARMS
+        ]  # fmt: skip
+        write_rows(data / references.EPISODES_FILE, paired)
+        write_rows(out / "reference_episodes_v2.csv", ref_eps)
+        protocol._references_v2.cache_clear()  # the references just written
+    for s in protocol.SETTINGS_V2:
+        r, e = references.learned_rows(s, Path(args.checkout), not args.no_progress, log)
+        rows, eps = rows + r, eps + e
+    write_rows(data / references.BASELINES_FILE, rows)
     write_rows(out / "episodes_v2.csv", eps)
-    write_rows(out / "reference_episodes_v2.csv", ref_eps)
-    print(f"wrote {data}/benchmark_v2_*.csv and {out}/*_v2.csv in {time.perf_counter() - t0:.0f} s")
+    (out / "baselines_v2.md").write_text(baseline_markdown_v2(rows))
+    print(f"wrote {data}/benchmark_v2_*.csv and {out}/*_v2.* in {time.perf_counter() - t0:.0f} s")
     return 0
+
+
+#: The v2 baseline arms that are controllers (``baselines --suite v2 --learned-only`` keeps them).
+_MODEL_BASED_V2 = (
+    "open_loop", "lqr", "switch_ga_fit", "delay_comp_lqr", "lqg", "expert", "clairvoyant",
+)  # fmt: skip
+
+#: Columns of the v2 baseline table: (key, heading, low key, high key, format).
+_TABLE_V2 = (
+    ("normalised", "normalised score", "normalised_low", "normalised_high", "{:.3f}"),
+    ("fall_rate", "fall rate", "fall_low", "fall_high", "{:.2f}"),
+    ("vs_lqr", "minus LQR (paired)", "vs_lqr_low", "vs_lqr_high", "{:+.4f}"),
+    ("vs_expert", "minus expert (paired)", "vs_expert_low", "vs_expert_high", "{:+.4f}"),
+    ("gap_closed", "gap LQR→expert closed", "gap_closed_low", "gap_closed_high", "{:+.2f}"),
+)
+
+
+def baseline_markdown_v2(rows: Sequence[dict[str, Any]]) -> str:
+    """The v2 baseline rows as one Markdown table per setting, with the setting's ceilings."""
+    out = []
+    for s in protocol.SETTINGS_V2:
+        group = [r for r in rows if r["setting"] == s.name]
+        if not group:
+            continue
+        ref = protocol.reference_v2(s.name)
+        norm = {k: float(protocol.normalise_v2(getattr(ref, k), s.name))
+                for k in ("expert", "clairvoyant", "static_bound")}  # fmt: skip
+        ceilings = ", ".join(f"{k.replace('_', ' ')} {v:.4f}" for k, v in norm.items())
+        out += [
+            f"\n#### {s.name}\n",
+            f"Ceilings on the reference seeds (normalised): {ceilings}.\n",
+        ]
+        out.append(
+            "| arm | runs × episodes | budget | " + " | ".join(c[1] for c in _TABLE_V2) + " |"
+        )
+        out.append("|" + "---|" * (3 + len(_TABLE_V2)))
+        for r in group:
+            cells = " | ".join(_cell(r, c[0], c[2], c[3], c[4]) for c in _TABLE_V2)
+            out.append(f"| {r['arm']} | {int(float(r['runs']))} × {int(float(r['episodes']))} "
+                       f"| {r.get('budget', '')} | {cells} |")  # fmt: skip
+    return "\n".join(out).lstrip("\n") + "\n"
 
 
 def _baselines(args: argparse.Namespace) -> int:
@@ -398,6 +449,11 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--models", default="docs/study/models")
     b.add_argument("--data", default=None, help="where the data files go (default the package's)")
     b.add_argument("--episodes-out", default="docs/benchmark")
+    b.add_argument("--checkout", default=".", help="v2: where the committed models lie")
+    b.add_argument(
+        "--learned-only", action="store_true",
+        help="v2: rescore the committed models only, on the shipped references and episodes",
+    )  # fmt: skip
     r = sub.add_parser("region", help="PushRecovery's recoverable region")
     r.add_argument("--out", default="docs/benchmark")
     r.add_argument("--models", default="docs/study/models")

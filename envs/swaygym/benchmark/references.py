@@ -264,3 +264,80 @@ def aggregate_rows(arm: str, runs: Mapping[str, Sequence[Evaluation]]) -> list[d
         out.append({"arm": arm, "aggregate": est, "settings": len(mats),
                     "value": iv.point, "low": iv.low, "high": iv.high})  # fmt: skip
     return out
+
+
+# --- the committed learned agents ----------------------------------------------------------------
+
+#: Where the committed models lie under a checkout: (directory, the arms it holds).
+MODEL_DIRS = (
+    ("docs/study/models", ("ppo", "sac")),
+    ("docs/sensing/models", ("ppo", "ppo_stack", "rppo")),
+    ("docs/cohort/models", ("ppo_dr",)),
+    ("docs/benchmark/models_v2", ("ppo",)),
+)
+
+
+def _task_dir(s: Setting, root: str) -> str:
+    """The task directory of ``s`` under a model root: PushRecovery-v1's own models are under
+    ``PushRecovery-v1`` (``models_v2``), the others were trained on PushRecovery-v0's starts."""
+    name = s.name.split("/")[0]
+    if name == "PushRecovery-v1" and not root.endswith("models_v2"):
+        return "PushRecovery"
+    return name
+
+
+def learned_agents(s: Setting, checkout: Any) -> dict[str, list[Any]]:
+    """The committed models of setting ``s`` under ``checkout``: arm → its ``model.zip`` paths
+    (one per training seed). On the state and the senses, the models trained on that observation
+    and delay; on a cohort, those trained at 0 ms on the nominal subject and, where committed,
+    with domain randomisation (``ppo_dr``). A PushRecovery-v1 arm trained on v0's starts is
+    ``<arm>@v0``."""
+    from pathlib import Path
+
+    tag = "0ms" if s.cohort else s.name.split("/")[1]
+    out: dict[str, list[Any]] = {}
+    for root, arms in MODEL_DIRS:
+        task = _task_dir(s, root)
+        for arm in arms:
+            d = Path(checkout) / root / task / tag / arm
+            paths = sorted(d.glob("seed*/model.zip"), key=lambda p: p.parent.name)
+            if not paths or (arm == "ppo_dr" and not s.cohort):
+                continue
+            label = f"{arm}@v0" if task == "PushRecovery" and s.task == "PushRecovery" else arm
+            out.setdefault(label, paths)
+    return out
+
+
+def _budget(paths: Sequence[Any]) -> str:
+    import json
+
+    steps, walls = set(), []
+    for p in paths:
+        steps.add(int(json.loads((p.parent / "run.json").read_text())["timesteps"]))
+        done = p.parent / "done.json"
+        if done.exists():
+            wall = json.loads(done.read_text())["result"].get("train_wall_s")
+            walls += [float(wall)] if wall is not None else []
+    text = ", ".join(f"{n:,}" for n in sorted(steps)) + " env steps"
+    return text + (f", {min(walls):.0f}-{max(walls):.0f} s training" if walls else "")
+
+
+def learned_rows(
+    s: Setting, checkout: Any, progress: bool = False, log: Callable[[str], None] = print
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The card rows and test episodes of every committed learned agent of setting ``s``
+    (:func:`learned_agents`), paired with the shipped LQR and expert episodes."""
+    from swaygym.benchmark.card import training_subjects
+    from swaygym.benchmark.scorecard import load_agent
+
+    rows, episodes = [], []
+    for arm, paths in learned_agents(s, checkout).items():
+        t0 = time.perf_counter()
+        policies = [load_agent(str(p), s.task, trust=False) for p in paths]
+        row, runs = score_setting(policies, arm, s, progress=progress)
+        row |= {"budget": _budget(paths), "training_subjects": training_subjects(policies[0])}
+        rows.append(row)
+        for p, ev in zip(paths, runs, strict=True):
+            episodes += episode_rows(s, arm, int(p.parent.name.removeprefix("seed")), ev)
+        log(f"  test {s.name} {arm}: {len(paths)} runs, {time.perf_counter() - t0:.0f} s")
+    return rows, episodes
