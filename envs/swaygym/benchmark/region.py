@@ -299,7 +299,8 @@ def _policies(models: Path) -> dict[str, list[Any]]:
 def main_region(out: Path, models: Path, grid: Grid = Grid(), n_seeds: int = 3) -> int:
     """Write ``region_v1.csv`` (area per controller with its interval), ``region_grid_v1.csv``
     (per start: the physical limit and each controller's recovered fraction), the bang-bang
-    check and ``region_v1.png`` to ``out``."""
+    check, ``region_v1.png`` and ``recoverable_v1.csv`` (per PushRecovery test seed, whether
+    full excitation can stop its start's fall) to ``out``."""
     import csv
 
     out.mkdir(parents=True, exist_ok=True)
@@ -334,5 +335,10 @@ def main_region(out: Path, models: Path, grid: Grid = Grid(), n_seeds: int = 3) 
             w2.writerow([f"{np.rad2deg(t):.4f}", f"{o:.4f}", int(limit[i]),
                          *(f"{m[i].mean():.4f}" for m in maps.values())])  # fmt: skip
     _plot(out / "region_v1.png", grid, maps, limit)
-    print(f"wrote {out}/region_v1.csv, region_grid_v1.csv, region_v1.png")
+    with open(out / "recoverable_v1.csv", "w", newline="") as fh:  # each test start's flag
+        w3 = csv.writer(fh, lineterminator="\n")
+        w3.writerow(["seed", "recoverable"])
+        flags = impossible_starts(protocol.TEST_SEEDS) == 0.0
+        w3.writerows([s, int(f)] for s, f in zip(protocol.TEST_SEEDS, flags, strict=True))
+    print(f"wrote {out}/region_v1.csv, region_grid_v1.csv, region_v1.png, recoverable_v1.csv")
     return 0
