@@ -51,6 +51,8 @@ def _cell(row: dict[str, Any], key: str, lo: str, hi: str, fmt: str) -> str:
     v = row.get(key)
     if v is None or v == "" or not np.isfinite(float(v)):
         return "–"
+    if row.get(lo) in (None, "") or row.get(hi) in (None, ""):  # a bound: a value, no interval
+        return fmt.format(float(v))
     return f"{fmt.format(float(v))} [{fmt.format(float(row[lo]))}, {fmt.format(float(row[hi]))}]"
 
 
@@ -339,6 +341,7 @@ def _baselines_v2(args: argparse.Namespace) -> int:
     write_rows(data / references.BASELINES_FILE, rows)
     write_rows(out / "episodes_v2.csv", eps)
     (out / "baselines_v2.md").write_text(baseline_markdown_v2(rows))
+    (out / "ceilings_v2.md").write_text(ceiling_markdown_v2(rows))
     print(f"wrote {data}/benchmark_v2_*.csv and {out}/*_v2.* in {time.perf_counter() - t0:.0f} s")
     return 0
 
@@ -346,6 +349,7 @@ def _baselines_v2(args: argparse.Namespace) -> int:
 #: The v2 baseline arms that are controllers (``baselines --suite v2 --learned-only`` keeps them).
 _MODEL_BASED_V2 = (
     "open_loop", "lqr", "switch_ga_fit", "delay_comp_lqr", "lqg", "expert", "clairvoyant",
+    "static_bound",
 )  # fmt: skip
 
 #: Columns of the v2 baseline table: (key, heading, low key, high key, format).
@@ -356,6 +360,34 @@ _TABLE_V2 = (
     ("vs_expert", "minus expert (paired)", "vs_expert_low", "vs_expert_high", "{:+.4f}"),
     ("gap_closed", "gap LQR→expert closed", "gap_closed_low", "gap_closed_high", "{:+.2f}"),
 )
+
+
+def _iv(r: dict[str, Any], key: str, fmt: str) -> str:
+    return _cell(r, key, f"{key}_low", f"{key}_high", fmt)
+
+
+def ceiling_markdown_v2(rows: Sequence[dict[str, Any]]) -> str:
+    """The suite's ceilings as one Markdown table (README and docs/benchmark.md): per setting,
+    the expert's and the clairvoyant reference's paired margins on the test seeds, the static
+    bound (normalised, reference seeds) and the learned arm that closes the most of the gap."""
+    head = ("| setting | expert − LQR | clairvoyant − expert | static bound | best learned arm: "
+            "gap LQR→expert closed |")  # fmt: skip
+    out = [head, "|---|---|---|---|---|"]
+    for s in protocol.SETTINGS_V2:
+        by = {r["arm"]: r for r in rows if r["setting"] == s.name}
+        if "expert" not in by or "clairvoyant" not in by:
+            continue
+        c = by["clairvoyant"]
+        gap = f"{float(c['vs_expert']):+.4f} [{float(c['vs_expert_low']):+.4f}, "
+        gap += f"{float(c['vs_expert_high']):+.4f}]"
+        bound = float(protocol.normalise_v2(protocol.reference_v2(s.name).static_bound, s.name))
+        learned = [r for a, r in by.items() if a not in _MODEL_BASED_V2]
+        scored = [r for r in learned if str(r.get("gap_closed", "")) not in ("", "nan")]
+        best = max(scored, key=lambda r: float(r["gap_closed"]), default=None)
+        cell = "–" if best is None else f"{best['arm']}: {_iv(best, 'gap_closed', '{:+.2f}')}"
+        out.append(f"| {s.name} | {_iv(by['expert'], 'vs_lqr', '{:+.4f}')} | {gap} | "
+                   f"{bound:.4f} | {cell} |")  # fmt: skip
+    return "\n".join(out) + "\n"
 
 
 def baseline_markdown_v2(rows: Sequence[dict[str, Any]]) -> str:

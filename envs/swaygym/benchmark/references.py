@@ -146,7 +146,7 @@ def baseline_rows(
         _normalise(ev, ref)
         evals[arm] = ev
         log(f"  test {s.name} {arm}: {walls[arm]:.0f} s")
-    rows, episodes = [], []
+    rows, episodes = [static_bound_row(s, ref)], []
     for arm, ev in evals.items():
         budget = (
             f"model; {walls[arm] / len(seeds):.2f} s per episode" if arm in EXPERT_ARMS else "model"
@@ -154,6 +154,16 @@ def baseline_rows(
         rows.append(card_row(arm, s, [ev], evals["lqr"], evals["expert"], {"budget": budget}))
         episodes += episode_rows(s, arm, "", ev)
     return rows, episodes, evals
+
+
+def static_bound_row(s: Setting, ref: dict[str, Any]) -> dict[str, Any]:
+    """The static bound of setting ``s`` as a baseline row: its normalised value (with the
+    references ``ref``), no episodes and no interval (it is a bound, not a run)."""
+    span = ref["lqr"] - ref["open_loop"]
+    value = (ref["static_bound"] - ref["open_loop"]) / span
+    return {"setting": s.name, "task": s.task, "delay_s": s.delay, "arm": "static_bound",
+            "runs": 0, "episodes": 0, "normalised": value, "score": ref["static_bound"],
+            "budget": "bound: the best still posture (suite.static_bound)"}  # fmt: skip
 
 
 def episode_rows(s: Setting, arm: str, train_seed: Any, ev: Evaluation) -> list[dict[str, Any]]:
