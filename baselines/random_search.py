@@ -215,6 +215,18 @@ def gain_policy(task: str, k: np.ndarray) -> Any:
     return FramedPolicy(model, frame)
 
 
+def _episode_rows(
+    task: str, arm: str, train_seed: Any, e: dict[str, Any], possible: np.ndarray
+) -> list[dict[str, Any]]:
+    """One row per episode of ``e`` (an evaluation's episodes) for ``test_seeds_episodes.csv``."""
+    return [
+        {"task": task, "arm": arm, "train_seed": train_seed, "seed": int(e["seed"][i])}
+        | {"normalised": float(e["normalised"][i]), "score": float(e["score"][i])}
+        | {"fall": bool(e["fall"][i]), "recoverable": bool(possible[i])}
+        for i in range(len(e["seed"]))
+    ]
+
+
 def rescore(out: Path, tasks: list[str], progress: bool = False) -> str:
     """The shipped final gains (training seeds 0-2 under ``out``) on all of protocol v1's test
     seeds, beside LQR on the same seeds, with the protocol's intervals
@@ -267,19 +279,9 @@ def rescore(out: Path, tasks: list[str], progress: bool = False) -> str:
             per_seed.append(
                 f"seed {s}: {int(e['fall'].sum())}, {float(np.mean(e['normalised'])):.3f} ({first})"
             )
-            episodes += [
-                {"task": task, "arm": "ars", "train_seed": s, "seed": int(e["seed"][i])}
-                | {"normalised": float(e["normalised"][i]), "score": float(e["score"][i])}
-                | {"fall": bool(e["fall"][i]), "recoverable": bool(possible[i])}
-                for i in range(len(seeds))
-            ]
+            episodes += _episode_rows(task, "ars", s, e, possible)
         e = lqr.episodes
-        episodes += [
-            {"task": task, "arm": "lqr", "train_seed": "", "seed": int(e["seed"][i])}
-            | {"normalised": float(e["normalised"][i]), "score": float(e["score"][i])}
-            | {"fall": bool(e["fall"][i]), "recoverable": bool(possible[i])}
-            for i in range(len(seeds))
-        ]
+        episodes += _episode_rows(task, "lqr", "", e, possible)
         lqr_first = f"{int(e['fall'][:20].sum())}, {float(np.mean(e['score'][:20])):.4f}"
         lines.append(
             f"| {task} | {len(runs)} × {len(seeds)} "
