@@ -9,7 +9,7 @@ envs, the agents' frame, symmetric actions, 10⁶ env steps; a finished run's ``
 a rerun skip it), on ``swaygym/PushRecovery-v1`` at 0 ms on the nominal subject; the
 runs are independent processes, ``--jobs`` at a time, each with one torch thread. Training seeds
 are development seeds; the models are scored on protocol v2's test seeds by ``python -m
-swaygym.benchmark score <out>/PushRecovery-v1/ppo/seed*/model.zip --suite v2``. This module is a
+swaygym.benchmark score <out>/PushRecovery-v1/0ms/ppo/seed*/model.zip --suite v2``. This module is a
 leaf: nothing imports it.
 """
 
@@ -28,7 +28,7 @@ def train_one(seed: int, timesteps: int, out: Path) -> dict[str, float]:
     """One training run; its directory gets ``done.json`` with the training's wall time."""
     from baselines.train import train
 
-    run_dir = out / "PushRecovery-v1" / "ppo" / f"seed{seed}"
+    run_dir = out / "PushRecovery-v1" / "0ms" / "ppo" / f"seed{seed}"
     if (run_dir / "done.json").exists():
         return json.loads((run_dir / "done.json").read_text())["result"]
     t0 = time.perf_counter()

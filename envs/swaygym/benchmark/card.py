@@ -39,10 +39,10 @@ def observation_dim(s: Setting) -> int:
 def training_subjects(policy: Any) -> str:
     """Whose bodies an agent trained on: ``"randomised"`` or ``"nominal"`` as its ``run.json``
     says, else ``"not declared"``."""
-    kwargs = getattr(policy, "env_kwargs", None)
-    if not isinstance(kwargs, dict):
+    run = getattr(policy, "run", None)
+    if not isinstance(run, dict):
         return "not declared"
-    return "randomised" if kwargs.get("randomize") else "nominal"
+    return "randomised" if run.get("randomize") else "nominal"
 
 
 def _fits(policies: Sequence[Any], agents: Sequence[str], s: Setting, dim: int) -> str | None:

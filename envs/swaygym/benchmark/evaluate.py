@@ -132,6 +132,23 @@ def _as_policy(policy: Any) -> Any:
     return policy
 
 
+def _own_frames(policy: Any, env_kwargs: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    """A framed :class:`~swaygym.frame.SavedAgent` on envs of subjects of their own (a cohort):
+    its model, with the envs' own reference frame (``reference_frame=True``: each env's frame
+    follows its own subject's reference, as in training with randomisation and in the cohort
+    harness) and the agent's action range; any other policy as :func:`_as_policy` gives it."""
+    kwargs = getattr(policy, "env_kwargs", None)
+    if not (
+        isinstance(kwargs, dict) and hasattr(policy, "model") and kwargs.get("reference_frame")
+    ):
+        return _as_policy(policy), env_kwargs
+    import torch
+
+    torch.set_num_threads(1)
+    own = {"reference_frame": True, "symmetric": bool(kwargs.get("symmetric", True))}
+    return policy.model, {**env_kwargs, **own}
+
+
 def _symmetric(policy: Any) -> bool:
     """Whether ``policy`` acts in [−1, 1]: its ``symmetric``, or its action space's low."""
     if hasattr(policy, "symmetric"):
@@ -351,7 +368,10 @@ def evaluate(
     """
     name = protocol.task_name(task)
     seeds = _consecutive(seeds)
-    policy = _as_policy(policy)
+    if subjects is None:
+        policy = _as_policy(policy)
+    else:  # a framed agent reads each subject's observations in that subject's own frame
+        policy, env_kwargs = _own_frames(policy, env_kwargs)
     envs = _make(name, len(seeds), int(episode_steps), delay, policy, **env_kwargs)
     try:
         if subjects is not None and len(subjects) != len(seeds):
