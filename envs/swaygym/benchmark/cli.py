@@ -104,15 +104,19 @@ def baseline_markdown(rows: Sequence[dict[str, Any]]) -> str:
                 c for c in _TABLE if any(str(r.get(c[0], "")) not in ("", "nan") for r in group)
             ]
             out += [f"\n#### {task}, {protocol.delay_tag(delay)} delay\n"]
-            out.append(
-                "| arm | runs × episodes | budget | " + " | ".join(c[1] for c in cols) + " |"
-            )
-            out.append("|" + "---|" * (3 + len(cols)))
-            for r in group:
-                cells = " | ".join(_cell(r, c[0], c[2], c[3], c[4]) for c in cols)
-                out.append(f"| {r['arm']} | {int(float(r['runs']))} × {int(float(r['episodes']))} "
-                           f"| {r.get('budget', '')} | {cells} |")  # fmt: skip
+            out += _arm_table(group, cols)
     return "\n".join(out).lstrip("\n") + "\n"
+
+
+def _arm_table(group: Sequence[dict[str, Any]], cols: Sequence[tuple[str, ...]]) -> list[str]:
+    """The Markdown lines of one baseline table: a row per arm with its budget and ``cols``."""
+    out = ["| arm | runs × episodes | budget | " + " | ".join(c[1] for c in cols) + " |"]
+    out.append("|" + "---|" * (3 + len(cols)))
+    for r in group:
+        cells = " | ".join(_cell(r, c[0], c[2], c[3], c[4]) for c in cols)
+        out.append(f"| {r['arm']} | {int(float(r['runs']))} × {int(float(r['episodes']))} "
+                   f"| {r.get('budget', '')} | {cells} |")  # fmt: skip
+    return out
 
 
 def write_rows(path: Path, rows: Sequence[dict[str, Any]]) -> None:
@@ -405,14 +409,7 @@ def baseline_markdown_v2(rows: Sequence[dict[str, Any]]) -> str:
             f"\n#### {s.name}\n",
             f"Ceilings on the reference seeds (normalised): {ceilings}.\n",
         ]
-        out.append(
-            "| arm | runs × episodes | budget | " + " | ".join(c[1] for c in _TABLE_V2) + " |"
-        )
-        out.append("|" + "---|" * (3 + len(_TABLE_V2)))
-        for r in group:
-            cells = " | ".join(_cell(r, c[0], c[2], c[3], c[4]) for c in _TABLE_V2)
-            out.append(f"| {r['arm']} | {int(float(r['runs']))} × {int(float(r['episodes']))} "
-                       f"| {r.get('budget', '')} | {cells} |")  # fmt: skip
+        out += _arm_table(group, _TABLE_V2)
     return "\n".join(out).lstrip("\n") + "\n"
 
 
