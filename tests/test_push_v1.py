@@ -216,7 +216,8 @@ def test_lqr_falls_less_on_v1_than_on_v0_over_the_same_seeds():
     assert v1.mean() <= 0.05 < 0.10 <= v0.mean()
 
 
-@pytest.mark.parametrize("page", ["README.md", "docs/benchmark.md"])
+# The README leads with protocol v2's ceilings and links to docs/benchmark.md for the region.
+@pytest.mark.parametrize("page", ["docs/benchmark.md"])
 def test_the_region_tables_are_generated_from_region_v1_csv(page):
     from pathlib import Path
 

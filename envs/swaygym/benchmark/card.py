@@ -23,7 +23,7 @@ from swaygym.benchmark import protocol, references, scorecard
 from swaygym.benchmark.evaluate import Evaluation
 from swaygym.benchmark.protocol import Setting
 
-__all__ = ["observation_dim", "score_agent", "text", "training_subjects"]
+__all__ = ["observation_dim", "score_agent", "text"]
 
 
 def observation_dim(s: Setting) -> int:
@@ -34,15 +34,6 @@ def observation_dim(s: Setting) -> int:
     dim = int(env.observation_space.shape[0])  # type: ignore[index]
     env.close()
     return dim
-
-
-def training_subjects(policy: Any) -> str:
-    """Whose bodies an agent trained on: ``"randomised"`` or ``"nominal"`` as its ``run.json``
-    says, else ``"not declared"``."""
-    run = getattr(policy, "run", None)
-    if not isinstance(run, dict):
-        return "not declared"
-    return "randomised" if run.get("randomize") else "nominal"
 
 
 def _fits(policies: Sequence[Any], agents: Sequence[str], s: Setting, dim: int) -> str | None:
@@ -82,7 +73,7 @@ def score_agent(
             skipped.append({"setting": s.name, "arm": name, "skipped": why})
             continue
         row, runs[s.name] = references.score_setting(policies, name, s, progress=progress)
-        rows.append(row | {"training_subjects": training_subjects(policies[0]),
+        rows.append(row | {"training_subjects": scorecard.training_subjects(policies[0]),
                            "software": software})  # fmt: skip
     agg = references.aggregate_rows(name, runs) if runs else []
     return rows, skipped, agg

@@ -337,8 +337,7 @@ def learned_rows(
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The card rows and test episodes of every committed learned agent of setting ``s``
     (:func:`learned_agents`), paired with the shipped LQR and expert episodes."""
-    from swaygym.benchmark.card import training_subjects
-    from swaygym.benchmark.scorecard import load_agent
+    from swaygym.benchmark.scorecard import load_agent, training_subjects
 
     rows, episodes = [], []
     for arm, paths in learned_agents(s, checkout).items():

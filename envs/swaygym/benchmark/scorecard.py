@@ -58,6 +58,7 @@ __all__ = [
     "load_agent",
     "score_task",
     "software_text",
+    "training_subjects",
     "summary_rows",
 ]
 
@@ -186,6 +187,15 @@ def agent_delay(policy: Any, default: float = 0.0) -> float:
         return float(kwargs["obs_delay"])
     frame_delay = getattr(getattr(policy, "run", None), "get", None)
     return float(frame_delay("obs_delay", default)) if frame_delay else default
+
+
+def training_subjects(policy: Any) -> str:
+    """Whose bodies an agent trained on: ``"randomised"`` or ``"nominal"`` as its ``run.json``
+    says, else ``"not declared"`` (protocol v2's card says it on the cohort settings)."""
+    run = getattr(policy, "run", None)
+    if not isinstance(run, dict):
+        return "not declared"
+    return "randomised" if run.get("randomize") else "nominal"
 
 
 def _space_of(policy: Any, name: str) -> Any:
