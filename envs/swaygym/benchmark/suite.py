@@ -48,7 +48,8 @@ __all__ = [
 @cache
 def _cohort(name: str, task: str) -> tuple[dict[str, float], ...]:
     """The subjects of cohort ``name`` whose ``task`` reference equilibrium exists (ForwardSway's
-    a_MG = 0.52 lean needs a_SOL > 1 on some subjects: they cannot hold its target at all)."""
+    a_MG = 0.52 lean has no equilibrium with a_SOL in [0, 1] on some subjects: they cannot hold
+    its target at all)."""
     from swaygym import cohort
     from swaygym.controllers import reference_equilibrium
 
