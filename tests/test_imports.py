@@ -185,3 +185,18 @@ def test_the_package_depends_one_way(level):
     above = {m for layer in LAYERS[level + 1 :] for m in layer} | {"swaygym"}
     for module in LAYERS[level]:
         assert not EDGES[module] & above, f"{module} imports {sorted(EDGES[module] & above)}"
+
+
+def test_importing_swaygym_does_not_import_matplotlib():
+    """matplotlib is for drawing: the renderer imports it when it draws, so `import swaygym`
+    (and `gym.make`) does not pay for it (about half of the import's time when it did)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gymnasium as gym, swaygym; "
+        "gym.make('swaygym/QuietStanding-v0').reset(seed=0); "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib'))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

@@ -24,10 +24,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from matplotlib import colormaps
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon
 
 __all__ = ["RENDER_MODES", "Geometry", "SwayRenderer", "check_render_mode"]
 
@@ -157,6 +153,10 @@ class SwayRenderer:
             if self._interactive:
                 plt.show(block=False)
         else:
+            # matplotlib is imported by the renderer that draws, not by `import swaygym`
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
             self.figure = Figure(figsize=figsize, dpi=dpi)
             FigureCanvasAgg(self.figure)
             self._interactive = False
@@ -165,6 +165,9 @@ class SwayRenderer:
 
     def _build(self) -> None:
         """Create the axes and the artists that each frame moves."""
+        from matplotlib import colormaps
+        from matplotlib.patches import Circle, Polygon
+
         ax = self.figure.add_axes((0.0, 0.0, 1.0, 1.0))
         ax.set_xlim(*X_LIMITS)
         ax.set_ylim(*Y_LIMITS)
