@@ -71,3 +71,26 @@ def test_the_readme_and_the_docs_show_the_generated_ceilings_table():
     table = (root / "docs" / "benchmark" / "ceilings_v2.md").read_text().strip()
     for page in ("README.md", "docs/benchmark.md"):
         assert table in (root / page).read_text(), f"{page} lacks docs/benchmark/ceilings_v2.md"
+
+
+def test_each_committed_model_is_scored_where_it_was_trained():
+    """The learned rows' models: on the state and the senses those trained on that observation
+    and delay, on a cohort those trained at 0 ms, PushRecovery-v0's marked @v0 on v1's starts."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+
+    def arms(name):
+        found = references.learned_agents(protocol.setting(name), root)
+        for paths in found.values():
+            assert len(paths) >= 5 and all(p.name == "model.zip" for p in paths)
+        return {a: {p.parents[2].name for p in paths} for a, paths in found.items()}
+
+    assert arms("QuietStanding/58ms") == {"ppo": {"58ms"}, "ppo_stack": {"58ms"}, "rppo": {"58ms"}}
+    sensory = arms("PushRecovery-v1/sensory")
+    assert set(sensory) == {"ppo@v0", "ppo_stack@v0", "rppo@v0"}
+    assert all(tags == {"sensory"} for tags in sensory.values())
+    push = references.learned_agents(protocol.setting("PushRecovery-v1/0ms"), root)
+    assert {p.parents[3].name for p in push["ppo"]} == {"PushRecovery-v1"}
+    assert {p.parents[3].name for p in push["ppo@v0"]} == {"PushRecovery"}
+    assert "ppo_dr" in arms("QuietStanding/cohort") and "ppo_dr" not in arms("QuietStanding/0ms")
