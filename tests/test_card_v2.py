@@ -40,6 +40,11 @@ def test_a_plain_ppo_zip_is_scored_on_every_state_setting_it_fits(tmp_path):
     for name in scored:
         assert f"| {name} | 1 × {protocol.N_TEST_EPISODES_V2} |" in done.stdout
     assert np.all(card.loc[card["skipped"].isna(), "episodes"] == protocol.N_TEST_EPISODES_V2)
+    refs = pd.read_csv(str(resources.files("swaygym") / "data" / protocol.REFERENCES_FILE_V2))
+    for _, row in card[card["skipped"].isna()].iterrows():  # the ceilings, from the references
+        ref = refs.set_index("setting").loc[row["setting"]]
+        want = (ref["expert"] - ref["open_loop"]) / (ref["lqr"] - ref["open_loop"])
+        assert row["expert_normalised"] == pytest.approx(want, rel=1e-12)
     data = json.loads((out / "scorecard_v2.json").read_text())
     assert {r["setting"] for r in data["rows"]} == scored and data["aggregate"]
     assert len(pd.read_csv(out / "scorecard_v2_aggregate.csv")) == 2  # IQM and mean

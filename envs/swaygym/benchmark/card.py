@@ -5,9 +5,11 @@ without running a submitted zip's code unless trusted), checks it against each s
 observation and action space, and scores it on the setting's test seeds
 (:func:`swaygym.benchmark.references.score_setting`): one row per setting with its normalised
 score, falls, the paired differences from LQR and from the expert, the share of the gap from LQR
-to the expert that it closes and P(agent > LQR). A setting the agent cannot run on is skipped,
-with the reason. The aggregate is the IQM and the mean of the normalised scores over the scored
-settings, with the crossed bootstrap stratified by setting. :func:`text` prints it.
+to the expert that it closes, P(agent > LQR), and the setting's ceilings (the expert's, the
+clairvoyant reference's and the static bound's normalised scores on the reference seeds). A
+setting the agent cannot run on is skipped, with the reason. The aggregate is the IQM and the
+mean of the normalised scores over the scored settings, with the crossed bootstrap stratified by
+setting. :func:`text` prints it.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from swaygym.benchmark import protocol, references, scorecard
 from swaygym.benchmark.evaluate import Evaluation
 from swaygym.benchmark.protocol import Setting
 
-__all__ = ["observation_dim", "score_agent", "text"]
+__all__ = ["ceilings", "observation_dim", "score_agent", "text"]
 
 
 def observation_dim(s: Setting) -> int:
@@ -73,8 +75,8 @@ def score_agent(
             skipped.append({"setting": s.name, "arm": name, "skipped": why})
             continue
         row, runs[s.name] = references.score_setting(policies, name, s, progress=progress)
-        rows.append(row | {"training_subjects": scorecard.training_subjects(policies[0]),
-                           "software": software})  # fmt: skip
+        row |= {"training_subjects": scorecard.training_subjects(policies[0])}
+        rows.append(row | ceilings(s.name) | {"software": software})
     agg = references.aggregate_rows(name, runs) if runs else []
     return rows, skipped, agg
 
@@ -103,11 +105,19 @@ def _cell(row: dict[str, Any], key: str, fmt: str) -> str:
     return f"{fmt.format(float(v))} [{fmt.format(lo)}, {fmt.format(hi)}]"
 
 
-def _ceiling(name: str) -> str:
+def ceilings(name: str) -> dict[str, float]:
+    """Setting ``name``'s ceilings, normalised, on the reference seeds: ``expert_normalised``,
+    ``clairvoyant_normalised`` and ``static_bound_normalised`` (the card's columns)."""
     ref = protocol.reference_v2(name)
-    norm = {k: protocol.normalise_v2(getattr(ref, k), name) for k in
-            ("expert", "clairvoyant", "static_bound")}  # fmt: skip
-    return ", ".join(f"{k.replace('_', ' ')} {v:.4f}" for k, v in norm.items())
+    return {f"{k}_normalised": float(protocol.normalise_v2(getattr(ref, k), name))
+            for k in ("expert", "clairvoyant", "static_bound")}  # fmt: skip
+
+
+def _ceiling(name: str) -> str:
+    return ", ".join(
+        f"{k.removesuffix('_normalised').replace('_', ' ')} {v:.4f}"
+        for k, v in ceilings(name).items()
+    )
 
 
 def text(
