@@ -246,18 +246,13 @@ def _reset_subjects(
     envs: Any, seeds: list[int], subjects: Sequence[Mapping[str, Any]] | None
 ) -> np.ndarray:
     """Reset every env from ``seeds[0]`` (env i from ``seeds[0] + i``), each with its subject
-    if ``subjects`` are given; returns the first observations."""
-    n = len(seeds)
+    if ``subjects`` are given (:func:`swaygym.benchmark.evaluate.reset_subjects`); returns the
+    first observations."""
+    from swaygym.benchmark.evaluate import reset_subjects
+
     obs, _ = envs.reset(seed=seeds[0])
     if subjects is not None:
-        groups: dict[str, list[int]] = {}  # envs with equal subjects share one masked reset
-        for i, p in enumerate(subjects):
-            groups.setdefault(repr(sorted(p.items())), []).append(i)
-        for idx in groups.values():
-            mask = np.zeros(n, dtype=np.bool_)
-            mask[idx] = True
-            options = {"reset_mask": mask, "params": dict(subjects[idx[0]])}
-            obs, _ = envs.reset(seed=seeds[0], options=options)
+        obs = reset_subjects(envs, seeds, subjects)
     return np.asarray(obs)
 
 

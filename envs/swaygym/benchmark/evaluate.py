@@ -53,7 +53,9 @@ from swaygym import options
 from swaygym.benchmark import protocol
 from swaygym.benchmark.intermittency import assess
 
-__all__ = ["MG_OFF_FRACTION", "SETTLING_BAND_DEG", "Evaluation", "evaluate", "stateful"]
+__all__ = [
+    "MG_OFF_FRACTION", "SETTLING_BAND_DEG", "Evaluation", "evaluate", "reset_subjects", "stateful",
+]  # fmt: skip
 
 #: The MG counts as off below this fraction of its reference excitation (as the harness).
 MG_OFF_FRACTION = 0.5
@@ -121,15 +123,24 @@ class _FramedAgent:
         return self.frame.action(action), state
 
 
+def _saved_agent(policy: Any) -> dict[str, Any] | None:
+    """The env keywords of a :class:`~swaygym.frame.SavedAgent` (torch then set to one thread:
+    one env batch, small networks, threads only contend), or ``None`` for any other policy."""
+    kwargs = getattr(policy, "env_kwargs", None)
+    if not (isinstance(kwargs, dict) and hasattr(policy, "model")):
+        return None
+    import torch
+
+    torch.set_num_threads(1)
+    return kwargs
+
+
 def _as_policy(policy: Any) -> Any:
     """``policy``, or the raw-observation form of a framed :class:`~swaygym.frame.SavedAgent`."""
-    kwargs = getattr(policy, "env_kwargs", None)
-    if isinstance(kwargs, dict) and hasattr(policy, "model"):
-        import torch
-
-        torch.set_num_threads(1)  # one env batch, small networks: threads only contend
-        return _FramedAgent(policy) if kwargs.get("reference_frame") else policy.model
-    return policy
+    kwargs = _saved_agent(policy)
+    if kwargs is None:
+        return policy
+    return _FramedAgent(policy) if kwargs.get("reference_frame") else policy.model
 
 
 def _own_frames(policy: Any, env_kwargs: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
@@ -137,14 +148,9 @@ def _own_frames(policy: Any, env_kwargs: dict[str, Any]) -> tuple[Any, dict[str,
     its model, with the envs' own reference frame (``reference_frame=True``: each env's frame
     follows its own subject's reference, as in training with randomisation and in the cohort
     harness) and the agent's action range; any other policy as :func:`_as_policy` gives it."""
-    kwargs = getattr(policy, "env_kwargs", None)
-    if not (
-        isinstance(kwargs, dict) and hasattr(policy, "model") and kwargs.get("reference_frame")
-    ):
+    kwargs = _saved_agent(policy)
+    if kwargs is None or not kwargs.get("reference_frame"):
         return _as_policy(policy), env_kwargs
-    import torch
-
-    torch.set_num_threads(1)
     own = {"reference_frame": True, "symmetric": bool(kwargs.get("symmetric", True))}
     return policy.model, {**env_kwargs, **own}
 
@@ -199,9 +205,10 @@ class _Recorder:
         self.excitation = np.full((n, steps, m), np.nan)
 
 
-def _reset_subjects(envs: Any, seeds: list[int], subjects: Sequence[Mapping[str, Any]]) -> Any:
-    """Reset every env again from ``seeds[0]`` with its subject of ``subjects`` (envs with equal
-    subjects in one masked reset); the first observations."""
+def reset_subjects(envs: Any, seeds: list[int], subjects: Sequence[Mapping[str, Any]]) -> Any:
+    """Reset every env of the vector env ``envs`` again from ``seeds[0]`` (env i from
+    ``seeds[0] + i``) with its subject of ``subjects`` (envs with equal subjects share one masked
+    reset); the first observations."""
     groups: dict[str, list[int]] = {}
     for i, p in enumerate(subjects):
         groups.setdefault(repr(sorted(p.items())), []).append(i)
@@ -232,7 +239,7 @@ def _run(
     length = np.zeros(n, np.int64)
     obs, _ = envs.reset(seed=seeds[0])
     if subjects is not None:
-        obs = _reset_subjects(envs, seeds, subjects)
+        obs = reset_subjects(envs, seeds, subjects)
     bind = getattr(policy, "bind", None)
     if callable(bind):  # a controller that reads the envs themselves (swaygym.expert)
         bind(envs)
