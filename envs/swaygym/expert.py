@@ -40,7 +40,7 @@ import numpy.typing as npt
 from swaygym import _core
 from swaygym.controllers import LQRController
 
-__all__ = ["SETTINGS", "ExpertController", "settings"]
+__all__ = ["SETTINGS", "ExpertController", "settings", "subject_lqr"]
 
 _DEFAULTS: dict[str, Any] = dict(_core.expert_defaults())
 #: The planner's keywords and their defaults (the core's ``ExpertSettings::default``): control
@@ -53,6 +53,22 @@ _MODEL_KEYS = {
     for row in _core.parameter_table()
     for name in (n.strip() for n in str(row["name"]).split("/"))
 } | {"force_length"}
+
+
+#: The subjects' LQR designs, by task and parameters (:func:`subject_lqr`).
+_SUBJECT_LQR: dict[tuple[str, str], LQRController] = {}
+
+
+def subject_lqr(task: str, params: Mapping[str, Any]) -> LQRController:
+    """LQR (Q = I, R = I) of ``task`` designed on one subject's own model, from its parameters
+    (``Batch.params(i)``: the ``Model`` keywords are read, its references left out), cached per
+    subject: the feedback the expert corrects, and each subject's own LQR on a cohort."""
+    kw = {k: v for k, v in params.items() if k in _MODEL_KEYS}
+    key = (task, repr(sorted(kw.items())))
+    if key not in _SUBJECT_LQR:
+        fl = kw.pop("force_length", None)
+        _SUBJECT_LQR[key] = LQRController.for_task(task, params=kw, force_length=fl)
+    return _SUBJECT_LQR[key]
 
 
 def settings(**overrides: Any) -> dict[str, Any]:
@@ -80,7 +96,6 @@ class ExpertController:
         #: The task name.
         self.task = task
         self._batch: Any = None
-        self._lqr: dict[str, LQRController] = {}
         self._law: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
@@ -103,17 +118,6 @@ class ExpertController:
         self._batch = getattr(base, "batch", base)
         self._law = None
 
-    def _subject_lqr(self, params: Mapping[str, Any]) -> LQRController:
-        """LQR (Q = I, R = I) of one subject, designed on its own model (cached)."""
-        kw = {k: v for k, v in params.items() if k in _MODEL_KEYS and k != "force_length"}
-        key = repr(sorted(kw.items())) + repr(params.get("force_length"))
-        if key not in self._lqr:
-            fl = params.get("force_length")
-            self._lqr[key] = LQRController.for_task(
-                self.task, params=kw, force_length=None if fl is None else fl
-            )
-        return self._lqr[key]
-
     def _refresh(self, which: npt.NDArray[np.bool_]) -> None:
         """The feedback laws of the envs in ``which``, from their current subjects."""
         n = int(self._batch.num_envs)
@@ -123,7 +127,7 @@ class ExpertController:
             which = np.ones(n, bool)
         x_e, u_e, k = self._law
         for i in np.flatnonzero(which):
-            lqr = self._subject_lqr(self._batch.params(int(i)))
+            lqr = subject_lqr(self.task, self._batch.params(int(i)))
             x_e[i], u_e[i], k[i] = lqr.x_e, lqr.u_e, lqr.k
 
     def predict(

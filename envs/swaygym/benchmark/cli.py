@@ -338,7 +338,8 @@ def _baselines_v2(args: argparse.Namespace) -> int:
         ]  # fmt: skip
         write_rows(data / references.EPISODES_FILE, paired)
         write_rows(out / "reference_episodes_v2.csv", ref_eps)
-        protocol._references_v2.cache_clear()  # the references just written
+        protocol._references_v2.cache_clear()  # the references and episodes just written
+        references._package_csv.cache_clear()
     for s in protocol.SETTINGS_V2:
         r, e = references.learned_rows(s, Path(args.checkout), not args.no_progress, log)
         rows, eps = rows + r, eps + e

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -67,12 +68,10 @@ def _evaluate(
 
 
 def _static_bound(s: Setting) -> float:
-    subjects = (
-        suite.subjects_of(s, range(len(suite._cohort(s.cohort, s.task)))) if s.cohort else None
-    )
-    if subjects is None:
+    """The static bound of ``s``: the subject's, or the mean over the cohort's subjects."""
+    if s.cohort is None:
         return suite.static_bound(s.task)
-    return float(np.mean([suite.static_bound(s.task, p) for p in subjects]))
+    return float(np.mean([suite.static_bound(s.task, p) for p in suite._cohort(s.cohort, s.task)]))
 
 
 def reference_row(
@@ -126,9 +125,14 @@ def card_row(
     return row
 
 
+def _normalised(score: Any, ref: dict[str, Any]) -> Any:
+    """(score − s_open) / (s_LQR − s_open) with the references ``ref`` of :func:`reference_row`
+    (as :func:`~swaygym.benchmark.protocol.normalise_v2` does with the shipped ones)."""
+    return (score - ref["open_loop"]) / (ref["lqr"] - ref["open_loop"])
+
+
 def _normalise(ev: Evaluation, ref: dict[str, Any]) -> None:
-    span = ref["lqr"] - ref["open_loop"]
-    ev.episodes["normalised"] = (ev.episodes["score"] - ref["open_loop"]) / span
+    ev.episodes["normalised"] = _normalised(ev.episodes["score"], ref)
 
 
 def baseline_rows(
@@ -159,8 +163,7 @@ def baseline_rows(
 def static_bound_row(s: Setting, ref: dict[str, Any]) -> dict[str, Any]:
     """The static bound of setting ``s`` as a baseline row: its normalised value (with the
     references ``ref``), no episodes and no interval (it is a bound, not a run)."""
-    span = ref["lqr"] - ref["open_loop"]
-    value = (ref["static_bound"] - ref["open_loop"]) / span
+    value = _normalised(ref["static_bound"], ref)
     return {"setting": s.name, "task": s.task, "delay_s": s.delay, "arm": "static_bound",
             "runs": 0, "episodes": 0, "normalised": value, "score": ref["static_bound"],
             "budget": "bound: the best still posture (suite.static_bound)"}  # fmt: skip
@@ -207,14 +210,17 @@ BASELINES_FILE = "benchmark_v2_baselines.csv"
 PAIRED_ARMS = ("lqr", "expert")
 
 
-def _package_csv(name: str) -> list[dict[str, str]]:
+@cache
+def _package_csv(name: str) -> tuple[dict[str, str], ...]:
+    """The rows of package data file ``name``, read once per process (a card reads the episodes
+    file for each of its settings; ``baselines --suite v2`` clears the cache when it rewrites)."""
     import csv
     from importlib import resources
 
     res = resources.files("swaygym").joinpath("data", name)
     if not res.is_file():
         raise FileNotFoundError(f"swaygym/data/{name} is not shipped: run the v2 baselines")
-    return list(csv.DictReader(res.read_text().splitlines()))
+    return tuple(csv.DictReader(res.read_text().splitlines()))
 
 
 def shipped_episodes(setting_name: str, arm: str) -> Evaluation:

@@ -118,12 +118,11 @@ class PerSubjectController:
     def bind(self, env: Any) -> None:
         """Regulate the envs of ``env`` (a SwayGym vector env) about their own subjects."""
         from swaygym.controllers import LQRController
-        from swaygym.expert import ExpertController
+        from swaygym.expert import subject_lqr
 
         base = getattr(env, "unwrapped", env)
         self._batch = getattr(base, "batch", base)
-        design = ExpertController(self.task)  # its per-subject LQR design, cached per subject
-        laws = [design._subject_lqr(self._batch.params(i)) for i in range(self._batch.num_envs)]
+        laws = [subject_lqr(self.task, self._batch.params(i)) for i in range(self._batch.num_envs)]
         x_e = np.array([c.x_e for c in laws])
         u_e = np.array([c.u_e for c in laws])
         k = np.array([c.k for c in laws]) * (1.0 if self.kind == "lqr" else 0.0)
