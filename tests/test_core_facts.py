@@ -20,7 +20,7 @@ import swaygym
 import swaygym.controllers as controllers
 import swaygym.envs as envs
 from gymnasium.vector import AutoresetMode
-from swaygym._core import Batch, Model, batch_defaults, task_facts
+from swaygym._core import Batch, Model, batch_defaults, expert_defaults, task_facts
 from swaygym.sb3 import SwayVecEnv
 from swaygym.vector import SwayVectorEnv, parse_autoreset_mode
 
@@ -132,6 +132,22 @@ def test_stub_and_extension_signatures_are_the_cores():
     assert drift(runtime) == []
     for name in ("method", "max_step"):
         assert stub_defaults("Model")[name] == signature_defaults(Model)[name] == CORE[name]
+
+
+def test_the_experts_signatures_are_the_cores():
+    """Batch.expert_step's text signature and its stub spell out the core's DEFAULT_EXPERT."""
+    core = {k: v for k, v in expert_defaults().items() if k != "max_knots"}
+    runtime = signature_defaults(Batch.expert_step)
+    tree = ast.parse(STUB.read_text())
+    (cls,) = [n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Batch"]
+    (func,) = [f for f in cls.body if isinstance(f, ast.FunctionDef) and f.name == "expert_step"]
+    stub = {
+        a.arg: ast.literal_eval(d)
+        for a, d in zip(func.args.kwonlyargs, func.args.kw_defaults, strict=True)
+        if d is not None
+    }
+    assert set(runtime) == set(stub) == set(core)
+    assert drift(runtime, core) == [] and drift(stub, core) == []
 
 
 def test_default_batch_and_model_run_with_the_core_defaults():

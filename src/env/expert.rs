@@ -67,18 +67,21 @@ pub struct ExpertSettings {
     pub clairvoyant: bool,
 }
 
+/// The settings protocol v2's expert runs (`ExpertSettings::default`; the bindings' defaults).
+pub const DEFAULT_EXPERT: ExpertSettings = ExpertSettings {
+    knot_steps: 10,
+    knots: 3,
+    tail_steps: 50,
+    samples: 16,
+    iterations: 3,
+    elites: 4,
+    sigma: 0.1,
+    clairvoyant: false,
+};
+
 impl Default for ExpertSettings {
     fn default() -> Self {
-        ExpertSettings {
-            knot_steps: 10,
-            knots: 3,
-            tail_steps: 50,
-            samples: 16,
-            iterations: 3,
-            elites: 4,
-            sigma: 0.1,
-            clairvoyant: false,
-        }
+        DEFAULT_EXPERT
     }
 }
 

@@ -10,7 +10,6 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyInt};
 use super::arrays::{self, In};
 use super::expert::{ExpertInputs, ExpertOutputs};
 use super::{integrator_options, set_params, to_py};
-use crate::env::ExpertSettings;
 use crate::env::{
     batch_counts, default_ranges, Autoreset, Batch, BatchConfig, Env, EnvInfo, EnvOut, Range,
     DEFAULT_AUTORESET, DEFAULT_DISTURBANCE_STD, DEFAULT_DT, DEFAULT_LANES, DEFAULT_MAX_STEPS,
@@ -20,6 +19,7 @@ use crate::env::{
     default_sensors, reference_observation, Observation, SensorSetting, DEFAULT_OBSERVATION,
     MAX_SENSOR_DELAY,
 };
+use crate::env::{ExpertSettings, DEFAULT_EXPERT};
 use crate::env::{Task, FALL_MAX, FALL_MIN, SCORE_RANGE, SWAY_SCALE, W_EFFORT, W_SWAY, W_UPRIGHT};
 use crate::error::ModelError;
 use crate::model::ModelConfig;
@@ -57,6 +57,8 @@ trait AnyBatch: Send + Sync {
     fn set_state(&mut self, index: usize, state: &In<'_>) -> PyResult<()>;
     /// The expert's planning step of every env (`super::expert`).
     fn expert(&mut self, inp: &ExpertInputs, s: &ExpertSettings) -> ExpertOutputs;
+    /// The length N of the model state.
+    fn n_states(&self) -> usize;
 }
 
 /// Which per-env vector `AnyBatch::rows` gives.
@@ -144,6 +146,9 @@ where
     }
     fn expert(&mut self, inp: &ExpertInputs, s: &ExpertSettings) -> ExpertOutputs {
         super::expert::expert_step(self, inp, s)
+    }
+    fn n_states(&self) -> usize {
+        N
     }
 }
 
@@ -764,9 +769,17 @@ impl PyBatch {
     /// state and model, correcting the per-env feedback u = u_e − K(x − x_e) (`x_e` (n, S),
     /// `u_e` (n, M), `k` (n, M, S)), warm-started from `plan` (n, knots, M). Returns the
     /// excitations (n, M) in [0, 1], the plans to pass back next step and the predicted returns
-    /// (n,; NaN between replanning instants). The settings are `expert_defaults()`'s keywords.
-    #[pyo3(signature = (x_e, u_e, k, plan, *, knot_steps=10, knots=3, tail_steps=50,
-                        samples=16, iterations=3, elites=4, sigma=0.1, clairvoyant=false))]
+    /// (n,; NaN between replanning instants). The settings are `expert_defaults()`'s keywords;
+    /// the text signature spells out `DEFAULT_EXPERT` and tests/test_core_facts.py holds it to it.
+    #[pyo3(signature = (x_e, u_e, k, plan, *, knot_steps=DEFAULT_EXPERT.knot_steps as i64,
+                        knots=DEFAULT_EXPERT.knots as i64,
+                        tail_steps=DEFAULT_EXPERT.tail_steps as i64,
+                        samples=DEFAULT_EXPERT.samples as i64,
+                        iterations=DEFAULT_EXPERT.iterations as i64,
+                        elites=DEFAULT_EXPERT.elites as i64, sigma=DEFAULT_EXPERT.sigma,
+                        clairvoyant=DEFAULT_EXPERT.clairvoyant),
+           text_signature = "($self, x_e, u_e, k, plan, *, knot_steps=10, knots=3, tail_steps=50, \
+                             samples=16, iterations=3, elites=4, sigma=0.1, clairvoyant=False)")]
     #[allow(clippy::too_many_arguments)]
     fn expert_step<'py>(
         &mut self,
@@ -795,7 +808,7 @@ impl PyBatch {
             clairvoyant,
         )?;
         let (n, m) = (self.inner.config().num_envs, self.muscles.len());
-        let dim = 2 + 2 * m; // θ, θ̇, the fibre lengths and the activations (`crate::model`)
+        let dim = self.inner.n_states();
         let inp = super::expert::inputs([&x_e, &u_e, &k, &plan], n, m, dim, s.knots)?;
         let b = &mut self.inner;
         let out = py.detach(|| b.expert(&inp, &s));

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::arrays::{check_finite, In};
-use crate::env::{Batch, ExpertSettings, Feedback, Plan, MAX_KNOTS};
+use crate::env::{Batch, ExpertSettings, Feedback, Plan, DEFAULT_EXPERT, MAX_KNOTS};
 use crate::model::{Model, ModelSize};
 
 /// The per-env feedback laws and warm plans of one call, flat and row-major: x_e (n × N),
@@ -124,11 +124,10 @@ pub(super) fn settings(
     Ok(s)
 }
 
-/// The expert's default settings (`env::ExpertSettings::default`), and the most knots a plan
-/// may have.
+/// The expert's default settings (`env::DEFAULT_EXPERT`), and the most knots a plan may have.
 #[pyfunction]
 pub fn expert_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let s = ExpertSettings::default();
+    let s = DEFAULT_EXPERT;
     let d = PyDict::new(py);
     d.set_item("knot_steps", s.knot_steps)?;
     d.set_item("knots", s.knots)?;
