@@ -253,12 +253,20 @@ def paired_difference(
     "X is below Y" ``high < 0``.
     """
     a, b = _paired(x, y)
-    rng = np.random.default_rng(seed)
-    rows_a, cols = crossed_counts(a.shape[0], a.shape[1], n_resamples, rng)
-    rows_b, _ = crossed_counts(b.shape[0], b.shape[1], n_resamples, rng)
-    diff = resampled_means(a, rows_a, cols) - resampled_means(b, rows_b, cols)
-    low, high = _percentile(diff, confidence)
+    m_a, m_b = _paired_resampled_means([a, b], n_resamples, seed)
+    low, high = _percentile(m_a - m_b, confidence)
     return Interval(_nanmean(a) - _nanmean(b), low, high)
+
+
+def _paired_resampled_means(
+    arms: Sequence[FloatArray], n_resamples: int, seed: int
+) -> list[FloatArray]:
+    """Each arm's mean in each paired crossed resample: one set of columns (the first arm's
+    draw) for all arms, rows drawn per arm, in the arms' order."""
+    rng = np.random.default_rng(seed)
+    draws = [crossed_counts(m.shape[0], m.shape[1], n_resamples, rng) for m in arms]
+    cols = draws[0][1]
+    return [resampled_means(m, rows, cols) for m, (rows, _) in zip(arms, draws, strict=True)]
 
 
 def _poi(run_x: FloatArray, run_y: FloatArray) -> FloatArray:
@@ -427,13 +435,7 @@ def gap_closed(
     """
     a, lo = _paired(x, low)
     _, hi = _paired(x, high)
-    rng = np.random.default_rng(seed)
-    rows_a, cols = crossed_counts(a.shape[0], a.shape[1], n_resamples, rng)
-    rows_l, _ = crossed_counts(lo.shape[0], lo.shape[1], n_resamples, rng)
-    rows_h, _ = crossed_counts(hi.shape[0], hi.shape[1], n_resamples, rng)
-    m_a = resampled_means(a, rows_a, cols)
-    m_l = resampled_means(lo, rows_l, cols)
-    m_h = resampled_means(hi, rows_h, cols)
+    m_a, m_l, m_h = _paired_resampled_means([a, lo, hi], n_resamples, seed)
     gap = m_h - m_l
     with np.errstate(invalid="ignore", divide="ignore"):
         samples = np.where(gap > 0, (m_a - m_l) / np.where(gap > 0, gap, 1.0), np.nan)
