@@ -234,7 +234,7 @@ class Setting(NamedTuple):
     @property
     def env_kwargs(self) -> dict[str, object]:
         """The env options of this setting beyond the id's (as :func:`evaluate` takes them)."""
-        kw = {k: v for k, v in REGISTERED_V2[self.env_id].items() if k != "task"}
+        kw = {k: v for k, v in options.REGISTERED_IDS[self.env_id].items() if k != "task"}
         if self.observation != "state":
             kw["observation"] = self.observation
         return kw
@@ -247,7 +247,6 @@ class Setting(NamedTuple):
         return self.delay if self.observation == "state" else 0.0
 
 
-REGISTERED_V2: dict[str, dict[str, object]] = dict(options.REGISTERED_IDS)
 _V2_TASKS = {"QuietStanding": "swaygym/QuietStanding-v0", "ForwardSway": "swaygym/ForwardSway-v0",
              "PushRecovery-v1": "swaygym/PushRecovery-v1"}  # fmt: skip
 
@@ -255,7 +254,7 @@ _V2_TASKS = {"QuietStanding": "swaygym/QuietStanding-v0", "ForwardSway": "swaygy
 def _setting(task: str, observation: str, delay: float, cohort: str | None) -> Setting:
     env_id = _V2_TASKS[task]
     tag = "cohort" if cohort else ("sensory" if observation == "sensory" else delay_tag(delay))
-    core = str(REGISTERED_V2[env_id]["task"])
+    core = str(options.REGISTERED_IDS[env_id]["task"])
     return Setting(f"{task}/{tag}", env_id, core, observation, delay, cohort)
 
 
