@@ -173,17 +173,9 @@ def zoo_learner(learner: str, env_id: str = "swaygym/QuietStanding-v0") -> Any:
     schedules by rl-zoo3's own ``_preprocess_schedules``, ``policy_kwargs`` by
     :func:`policy_kwargs`, ``noise_type``/``noise_std`` as rl-zoo3 makes them."""
     from rl_zoo3.exp_manager import ExperimentManager
-    from sb3_contrib import TQC, TRPO, CrossQ, RecurrentPPO
-    from stable_baselines3 import A2C, PPO, SAC, TD3
-    from stable_baselines3.common.base_class import BaseAlgorithm
 
-    from baselines.ars import BatchedARS
     from baselines.train import Learner
 
-    classes: dict[str, type[BaseAlgorithm]] = {
-        "ppo": PPO, "a2c": A2C, "sac": SAC, "td3": TD3, "tqc": TQC, "trpo": TRPO,
-        "crossq": CrossQ, "ars": BatchedARS, "rppo": RecurrentPPO,
-    }  # fmt: skip
     entry = zoo_entry(learner, env_id)
     if entry.get("noise_type", "normal") != "normal":
         raise ValueError(f"{learner}: noise_type {entry['noise_type']!r} is not supported")
@@ -200,7 +192,23 @@ def zoo_learner(learner: str, env_id: str = "swaygym/QuietStanding-v0") -> Any:
         from swaygym.recurrent import SequenceLstmPolicy
 
         policy = SequenceLstmPolicy
-    return Learner(learner, classes[learner], kwargs, n_envs, policy, env_kwargs=noise)
+    return Learner(learner, _algorithm(learner), kwargs, n_envs, policy, env_kwargs=noise)
+
+
+def _algorithm(learner: str) -> Any:
+    """The class that trains ``learner``: the one rl-zoo3 names for its algorithm
+    (:data:`swaygym.rl_zoo3.ZOO_CLASSES`), from stable-baselines3 or sb3-contrib as
+    :data:`LEARNERS` says, but ARS batched (:class:`baselines.ars.BatchedARS`)."""
+    import importlib
+
+    from swaygym.rl_zoo3 import ZOO_CLASSES
+
+    if learner == "ars":
+        from baselines.ars import BatchedARS
+
+        return BatchedARS
+    module = importlib.import_module(LEARNERS[learner].package.replace("-", "_"))
+    return getattr(module, ZOO_CLASSES[ZOO_NAMES[learner]])
 
 
 def _training_env(setting: str) -> dict[str, Any]:
