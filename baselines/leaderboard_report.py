@@ -418,7 +418,8 @@ def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
             continue
         have = {s: sum(f["learner"] == learner and f["setting"] == s for f in finals)
                 for s in STATE_SETTINGS}  # fmt: skip
-        done = ", ".join(f"{s} {n}/{len(SEEDS)}" for s, n in have.items())
+        done = ", ".join(f"{s} {n}/{len(SEEDS) if n <= len(SEEDS) else 2 * len(SEEDS)}"
+                         for s, n in have.items())  # fmt: skip
         lines.append(f"- {info.label}: {done}")
     cpu = sum(float(f["cpu_s"]) for f in finals)
     lines.append(f"\nCompute so far: {len(finals)} runs of 10⁶ env steps, {cpu / 3600:.1f} "
@@ -528,13 +529,18 @@ def _finding_lines(
 
 def _k10_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """Where the training seeds carry most of the variance of the score at 10⁶, K = 10."""
-    many = [f"{LEARNERS[r['arm'][4:]].label} on {r['setting']} ({r['training_share']:.0%})"
-            for r in rows if float(r.get("training_share", 0.0)) > 0.5]  # fmt: skip
+    from baselines.learners import SEEDS
+
+    many = [r for r in rows if float(r.get("training_share", 0.0)) > 0.5]
+    done, due = ([f"{LEARNERS[r['arm'][4:]].label} on {r['setting']} ({r['training_share']:.0%})"
+                  for r in many if (int(r["runs"]) >= 2 * len(SEEDS)) == ran]
+                 for ran in (True, False))  # fmt: skip
     text = (
         "Training seeds carry over half the variance of the score at 10⁶ (two-way ANOVA of "
-        "runs × test seeds, `stats.variance_shares`), so K = 10 is due (seeds 5-9) for: "
+        "runs × test seeds, `stats.variance_shares`), so K = 10 (seeds 0-9) is run for: "
     )
-    return ["", text + ("; ".join(many) if many else "none") + "."]
+    text += ("; ".join(done) if done else "none yet") + "; and is due for: "
+    return ["", text + ("; ".join(due) if due else "none") + "."]
 
 
 def _recheck_lines(path: Path) -> list[str]:

@@ -314,7 +314,8 @@ def best_learners(
 ) -> list[str]:
     """The ``n`` learners with the highest IQM of the normalised score over the three
     :data:`STATE_SETTINGS` at :data:`TIMESTEPS` (stratified over settings, as the leaderboard's
-    profile), among those with ``runs`` runs on each (the leaderboard's ``episodes.csv`` rows).
+    profile), among those with at least ``runs`` runs on each, all their runs counted (the
+    leaderboard's ``episodes.csv`` rows).
     This reads test-seed scores: it decides which learners are run further, and no figure of
     the learners chosen is chosen by it."""
     from swaygym.benchmark import protocol, references, stats
@@ -324,7 +325,7 @@ def best_learners(
         mats = []
         for name in STATE_SETTINGS:
             evs = references.leaderboard_evaluations(protocol.setting(name), episodes).get(learner)
-            if evs is None or len(evs) != runs:
+            if evs is None or len(evs) < runs:
                 break
             mats.append(np.stack([e.episodes["normalised"] for e in evs]))
         else:

@@ -144,11 +144,24 @@ def test_the_readmes_leaderboard_is_the_shipped_table():
 def test_the_best_learners_are_those_of_highest_iqm_with_every_run():
     from baselines.learners import STATE_SETTINGS, best_learners
 
-    means = {"ppo": 0.9, "a2c": 0.5, "sac": 0.7, "td3": 0.95}
+    means = {"ppo": 0.9, "a2c": 0.8, "sac": 0.7, "td3": 0.95}
+    k_runs = {"td3": 4, "a2c": 10}  # td3 lacks a run: not eligible; a2c has K = 10: eligible
     episodes = []
     for learner, mean in means.items():
-        k_runs = 4 if learner == "td3" else 5  # td3 lacks a run: not eligible
         for setting in STATE_SETTINGS:
-            for k in range(k_runs):
+            for k in range(k_runs.get(learner, 5)):
                 episodes += _episodes(learner, k, [mean + 0.001 * k] * 200, setting=setting)
-    assert best_learners(episodes, n=2) == ["ppo", "sac"]
+    assert best_learners(episodes, n=2) == ["ppo", "a2c"]
+
+
+def test_k10_is_reported_run_where_ten_seeds_ran_and_due_where_five_did():
+    from baselines.leaderboard_report import _k10_lines
+
+    rows = [
+        {"arm": "zoo_ars", "setting": "QuietStanding/0ms", "runs": 10, "training_share": 0.9},
+        {"arm": "zoo_ppo", "setting": "QuietStanding/0ms", "runs": 5, "training_share": 0.7},
+        {"arm": "zoo_sac", "setting": "QuietStanding/0ms", "runs": 5, "training_share": 0.2},
+    ]
+    run, due = _k10_lines(rows)[1].split("is due for:")
+    assert "ARS on QuietStanding/0ms (90%)" in run and "PPO" not in run
+    assert "PPO on QuietStanding/0ms (70%)" in due and "ARS" not in due and "SAC" not in due
