@@ -660,14 +660,20 @@ def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
     for s in protocol.SETTINGS_V2:
         mats: dict[str, np.ndarray] = {}
         for learner in LEARNERS:
-            models = sorted(runs.glob(f"{s.name.replace('/', '-')}/{learner}/seed*/budgets/"
-                                      f"{FINAL}/model.zip"))  # fmt: skip
-            if (s.name, f"zoo_{learner}") not in published or not models:
+            models = [m for m in sorted(runs.glob(f"{s.name.replace('/', '-')}/{learner}/seed*/"
+                                                  f"budgets/{FINAL}/model.zip"))
+                      if (m.parents[2] / "done.json").exists()]  # fmt: skip
+            pub = published.get((s.name, f"zoo_{learner}"))
+            if pub is None or not models:
                 continue
+            if len(models) != int(pub["runs"]):
+                raise ValueError(f"{learner} on {s.name}: {len(models)} finished runs under "
+                                 f"{runs}, the table has {pub['runs']}; collect and report "
+                                 "first")  # fmt: skip
             evs = [suite.evaluate_setting(load_agent(str(m), s.task), s, RECHECK_SEEDS)
                    for m in models]  # fmt: skip
             mats[learner] = np.stack([e.episodes["normalised"] for e in evs])
-            iv, pub = stats.crossed_bootstrap(mats[learner]), published[(s.name, f"zoo_{learner}")]
+            iv = stats.crossed_bootstrap(mats[learner])
             rows.append({"setting": s.name, "what": f"{learner} normalised", "runs": len(evs),
                          "unseen": iv.point, "unseen_low": iv.low, "unseen_high": iv.high,
                          "published": float(pub["normalised"]),

@@ -165,3 +165,22 @@ def test_k10_is_reported_run_where_ten_seeds_ran_and_due_where_five_did():
     run, due = _k10_lines(rows)[1].split("is due for:")
     assert "ARS on QuietStanding/0ms (90%)" in run and "PPO" not in run
     assert "PPO on QuietStanding/0ms (70%)" in due and "ARS" not in due and "SAC" not in due
+
+
+def test_the_recheck_refuses_runs_the_published_table_does_not_hold(tmp_path):
+    from baselines.leaderboard_report import recheck
+
+    for k in (0, 1):  # two finished runs, and one still training (no done.json)
+        run = tmp_path / "runs" / "QuietStanding-0ms" / "ppo" / f"seed{k}"
+        (run / "budgets" / "1000000").mkdir(parents=True)
+        (run / "budgets" / "1000000" / "model.zip").write_bytes(b"")
+        (run / "done.json").write_text("{}")
+    (tmp_path / "runs" / "QuietStanding-0ms" / "ppo" / "seed2" / "budgets" / "1000000").mkdir(
+        parents=True
+    )
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "table.csv").write_text("setting,arm,runs\nQuietStanding/0ms,zoo_ppo,1\n")
+    (out / "pairs.csv").write_text("setting,a,b,difference,low,high,sign,verdict\n")
+    with pytest.raises(ValueError, match="2 finished runs .* the table has 1"):
+        recheck(tmp_path / "runs", out)
