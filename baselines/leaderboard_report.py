@@ -531,15 +531,18 @@ def _k10_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """Where the training seeds carry most of the variance of the score at 10⁶, K = 10."""
     from baselines.learners import SEEDS
 
-    many = [r for r in rows if float(r.get("training_share", 0.0)) > 0.5]
-    done, due = ([f"{LEARNERS[r['arm'][4:]].label} on {r['setting']} ({r['training_share']:.0%})"
-                  for r in many if (int(r["runs"]) >= 2 * len(SEEDS)) == ran]
-                 for ran in (True, False))  # fmt: skip
+    def name(r: Mapping[str, Any]) -> str:
+        return f"{LEARNERS[r['arm'][4:]].label} on {r['setting']} ({r['training_share']:.0%})"
+
+    done = [name(r) for r in rows if int(r["runs"]) >= 2 * len(SEEDS)]
+    due = [name(r) for r in rows if int(r["runs"]) < 2 * len(SEEDS)
+           and float(r.get("training_share", 0.0)) > 0.5]  # fmt: skip
     text = (
-        "Training seeds carry over half the variance of the score at 10⁶ (two-way ANOVA of "
-        "runs × test seeds, `stats.variance_shares`), so K = 10 (seeds 0-9) is run for: "
+        "Where training seeds carried over half the variance of the score at 10⁶ with K = 5 "
+        "(two-way ANOVA of runs × test seeds, `stats.variance_shares`; the share now in "
+        "brackets), K = 10 (seeds 0-9) is run: "
     )
-    text += ("; ".join(done) if done else "none yet") + "; and is due for: "
+    text += ("; ".join(done) if done else "none yet") + ". It is due for: "
     return ["", text + ("; ".join(due) if due else "none") + "."]
 
 

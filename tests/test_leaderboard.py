@@ -114,13 +114,14 @@ def test_a_leaderboard_row_is_the_card_row_of_its_runs_with_their_budget():
 
     s = protocol.setting("QuietStanding/0ms")
     rng = np.random.default_rng(0)
-    values = [0.9 + 0.01 * rng.standard_normal(200) for _ in range(2)]
-    episodes = _episodes("sac", 0, values[0]) + _episodes("sac", 1, values[1])
+    values = [0.9 + 0.01 * rng.standard_normal(200) for _ in range(5)]
+    episodes = [e for k, v in enumerate(values) for e in _episodes("sac", k, v)]
     episodes += _episodes("sac", 0, values[0] - 1.0, budget=100_000)  # another budget: left out
+    episodes += [e for k in range(4) for e in _episodes("td3", k, values[k])]  # 4 runs: left out
     runs = [{"learner": "sac", "setting": s.name, "budget": "1000000", "cpu_s": c}
-            for c in ("600.0", "900.0")]  # fmt: skip
+            for c in ("600.0", "900.0", "700.0", "800.0", "650.0")]  # fmt: skip
     (row,) = references.leaderboard_rows(s, episodes, runs)
-    assert row["arm"] == "zoo_sac" and int(row["runs"]) == 2
+    assert row["arm"] == "zoo_sac" and int(row["runs"]) == 5
     assert row["normalised"] == pytest.approx(np.mean(values))
     assert "600-900 CPU s per run" in row["budget"] and "1,000,000 env steps" in row["budget"]
     with pytest.raises(ValueError, match="not the v2 test seeds"):
@@ -154,16 +155,18 @@ def test_the_best_learners_are_those_of_highest_iqm_with_every_run():
     assert best_learners(episodes, n=2) == ["ppo", "a2c"]
 
 
-def test_k10_is_reported_run_where_ten_seeds_ran_and_due_where_five_did():
+def test_k10_is_reported_run_where_ten_seeds_ran_and_due_where_five_did_and_seeds_dominate():
     from baselines.leaderboard_report import _k10_lines
 
     rows = [
         {"arm": "zoo_ars", "setting": "QuietStanding/0ms", "runs": 10, "training_share": 0.9},
         {"arm": "zoo_ppo", "setting": "QuietStanding/0ms", "runs": 5, "training_share": 0.7},
         {"arm": "zoo_sac", "setting": "QuietStanding/0ms", "runs": 5, "training_share": 0.2},
+        {"arm": "zoo_td3", "setting": "QuietStanding/0ms", "runs": 10, "training_share": 0.3},
     ]
     run, due = _k10_lines(rows)[1].split("is due for:")
-    assert "ARS on QuietStanding/0ms (90%)" in run and "PPO" not in run
+    assert "ARS on QuietStanding/0ms (90%)" in run and "TD3 on QuietStanding/0ms (30%)" in run
+    assert "PPO" not in run and "SAC" not in run
     assert "PPO on QuietStanding/0ms (70%)" in due and "ARS" not in due and "SAC" not in due
 
 

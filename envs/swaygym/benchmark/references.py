@@ -379,6 +379,9 @@ def learned_rows(
 LEADERBOARD_DIR = "docs/leaderboard"
 #: The env steps of the leaderboard's reported models.
 LEADERBOARD_STEPS = 1_000_000
+#: The fewest finished training runs (K) of a learner on a setting that the leaderboard and the
+#: score card show: fewer runs' interval is not a learner's (the brief's at least 5 seeds).
+LEADERBOARD_MIN_RUNS = 5
 
 
 def _leaderboard_csv(checkout: Any, name: str) -> list[dict[str, str]]:
@@ -393,10 +396,12 @@ def _leaderboard_csv(checkout: Any, name: str) -> list[dict[str, str]]:
 
 
 def leaderboard_evaluations(
-    s: Setting, episodes: Sequence[Mapping[str, str]], budget: int = LEADERBOARD_STEPS
-) -> dict[str, list[Evaluation]]:
+    s: Setting, episodes: Sequence[Mapping[str, str]], budget: int = LEADERBOARD_STEPS,
+    min_runs: int = LEADERBOARD_MIN_RUNS,
+) -> dict[str, list[Evaluation]]:  # fmt: skip
     """Learner → one :class:`Evaluation` per training run on setting ``s`` at ``budget`` env
-    steps, from the leaderboard's ``episodes.csv`` rows (``rms_sway_deg`` is not kept: NaN)."""
+    steps, from the leaderboard's ``episodes.csv`` rows (``rms_sway_deg`` is not kept: NaN);
+    a learner with fewer than ``min_runs`` runs there (still training) is left out."""
     groups: dict[tuple[str, str], list[Mapping[str, str]]] = {}
     for r in episodes:
         if r["setting"] == s.name and int(r["budget"]) == budget:
@@ -407,7 +412,7 @@ def leaderboard_evaluations(
         if [int(r["seed"]) for r in rows] != list(protocol.TEST_SEEDS_V2):
             raise ValueError(f"{learner} k={k} on {s.name} at {budget}: not the v2 test seeds")
         out.setdefault(learner, []).append(_csv_evaluation(s, rows))
-    return out
+    return {learner: evs for learner, evs in out.items() if len(evs) >= min_runs}
 
 
 def leaderboard_rows(
