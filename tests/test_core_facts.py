@@ -228,3 +228,28 @@ def test_batch_model_and_controllers_follow_the_task_facts(task):
     assert ctrl.obs_dim == len(facts["obs_names"])
     ref = model.equilibrium(facts["reference_activation"])
     assert math.isclose(b.reference_state()[0, 0], ref.state[0], rel_tol=1e-12)
+
+
+def _stub_docs():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / ".ci" / "stub_docs.py"
+    spec = importlib.util.spec_from_file_location("stub_docs", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_stubs_docstrings_are_the_extensions():
+    import swaygym._core as core
+
+    stub_docs = _stub_docs()
+    text = STUB.read_text()
+    assert stub_docs.drift(core, text) == []
+    assert '"""Step every env; returns (obs, reward, terminated, truncated, info).' in text
+    doctored = text.replace("from the CARE solved in Rust", "from the CARE solved in C")
+    assert stub_docs.drift(core, doctored) == ["lqr"]
+    undocumented = text.replace('"""An equilibrium: `state`', '"""An equilibrium: state', 1)
+    assert stub_docs.drift(core, undocumented) == ["Equilibrium"]
+    assert stub_docs.rewrite(core, doctored) != doctored
+    assert stub_docs.drift(core, stub_docs.rewrite(core, doctored)) == []
