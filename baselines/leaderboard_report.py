@@ -499,6 +499,12 @@ def muscles_off(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, li
     return out
 
 
+def percent(share: float | str) -> str:
+    """``share`` as a percentage, to a tenth below 1% so that a few falls do not read as none."""
+    v = float(share)
+    return f"{v:.1%}" if 0 < v < 0.00995 else f"{v:.0%}"
+
+
 def _finding_lines(
     rows: Sequence[Mapping[str, Any]], off: Mapping[str, Sequence[str]] | None = None
 ) -> list[str]:
@@ -513,8 +519,8 @@ def _finding_lines(
             continue
         below = [r["setting"] for r in mine if float(r["vs_lqr_high"]) < 0]
         above = [r["setting"] for r in mine if float(r["vs_lqr_low"]) > 0]
-        falls = ", ".join(f"{r['setting']} {float(r['fall_rate']):.0%} "
-                          f"[{float(r['fall_low']):.0%}, {float(r['fall_high']):.0%}]"
+        falls = ", ".join(f"{r['setting']} {percent(r['fall_rate'])} "
+                          f"[{percent(r['fall_low'])}, {percent(r['fall_high'])}]"
                           for r in mine)  # fmt: skip
         runs = "/".join(str(int(float(r["runs"]))) for r in mine)
         text = f"- **{info.label}** (K = {runs} on {len(mine)} settings): at 10⁶ env steps "
@@ -555,13 +561,16 @@ def _recheck_lines(path: Path) -> list[str]:
     lines = ["", f"## Rechecked on {len(RECHECK_SEEDS)} unseen seeds "
              f"({RECHECK_SEEDS[0]}-{RECHECK_SEEDS[-1]})", "",
              f"{sum(held)} of {len(held)} paired verdicts held on the unseen seeds "
-             "(`docs/leaderboard/recheck.csv`).", "",
-             "| setting | figure | unseen seeds | published (test seeds) |",
-             "|---|---|---|---|"]  # fmt: skip
+             "(`docs/leaderboard/recheck.csv`)"
+             + ("" if all(held) else "; those that did not are marked **no**") + ".", "",
+             "| setting | figure | unseen seeds | published (test seeds) | published verdict "
+             "| held |", "|---|---|---|---|---|---|"]  # fmt: skip
     for r in rows:
         u, p = (f"{float(r[k]):+.3f} [{float(r[k + '_low']):+.3f}, {float(r[k + '_high']):+.3f}]"
                 for k in ("unseen", "published"))  # fmt: skip
-        lines.append(f"| {r['setting']} | {r['what']} | {u} | {p} |")
+        held_cell = {"True": "yes", "False": "**no**"}.get(r["held"], "–")
+        lines.append(f"| {r['setting']} | {r['what']} | {u} | {p} | {r['verdict'] or '–'} "
+                     f"| {held_cell} |")  # fmt: skip
     return lines
 
 
@@ -609,7 +618,7 @@ def readme_table(rows: Sequence[Mapping[str, Any]]) -> str:
             lo, hi = float(cell["normalised_low"]), float(cell["normalised_high"])
             runs, falls = int(float(cell["runs"])), float(cell["fall_rate"])
             mean = float(cell["normalised"])
-            parts.append(f"{mean:.3f} [{lo:.3f}, {hi:.3f}], falls {falls:.0%}, K={runs}")
+            parts.append(f"{mean:.3f} [{lo:.3f}, {hi:.3f}], falls {percent(falls)}, K={runs}")
         cpu = np.median([float(r["cpu_s_median"]) for r in by.values()])
         lines.append(f"| {LEARNERS[learner].label} | " + " | ".join(parts) + f" | {cpu:.0f} |")
     return "\n".join(lines)
@@ -652,8 +661,9 @@ RECHECK_COLUMNS = ("setting", "what", "runs", "unseen", "unseen_low", "unseen_hi
 
 def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
     """Score every run's model at :data:`FINAL` (under ``runs``) and LQR on
-    :data:`RECHECK_SEEDS`, and set beside each published learner figure and each paired verdict
-    (``table.csv``, ``pairs.csv`` under ``out``) the same on the unseen seeds; writes
+    :data:`RECHECK_SEEDS`, and set beside each published learner figure, its difference from LQR
+    and each paired verdict between learners (``table.csv``, ``pairs.csv`` under ``out``) the
+    same on the unseen seeds; writes
     ``recheck.csv`` and returns its rows."""
     from swaygym.benchmark import protocol, stats, suite
     from swaygym.benchmark.scorecard import load_agent
@@ -662,6 +672,7 @@ def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for s in protocol.SETTINGS_V2:
         mats: dict[str, np.ndarray] = {}
+        lqr_unseen = None
         for learner in LEARNERS:
             models = [m for m in sorted(runs.glob(f"{s.name.replace('/', '-')}/{learner}/seed*/"
                                                   f"budgets/{FINAL}/model.zip"))
@@ -682,9 +693,31 @@ def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
                          "published": float(pub["normalised"]),
                          "published_low": float(pub["normalised_low"]),
                          "published_high": float(pub["normalised_high"])})  # fmt: skip
+            if lqr_unseen is None:
+                lqr, on_state = suite.baselines(s)["lqr"]
+                lqr_unseen = suite.evaluate_setting(lqr, s, RECHECK_SEEDS, on_state=on_state)
+            rows.append(_recheck_lqr(s.name, learner, mats[learner], lqr_unseen, pub))
         rows += _recheck_pairs(s.name, mats, _read(out / "pairs.csv"))
     _write(out / "recheck.csv", RECHECK_COLUMNS, rows)
     return rows
+
+
+def _recheck_lqr(
+    setting: str, learner: str, mat: np.ndarray, lqr: Any, pub: Mapping[str, str]
+) -> dict[str, Any]:
+    """The learner's paired difference from LQR on the unseen seeds beside the published one
+    (``table.csv``'s ``vs_lqr``), and whether its verdict (above, below, not told apart) held."""
+    from swaygym.benchmark import stats
+
+    d = stats.paired_difference(mat, np.asarray(lqr.episodes["normalised"], float)[None, :])
+    published = stats.Interval(float(pub["vs_lqr"]), float(pub["vs_lqr_low"]),
+                               float(pub["vs_lqr_high"]))  # fmt: skip
+    sign = _sign(published)
+    verdict = {1: f"{learner} above lqr", -1: f"{learner} below lqr", 0: "not told apart"}[sign]
+    return {"setting": setting, "what": f"{learner} - lqr", "runs": len(mat), "unseen": d.point,
+            "unseen_low": d.low, "unseen_high": d.high, "published": published.point,
+            "published_low": published.low, "published_high": published.high, "verdict": verdict,
+            "held": _sign(d) == sign}  # fmt: skip
 
 
 def _recheck_pairs(

@@ -187,3 +187,29 @@ def test_the_recheck_refuses_runs_the_published_table_does_not_hold(tmp_path):
     (out / "pairs.csv").write_text("setting,a,b,difference,low,high,sign,verdict\n")
     with pytest.raises(ValueError, match="2 finished runs .* the table has 1"):
         recheck(tmp_path / "runs", out)
+
+
+def test_a_few_falls_do_not_read_as_none():
+    from baselines.leaderboard_report import percent
+
+    assert [percent(v) for v in (0.0, 0.001, "0.003", 0.2, 1.0)] == ["0%", "0.1%", "0.3%", "20%",
+                                                                     "100%"]  # fmt: skip
+
+
+def test_the_recheck_sets_a_learners_difference_from_lqr_beside_the_published_one():
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from baselines.leaderboard_report import _recheck_lqr
+
+    rng = np.random.default_rng(1)
+    lqr = SimpleNamespace(episodes={"normalised": 1.0 + 0.01 * rng.standard_normal(200)})
+    above = lqr.episodes["normalised"][None, :] + 0.1 + 0.01 * rng.standard_normal((5, 200))
+    said_above = {"vs_lqr": "0.1", "vs_lqr_low": "0.09", "vs_lqr_high": "0.11"}
+    said_neither = {"vs_lqr": "0.0", "vs_lqr_low": "-0.01", "vs_lqr_high": "0.01"}
+    row = _recheck_lqr("QuietStanding/0ms", "sac", above, lqr, said_above)
+    assert row["unseen"] == pytest.approx(0.1, abs=0.005) and row["unseen_low"] > 0
+    assert row["verdict"] == "sac above lqr" and row["held"] and row["runs"] == 5
+    row = _recheck_lqr("QuietStanding/0ms", "sac", above, lqr, said_neither)
+    assert row["verdict"] == "not told apart" and not row["held"]
