@@ -219,6 +219,11 @@ def _sign(d: Any) -> int:
     return 1 if d.low > 0 else -1 if d.high < 0 else 0
 
 
+def _verdict(a: str, b: str, sign: int) -> str:
+    """The sentence of :func:`_sign`'s ``sign`` for ``a`` − ``b``."""
+    return {1: f"{a} above {b}", -1: f"{a} below {b}", 0: "not told apart"}[sign]
+
+
 def pair_rows(evals: Mapping[tuple[str, str, int], list[Any]]) -> list[dict[str, Any]]:
     """At :data:`FINAL`, every ordered pair of learners on each setting: mean(A) − mean(B) of
     the normalised score, paired on the test seeds (the paired crossed bootstrap), and what it
@@ -234,10 +239,9 @@ def pair_rows(evals: Mapping[tuple[str, str, int], list[Any]]) -> list[dict[str,
                         for n in (a, b))  # fmt: skip
                 d = stats.paired_difference(x, y)
                 sign = _sign(d)
-                verdict = {1: f"{a} above {b}", -1: f"{a} below {b}", 0: "not told apart"}[sign]
                 rows.append({"setting": setting, "a": a, "b": b, "difference": d.point,
                              "low": d.low, "high": d.high, "sign": sign,
-                             "verdict": verdict})  # fmt: skip
+                             "verdict": _verdict(a, b, sign)})  # fmt: skip
     return rows
 
 
@@ -713,7 +717,7 @@ def _recheck_lqr(
     published = stats.Interval(float(pub["vs_lqr"]), float(pub["vs_lqr_low"]),
                                float(pub["vs_lqr_high"]))  # fmt: skip
     sign = _sign(published)
-    verdict = {1: f"{learner} above lqr", -1: f"{learner} below lqr", 0: "not told apart"}[sign]
+    verdict = _verdict(learner, "lqr", sign)
     return {"setting": setting, "what": f"{learner} - lqr", "runs": len(mat), "unseen": d.point,
             "unseen_low": d.low, "unseen_high": d.high, "published": published.point,
             "published_low": published.low, "published_high": published.high, "verdict": verdict,
