@@ -413,7 +413,7 @@ def _budget_lines() -> list[str]:
 
 
 def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
-    from baselines.learners import SEEDS, STATE_SETTINGS
+    from baselines.learners import SEEDS, SEEDS_K10, STATE_SETTINGS
 
     finals = [f for f in facts if int(f["budget"]) == FINAL]
     lines = []
@@ -422,7 +422,7 @@ def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
             continue
         have = {s: sum(f["learner"] == learner and f["setting"] == s for f in finals)
                 for s in STATE_SETTINGS}  # fmt: skip
-        done = ", ".join(f"{s} {n}/{len(SEEDS) if n <= len(SEEDS) else 2 * len(SEEDS)}"
+        done = ", ".join(f"{s} {n}/{len(SEEDS) if n <= len(SEEDS) else len(SEEDS_K10)}"
                          for s, n in have.items())  # fmt: skip
         lines.append(f"- {info.label}: {done}")
     cpu = sum(float(f["cpu_s"]) for f in finals)
@@ -539,13 +539,13 @@ def _finding_lines(
 
 def _k10_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """Where the training seeds carry most of the variance of the score at 10⁶, K = 10."""
-    from baselines.learners import SEEDS
+    from baselines.learners import SEEDS_K10
 
     def name(r: Mapping[str, Any]) -> str:
         return f"{LEARNERS[r['arm'][4:]].label} on {r['setting']} ({r['training_share']:.0%})"
 
-    done = [name(r) for r in rows if int(r["runs"]) >= 2 * len(SEEDS)]
-    due = [name(r) for r in rows if int(r["runs"]) < 2 * len(SEEDS)
+    done = [name(r) for r in rows if int(r["runs"]) >= len(SEEDS_K10)]
+    due = [name(r) for r in rows if int(r["runs"]) < len(SEEDS_K10)
            and float(r.get("training_share", 0.0)) > 0.5]  # fmt: skip
     text = (
         "Where training seeds carried over half the variance of the score at 10⁶ with K = 5 "
@@ -691,12 +691,9 @@ def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
             evs = [suite.evaluate_setting(load_agent(str(m), s.task), s, RECHECK_SEEDS)
                    for m in models]  # fmt: skip
             mats[learner] = np.stack([e.episodes["normalised"] for e in evs])
-            iv = stats.crossed_bootstrap(mats[learner])
-            rows.append({"setting": s.name, "what": f"{learner} normalised", "runs": len(evs),
-                         "unseen": iv.point, "unseen_low": iv.low, "unseen_high": iv.high,
-                         "published": float(pub["normalised"]),
-                         "published_low": float(pub["normalised_low"]),
-                         "published_high": float(pub["normalised_high"])})  # fmt: skip
+            rows.append(_recheck_row(s.name, f"{learner} normalised", len(evs),
+                                     stats.crossed_bootstrap(mats[learner]),
+                                     _published(pub, "normalised")))  # fmt: skip
             if lqr_unseen is None:
                 lqr, on_state = suite.baselines(s)["lqr"]
                 lqr_unseen = suite.evaluate_setting(lqr, s, RECHECK_SEEDS, on_state=on_state)
@@ -714,14 +711,10 @@ def _recheck_lqr(
     from swaygym.benchmark import stats
 
     d = stats.paired_difference(mat, np.asarray(lqr.episodes["normalised"], float)[None, :])
-    published = stats.Interval(float(pub["vs_lqr"]), float(pub["vs_lqr_low"]),
-                               float(pub["vs_lqr_high"]))  # fmt: skip
+    published = _published(pub, "vs_lqr")
     sign = _sign(published)
-    verdict = _verdict(learner, "lqr", sign)
-    return {"setting": setting, "what": f"{learner} - lqr", "runs": len(mat), "unseen": d.point,
-            "unseen_low": d.low, "unseen_high": d.high, "published": published.point,
-            "published_low": published.low, "published_high": published.high, "verdict": verdict,
-            "held": _sign(d) == sign}  # fmt: skip
+    return _recheck_row(setting, f"{learner} - lqr", len(mat), d, published,
+                        _verdict(learner, "lqr", sign), _sign(d) == sign)  # fmt: skip
 
 
 def _recheck_pairs(
@@ -736,12 +729,46 @@ def _recheck_pairs(
         if p["setting"] != setting or p["a"] not in mats or p["b"] not in mats:
             continue
         d = stats.paired_difference(mats[p["a"]], mats[p["b"]])
-        out.append({"setting": setting, "what": f"{p['a']} - {p['b']}", "runs": len(mats[p["a"]]),
-                    "unseen": d.point, "unseen_low": d.low, "unseen_high": d.high,
-                    "published": float(p["difference"]), "published_low": float(p["low"]),
-                    "published_high": float(p["high"]), "verdict": p["verdict"],
-                    "held": _sign(d) == int(p["sign"])})  # fmt: skip
+        published = stats.Interval(float(p["difference"]), float(p["low"]), float(p["high"]))
+        out.append(_recheck_row(setting, f"{p['a']} - {p['b']}", len(mats[p["a"]]), d, published,
+                                p["verdict"], _sign(d) == int(p["sign"])))  # fmt: skip
     return out
+
+
+def _published(row: Mapping[str, str], column: str) -> Any:
+    """The published interval of ``column`` in a ``table.csv`` row (``column``, ``_low``,
+    ``_high``)."""
+    from swaygym.benchmark import stats
+
+    return stats.Interval(float(row[column]), float(row[f"{column}_low"]),
+                          float(row[f"{column}_high"]))  # fmt: skip
+
+
+def _recheck_row(
+    setting: str,
+    what: str,
+    runs: int,
+    unseen: Any,
+    published: Any,
+    verdict: str | None = None,
+    held: bool | None = None,
+) -> dict[str, Any]:
+    """One row of ``recheck.csv``: a figure on the unseen seeds beside the published one, and
+    for a paired difference its published ``verdict`` and whether it ``held``."""
+    row: dict[str, Any] = {
+        "setting": setting,
+        "what": what,
+        "runs": runs,
+        "unseen": unseen.point,
+        "unseen_low": unseen.low,
+        "unseen_high": unseen.high,
+        "published": published.point,
+        "published_low": published.low,
+        "published_high": published.high,
+    }
+    if verdict is not None:
+        row |= {"verdict": verdict, "held": held}
+    return row
 
 
 def main(argv: list[str] | None = None) -> int:

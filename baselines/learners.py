@@ -77,6 +77,9 @@ MEMORY_SETTINGS = (
 )  # fmt: skip
 #: Training seeds k of a learner on a setting.
 SEEDS = tuple(range(5))
+#: The training seeds where the training seeds carry most of a score's variance (protocol v2:
+#: K = 10, ``--seeds 0-9``).
+SEEDS_K10 = tuple(range(10))
 #: The rl-zoo3 algorithm name of each learner (its file ``<name>.yml``).
 ZOO_NAMES = {"ppo": "ppo", "a2c": "a2c", "trpo": "trpo", "ars": "ars", "sac": "sac", "td3": "td3",
              "tqc": "tqc", "crossq": "crossq", "rppo": "ppo_lstm"}  # fmt: skip
