@@ -3,11 +3,12 @@
     python -m baselines.leaderboard_report collect [--runs runs/leaderboard] [--out DIR]
     python -m baselines.leaderboard_report report [--out docs/leaderboard]
     python -m baselines.leaderboard_report recheck [--runs runs/leaderboard] [--out DIR]
+    python -m baselines.leaderboard_report rescore [--runs runs/leaderboard]
 
 ``collect`` gathers the finished runs' per-episode scores and budgets into
 ``docs/leaderboard/episodes.csv`` (learner, setting, k, budget, env steps, test seed, score,
-normalised score, fall) and ``runs.csv`` (each run's training seed, envs and, at each budget, env
-steps, CPU and wall seconds); ``report`` reads only those two files and writes:
+normalised score, fall, RMS sway) and ``runs.csv`` (each run's training seed, envs and, at each
+budget, env steps, CPU and wall seconds); ``report`` reads only those two files and writes:
 
 - ``table.csv``: per setting and learner at 10⁶ env steps, protocol v2's card row (normalised
   score with the crossed bootstrap over training seeds × test seeds, falls, the paired
@@ -20,6 +21,10 @@ steps, CPU and wall seconds); ``report`` reads only those two files and writes:
 - ``curves.png`` (normalised score against env steps and against CPU seconds) and
   ``profile.png`` (rliable's performance profile over settings at 10⁶, and the IQM curve);
 - ``docs/leaderboard.md``, the page.
+
+``rescore`` scores every finished run's kept agents on the test seeds again and adds to the run's
+``episodes.csv`` the columns it was scored without (``rms_sway_deg``), only where the stored scores
+are reproduced exactly.
 
 ``recheck`` scores the models at 10⁶ again on seeds nothing has seen (:data:`RECHECK_SEEDS`) and
 writes ``recheck.csv``: each learner's normalised score and each paired verdict beside the
@@ -85,6 +90,19 @@ def collect(runs: Path, out: Path) -> tuple[int, int]:
     )
     _write(out / "runs.csv", RUN_COLUMNS, sorted(facts, key=key))
     return len(facts) // max(1, len({r["budget"] for r in facts})), len(episodes)
+
+
+def rescore(runs: Path, progress: bool = True) -> tuple[int, int]:
+    """:func:`baselines.learners.rescore` on every finished run under ``runs``: the runs
+    scored before a column of their ``episodes.csv`` was kept gain it, each only if its stored
+    scores are reproduced exactly; returns (finished runs, runs rewritten)."""
+    from tqdm import tqdm
+
+    from baselines import learners
+
+    done = sorted(runs.glob("*/*/seed*/done.json"))
+    wrote = sum(learners.rescore(d.parent) for d in tqdm(done, "rescore", disable=not progress))
+    return len(done), wrote
 
 
 def _write(path: Path, columns: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
@@ -787,8 +805,15 @@ def main(argv: list[str] | None = None) -> int:
     k = sub.add_parser("recheck", help="the published figures on unseen seeds")
     k.add_argument("--runs", default="runs/leaderboard")
     k.add_argument("--out", default="docs/leaderboard")
+    s = sub.add_parser("rescore", help="add the columns a finished run's episodes.csv lacks")
+    s.add_argument("--runs", default="runs/leaderboard")
+    s.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    if args.command == "recheck":
+    if args.command == "rescore":
+        n, wrote = rescore(Path(args.runs), progress=not args.no_progress)
+        print(f"rescored {n} finished runs under {args.runs}; {wrote} rewritten, every stored "
+              "score reproduced")  # fmt: skip
+    elif args.command == "recheck":
         rows = recheck(Path(args.runs), Path(args.out))
         held = [r["held"] for r in rows if "held" in r]
         print(f"wrote {args.out}/recheck.csv: {sum(held)} of {len(held)} paired verdicts held")

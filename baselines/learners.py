@@ -242,13 +242,13 @@ def _evaluate(work: Path, setting: str, saved: Mapping[str, Any], label: Sequenc
         for i, seed in enumerate(e["seed"]):
             score, normalised = f"{e['score'][i]:.9g}", f"{e['normalised'][i]:.9g}"
             rows.append([*label, int(budget), facts["timesteps"], int(seed), score, normalised,
-                         bool(e["fall"][i])])  # fmt: skip
+                         bool(e["fall"][i]), f"{e['rms_sway_deg'][i]:.9g}"])  # fmt: skip
     return rows
 
 
-#: The columns of a run's ``episodes.csv``.
+#: The columns of a run's ``episodes.csv`` (``rms_sway_deg``: NaN on an episode that falls).
 EPISODE_COLUMNS = ("learner", "setting", "k", "budget", "timesteps", "seed", "score",
-                   "normalised", "fall")  # fmt: skip
+                   "normalised", "fall", "rms_sway_deg")  # fmt: skip
 
 
 def train_job(
@@ -271,15 +271,46 @@ def train_job(
     train_wall = time.perf_counter() - t0
     saved = json.loads((work / "budgets.json").read_text())
     rows = _evaluate(work, setting, saved, (learner, setting, k))
-    with open(work / "episodes.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(EPISODE_COLUMNS)
-        w.writerows(rows)
+    _write_episodes(work, rows)
     for budget, facts in saved.items():
         mine = [r for r in rows if r[3] == int(budget)]
         facts["normalised"] = float(np.mean([float(r[7]) for r in mine]))
         facts["fall_rate"] = float(np.mean([r[8] for r in mine]))
     return {"budgets": saved, "train_wall_s": train_wall, "n_envs": spec.n_envs, "seed": seed}
+
+
+def _write_episodes(work: Path, rows: Sequence[Sequence[Any]]) -> None:
+    with open(work / "episodes.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(EPISODE_COLUMNS)
+        w.writerows(rows)
+
+
+def rescore(work: Path) -> bool:
+    """Score the kept agents of the finished run ``work`` on the test seeds again and, where its
+    ``episodes.csv`` lacks a column of :data:`EPISODE_COLUMNS` (a run scored before the column
+    was kept), rewrite it with the column; returns whether it wrote. Refuses (ValueError, naming
+    the run, budget and seed) unless every stored score, normalised score and fall is what the
+    saved agent scores again: a run is reproducible from its seed or it is not rewritten."""
+    with open(work / "episodes.csv", newline="") as fh:
+        stored = list(csv.DictReader(fh))
+    if not stored or set(EPISODE_COLUMNS) <= set(stored[0]):
+        return False
+    first = stored[0]
+    saved = json.loads((work / "budgets.json").read_text())
+    rows = _evaluate(work, first["setting"], saved, (first["learner"], first["setting"],
+                                                     int(first["k"])))  # fmt: skip
+    if len(rows) != len(stored):
+        raise ValueError(f"{work}: {len(stored)} stored episodes, {len(rows)} scored again")
+    for old, new in zip(stored, rows, strict=True):
+        again = dict(zip(EPISODE_COLUMNS, (str(v) for v in new), strict=True))
+        for key in ("budget", "seed", "score", "normalised", "fall"):
+            if old[key] != again[key]:
+                raise ValueError(f"{work}: at {old['budget']} env steps, seed {old['seed']}, "
+                                 f"{key} was {old[key]} and scores {again[key]} again; "
+                                 "episodes.csv left as it was")  # fmt: skip
+    _write_episodes(work, rows)
+    return True
 
 
 def setting_dir(setting: str) -> str:

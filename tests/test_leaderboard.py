@@ -213,3 +213,74 @@ def test_the_recheck_sets_a_learners_difference_from_lqr_beside_the_published_on
     assert row["verdict"] == "sac above lqr" and row["held"] and row["runs"] == 5
     row = _recheck_lqr("QuietStanding/0ms", "sac", above, lqr, said_neither)
     assert row["verdict"] == "not told apart" and not row["held"]
+
+
+def _finished_run(tmp_path, stored_score=None):
+    """A finished leaderboard run of a committed agent (the cohort's PPO_DR on QuietStanding
+    with its frame, kept at 10⁶) whose ``episodes.csv`` is in the form of the runs scored before
+    the RMS sway was kept; the scores are the suite's own (``suite.evaluate_setting``), the first
+    replaced by ``stored_score`` where given."""
+    import csv
+    import json
+    import shutil
+
+    from swaygym.benchmark import suite
+    from swaygym.benchmark.scorecard import load_agent
+
+    run = tmp_path / "QuietStanding-0ms" / "ppo" / "seed0"
+    run.mkdir(parents=True)
+    shutil.copytree(Path("docs/cohort/models/QuietStanding/0ms/ppo_dr/seed0"),
+                    run / "budgets" / "1000000")  # fmt: skip
+    (run / "budgets.json").write_text(json.dumps({"1000000": {"timesteps": 1_000_000}}))
+    (run / "done.json").write_text("{}")
+    policy = load_agent(str(run / "budgets" / "1000000" / "model.zip"), "QuietStanding")
+    e = suite.evaluate_setting(policy, "QuietStanding/0ms").episodes
+    with open(run / "episodes.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["learner", "setting", "k", "budget", "timesteps", "seed", "score",
+                    "normalised", "fall"])  # fmt: skip
+        for i, seed in enumerate(e["seed"]):
+            score = stored_score if i == 0 and stored_score is not None else f"{e['score'][i]:.9g}"
+            w.writerow(["ppo", "QuietStanding/0ms", 0, 1_000_000, 1_000_000, int(seed), score,
+                        f"{e['normalised'][i]:.9g}", bool(e["fall"][i])])  # fmt: skip
+    return run, e
+
+
+def test_a_rescored_run_gains_its_rms_sway_only_where_its_scores_are_reproduced(tmp_path):
+    import numpy as np
+    import pandas as pd
+
+    from baselines.leaderboard_report import rescore
+
+    run, e = _finished_run(tmp_path)
+    assert rescore(tmp_path, progress=False) == (1, 1)
+    got = pd.read_csv(run / "episodes.csv")
+    assert list(got["seed"]) == list(e["seed"])
+    np.testing.assert_allclose(got["rms_sway_deg"], e["rms_sway_deg"], rtol=1e-8)
+    assert (got["rms_sway_deg"].isna() == got["fall"]).all() and got["rms_sway_deg"].notna().any()
+    assert rescore(tmp_path, progress=False) == (1, 0)  # nothing left to add
+
+    before = _finished_run(tmp_path / "tampered", stored_score="0.5")[0]
+    text = (before / "episodes.csv").read_bytes()
+    with pytest.raises(ValueError, match="seed 40000, score was 0.5 and scores .* again"):
+        rescore(tmp_path / "tampered", progress=False)
+    assert (before / "episodes.csv").read_bytes() == text
+
+
+def test_leaderboard_episodes_keep_their_rms_sway_where_the_rows_have_it():
+    import math
+
+    from swaygym.benchmark import protocol
+    from swaygym.benchmark.references import _csv_evaluation
+
+    s = protocol.setting("QuietStanding/0ms")
+    rows = [{"seed": "1", "score": "0.9", "normalised": "0.95", "fall": "False",
+             "rms_sway_deg": "0.25"},
+            {"seed": "2", "score": "0.1", "normalised": "0.0", "fall": "True",
+             "rms_sway_deg": "nan"},
+            {"seed": "3", "score": "0.9", "normalised": "0.95", "fall": "False",
+             "rms_sway_deg": ""}]  # fmt: skip
+    sway = _csv_evaluation(s, rows).episodes["rms_sway_deg"]
+    assert sway[0] == 0.25 and math.isnan(sway[1]) and math.isnan(sway[2])
+    old = [{k: v for k, v in r.items() if k != "rms_sway_deg"} for r in rows]
+    assert all(math.isnan(v) for v in _csv_evaluation(s, old).episodes["rms_sway_deg"])

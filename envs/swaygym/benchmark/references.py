@@ -236,8 +236,8 @@ def shipped_episodes(setting_name: str, arm: str) -> Evaluation:
 def _csv_evaluation(s: Setting, rows: Sequence[Mapping[str, str]]) -> Evaluation:
     """The :class:`Evaluation` on setting ``s`` of per-episode CSV rows in test-seed order
     (``seed``, ``score``, ``fall`` as ``"True"``/``"False"``, and ``normalised`` where the rows
-    keep it, else normalised with the setting's shipped references); ``rms_sway_deg`` is not
-    kept: NaN."""
+    keep it, else normalised with the setting's shipped references) and ``rms_sway_deg`` where
+    the rows keep it (NaN where they do not, or the episode fell)."""
     score = np.array([float(r["score"]) for r in rows])
     if rows and "normalised" in rows[0]:
         normalised = np.array([float(r["normalised"]) for r in rows])
@@ -246,7 +246,7 @@ def _csv_evaluation(s: Setting, rows: Sequence[Mapping[str, str]]) -> Evaluation
     episodes = {
         "seed": np.array([int(r["seed"]) for r in rows]), "score": score,
         "normalised": normalised, "fall": np.array([r["fall"] == "True" for r in rows]),
-        "rms_sway_deg": np.full(len(rows), np.nan),
+        "rms_sway_deg": np.array([float(r.get("rms_sway_deg") or "nan") for r in rows]),
     }  # fmt: skip
     return Evaluation(s.task, s.delay, float(options.CORE_DEFAULTS["dt"]), episodes)
 
@@ -400,8 +400,8 @@ def leaderboard_evaluations(
     min_runs: int = LEADERBOARD_MIN_RUNS,
 ) -> dict[str, list[Evaluation]]:  # fmt: skip
     """Learner → one :class:`Evaluation` per training run on setting ``s`` at ``budget`` env
-    steps, from the leaderboard's ``episodes.csv`` rows (``rms_sway_deg`` is not kept: NaN);
-    a learner with fewer than ``min_runs`` runs there (still training) is left out."""
+    steps, from the leaderboard's ``episodes.csv`` rows; a learner with fewer than ``min_runs``
+    runs there (still training) is left out."""
     groups: dict[tuple[str, str], list[Mapping[str, str]]] = {}
     for r in episodes:
         if r["setting"] == s.name and int(r["budget"]) == budget:
