@@ -384,17 +384,20 @@ def _cell(row: Mapping[str, Any], key: str, fmt: str = "{:.3f}") -> str:
 
 def _table_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     head = (
-        "| setting | learner | runs | normalised at 10⁶ | falls | vs LQR | gap to expert "
-        "closed | normalised at 10⁵ | CPU s per run |"
+        "| setting | learner | runs | normalised at 10⁶ | falls | RMS sway (°) | vs LQR | gap to "
+        "expert closed | normalised at 10⁵ | CPU s per run |"
     )
-    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
+    lines = [head, "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fall = f"{r['fall_rate']:.3f} [{r['fall_low']:.3f}, {r['fall_high']:.3f}]"
+        sway = "–"
+        if np.isfinite(float(r.get("rms_sway_deg", np.nan))):
+            sway = f"{r['rms_sway_deg']:.3f} [{r['sway_low']:.3f}, {r['sway_high']:.3f}]"
         vs = f"{r['vs_lqr']:+.3f} [{r['vs_lqr_low']:+.3f}, {r['vs_lqr_high']:+.3f}]"
         cpu = f"{r['cpu_s_median']:.0f} ({r['cpu_s_min']:.0f}-{r['cpu_s_max']:.0f})"
         label = LEARNERS[r["arm"].removeprefix("zoo_")].label
         lines.append(f"| {r['setting']} | {label} | {int(r['runs'])} | {_cell(r, 'normalised')} "
-                     f"| {fall} | {vs} | {_cell(r, 'gap_closed')} | "
+                     f"| {fall} | {sway} | {vs} | {_cell(r, 'gap_closed')} | "
                      f"{_cell(r, 'normalised_1e5')} | {cpu} |")  # fmt: skip
     return lines
 
@@ -410,6 +413,21 @@ rollouts. Each run's own CPU seconds (`time.process_time` of its process, the re
 resumed run left out) are in `runs.csv` and the table above. One run is one Ray task of one CPU,
 with one torch thread and one batch thread.
 """
+
+
+def _sway_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """What the table's RMS sway is, beside LQR's on the same test seeds (the shipped card)."""
+    from swaygym.benchmark import references
+
+    lqr = {r["setting"]: r["rms_sway_deg"] for r in references.shipped_rows() if r["arm"] == "lqr"}
+    shown = dict.fromkeys(r["setting"] for r in rows)
+    beside = ", ".join(f"{s} {float(lqr[s]):.3f}°" for s in shown if s in lqr)
+    text = (
+        "RMS sway: of θ − θ_ref over the second half of each test episode that stands "
+        "(`swaygym.benchmark.evaluate`), the mean over runs × test seeds with its crossed "
+        f"interval; – where no episode stands. LQR's on the same test seeds: {beside}."
+    )
+    return ["", text]
 
 
 def _budget_lines() -> list[str]:
@@ -477,6 +495,7 @@ _COMMANDS = """## Commands
 ```bash
 # train and score every run that has not finished (Ray: a local one, or --address auto)
 python -m baselines.leaderboard train --learners ppo,a2c,trpo,ars,sac,td3,tqc,crossq
+python -m baselines.leaderboard_report rescore   # runs scored before the RMS sway was kept
 python -m baselines.leaderboard_report collect   # runs/leaderboard -> docs/leaderboard/*.csv
 python -m baselines.leaderboard_report report    # the tables, curves and this page
 python -m baselines.leaderboard train --stage memory  # best three, RecurrentPPO: 58 ms, senses
@@ -604,7 +623,8 @@ def write_page(
     lines = [_INTRO, "## Status", "", "Runs finished at 10⁶ env steps, per state setting:", ""]
     lines += _status_lines(facts)
     lines += ["", "## What the intervals allow one to say", ""] + _finding_lines(rows, off)
-    lines += ["", "## At 10⁶ env steps", ""] + _table_lines(rows) + _k10_lines(rows)
+    lines += ["", "## At 10⁶ env steps", ""] + _table_lines(rows) + _sway_lines(rows)
+    lines += _k10_lines(rows)
     lines += ["", "![learning curves](leaderboard/curves.png)", "",
               "![IQM and performance profile](leaderboard/profile.png)", ""]  # fmt: skip
     lines += ["## Learners compared, paired on the test seeds (10⁶ env steps)", ""]

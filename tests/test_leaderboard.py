@@ -284,3 +284,22 @@ def test_leaderboard_episodes_keep_their_rms_sway_where_the_rows_have_it():
     assert sway[0] == 0.25 and math.isnan(sway[1]) and math.isnan(sway[2])
     old = [{k: v for k, v in r.items() if k != "rms_sway_deg"} for r in rows]
     assert all(math.isnan(v) for v in _csv_evaluation(s, old).episodes["rms_sway_deg"])
+
+
+def test_the_leaderboard_table_has_a_cell_under_every_heading():
+    import math
+
+    from baselines.leaderboard_report import _table_lines
+
+    base = {"setting": "QuietStanding/0ms", "runs": 5, "normalised": 0.9, "normalised_low": 0.8,
+            "normalised_high": 1.0, "fall_rate": 0.0, "fall_low": 0.0, "fall_high": 0.0,
+            "vs_lqr": -0.1, "vs_lqr_low": -0.2, "vs_lqr_high": 0.0, "cpu_s_median": 600,
+            "cpu_s_min": 590, "cpu_s_max": 610}  # fmt: skip
+    stands = base | {"arm": "zoo_sac", "rms_sway_deg": 0.2, "sway_low": 0.1, "sway_high": 0.3}
+    falls = base | {"arm": "zoo_ppo", "rms_sway_deg": math.nan, "sway_low": math.nan,
+                    "sway_high": math.nan}  # fmt: skip
+    head, rule, *rows = _table_lines([stands, falls])
+    cells = [line.strip("|").split(" | ") for line in (head, *rows)]
+    assert {len(c) for c in cells} == {head.count("|") - 1} == {rule.count("---")}
+    sway = cells[0].index("RMS sway (°)")
+    assert cells[1][sway] == "0.200 [0.100, 0.300]" and cells[2][sway] == "–"
