@@ -449,10 +449,10 @@ def _budget_lines() -> list[str]:
 
 
 def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
-    from baselines.learners import SEEDS, SEEDS_K10, STATE_SETTINGS
+    from baselines.learners import MEMORY_SETTINGS, N_BEST, SEEDS, SEEDS_K10, STATE_SETTINGS
 
     finals = [f for f in facts if int(f["budget"]) == FINAL]
-    lines = []
+    lines, left = [], []
     for learner, info in LEARNERS.items():
         if learner == "rppo":
             continue
@@ -461,9 +461,24 @@ def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
         done = ", ".join(f"{s} {n}/{len(SEEDS) if n <= len(SEEDS) else len(SEEDS_K10)}"
                          for s, n in have.items())  # fmt: skip
         lines.append(f"- {info.label}: {done}")
+        todo = sum(max(0, len(SEEDS) - n) for n in have.values())
+        cpu_s = [float(f["cpu_s"]) for f in finals if f["learner"] == learner]
+        if todo and cpu_s:
+            med = float(np.median(cpu_s))
+            left.append(f"{info.label} {todo} runs (about {todo * med / 3600:.1f} CPU-hours at "
+                        f"its median {med:.0f} s a run)")  # fmt: skip
+        elif todo:
+            left.append(f"{info.label} {todo} runs (none timed yet)")
     cpu = sum(float(f["cpu_s"]) for f in finals)
     lines.append(f"\nCompute so far: {len(finals)} runs of 10⁶ env steps, {cpu / 3600:.1f} "
                  "CPU-hours of training (the sum of the runs' CPU seconds).")  # fmt: skip
+    if left:
+        lines.append(f"\nStill to run for K = {len(SEEDS)} on the state settings: "
+                     + "; ".join(left) + ".")  # fmt: skip
+    memory = sum(f["setting"] in MEMORY_SETTINGS for f in finals)
+    lines.append(f"\nThe memory stage (RecurrentPPO and the best {N_BEST} learners on "
+                 f"{', '.join(MEMORY_SETTINGS)}, K = {len(SEEDS)}): {memory} of "
+                 f"{(N_BEST + 1) * len(MEMORY_SETTINGS) * len(SEEDS)} runs finished.")  # fmt: skip
     return lines
 
 
