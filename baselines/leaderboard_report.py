@@ -555,6 +555,43 @@ def muscles_off(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, li
     return out
 
 
+#: A run "stands" on a setting where it falls on at most this share of the test episodes, and
+#: "falls" where on at least 1 − this share (:func:`split_runs`).
+SPLIT_SHARE = 0.1
+
+
+def split_runs(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, list[str]]:
+    """Learner → where its runs at :data:`FINAL` split into some that stand and some that fall
+    (:data:`SPLIT_SHARE`), as a clause: there the training seed, not the test seed, decides."""
+    out: dict[str, list[str]] = {}
+    for (setting, learner, budget), evs in evals.items():
+        if budget != FINAL:
+            continue
+        rates = [float(np.mean(e.episodes["fall"])) for e in evs]
+        fall = sum(r >= 1 - SPLIT_SHARE for r in rates)
+        stand = sum(r <= SPLIT_SHARE for r in rates)
+        if fall and stand:
+            out.setdefault(learner, []).append(
+                f"{setting} ({fall} of {len(rates)} runs fall on ≥ {1 - SPLIT_SHARE:.0%} of the "
+                f"test episodes, {stand} on ≤ {SPLIT_SHARE:.0%})"
+            )
+    return out
+
+
+def run_notes(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, list[str]]:
+    """Learner → the clauses its finding adds: where it acts as both muscles off
+    (:func:`muscles_off`) and where its runs split (:func:`split_runs`)."""
+    out: dict[str, list[str]] = {}
+    for learner, settings in muscles_off(evals).items():
+        out.setdefault(learner, []).append(
+            f"on {', '.join(settings)} every run scores, episode for episode, as both muscles "
+            "off: its deterministic action is zero excitation"
+        )
+    for learner, where in split_runs(evals).items():
+        out.setdefault(learner, []).append(f"its runs split on {'; '.join(where)}")
+    return out
+
+
 def percent(share: float | str) -> str:
     """``share`` as a percentage, to a tenth below 1% so that a few falls do not read as none."""
     v = float(share)
@@ -562,12 +599,12 @@ def percent(share: float | str) -> str:
 
 
 def _finding_lines(
-    rows: Sequence[Mapping[str, Any]], off: Mapping[str, Sequence[str]] | None = None
+    rows: Sequence[Mapping[str, Any]], notes: Mapping[str, Sequence[str]] | None = None
 ) -> list[str]:
     """One generated sentence per learner, saying no more than its intervals: on how many
     settings it is detectably above or below LQR (the paired interval excludes 0), its falls,
-    and where it acts as both muscles off (:func:`muscles_off`)."""
-    off = off or {}
+    and the learner's ``notes`` (:func:`run_notes`)."""
+    notes = notes or {}
     out = []
     for learner, info in LEARNERS.items():
         mine = [r for r in rows if r["arm"] == f"zoo_{learner}"]
@@ -582,9 +619,8 @@ def _finding_lines(
         text = f"- **{info.label}** (K = {runs} on {len(mine)} settings): at 10⁶ env steps "
         text += f"below LQR on {len(below)} of {len(mine)} settings, above it on {len(above)}"
         text += f"; falls on {falls} of the test episodes"
-        if off.get(learner):
-            text += (f"; on {', '.join(off[learner])} every run scores, episode for episode, as "
-                     "both muscles off: its deterministic action is zero excitation")  # fmt: skip
+        for note in notes.get(learner, ()):
+            text += f"; {note}"
         out.append(text + ".")
     return out or ["No run has finished yet."]
 
@@ -632,12 +668,12 @@ def _recheck_lines(path: Path) -> list[str]:
 
 def write_page(
     path: Path, rows: Sequence[Mapping[str, Any]], pairs: Sequence[Mapping[str, Any]],
-    facts: Sequence[Mapping[str, str]], off: Mapping[str, Sequence[str]] | None = None,
+    facts: Sequence[Mapping[str, str]], notes: Mapping[str, Sequence[str]] | None = None,
 ) -> None:  # fmt: skip
     """``docs/leaderboard.md``."""
     lines = [_INTRO, "## Status", "", "Runs finished at 10⁶ env steps, per state setting:", ""]
     lines += _status_lines(facts)
-    lines += ["", "## What the intervals allow one to say", ""] + _finding_lines(rows, off)
+    lines += ["", "## What the intervals allow one to say", ""] + _finding_lines(rows, notes)
     lines += ["", "## At 10⁶ env steps", ""] + _table_lines(rows) + _sway_lines(rows)
     lines += _k10_lines(rows)
     lines += ["", "![learning curves](leaderboard/curves.png)", "",
@@ -703,7 +739,7 @@ def report(out: Path, page: Path, readme: Path | None = None) -> None:
     _write(out / "pairs.csv", PAIR_COLUMNS, pairs)
     plot_curves(curves, out / "curves.png")
     plot_profile(evals, curves, out / "profile.png")
-    write_page(page, rows, pairs, facts, muscles_off(evals))
+    write_page(page, rows, pairs, facts, run_notes(evals))
     if readme is not None:
         write_readme(readme, _read(out / "table.csv"))
 

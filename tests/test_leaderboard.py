@@ -303,3 +303,24 @@ def test_the_leaderboard_table_has_a_cell_under_every_heading():
     assert {len(c) for c in cells} == {head.count("|") - 1} == {rule.count("---")}
     sway = cells[0].index("RMS sway (°)")
     assert cells[1][sway] == "0.200 [0.100, 0.300]" and cells[2][sway] == "–"
+
+
+def test_runs_that_split_into_standing_and_falling_are_named():
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from baselines.leaderboard_report import FINAL, split_runs
+
+    def run(falls):  # a run falling on `falls` of 200 test episodes
+        return SimpleNamespace(episodes={"fall": np.arange(200) < falls})
+
+    evals = {
+        ("QuietStanding/0ms", "td3", FINAL): [run(200), run(190), run(0), run(20), run(100)],
+        ("ForwardSway/0ms", "td3", FINAL): [run(200), run(100), run(21)],  # none stands
+        ("PushRecovery-v1/0ms", "td3", 100_000): [run(200), run(0)],  # not the reported budget
+        ("QuietStanding/0ms", "sac", FINAL): [run(0), run(3)],
+    }
+    assert split_runs(evals) == {
+        "td3": ["QuietStanding/0ms (2 of 5 runs fall on ≥ 90% of the test episodes, 2 on ≤ 10%)"]
+    }
