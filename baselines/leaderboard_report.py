@@ -283,6 +283,12 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
     settings = list(dict.fromkeys(r["setting"] for r in curves if "/" in r["setting"]))
     fig, axes = plt.subplots(2, len(settings), figsize=(4.2 * len(settings), 6.4), squeeze=False)
     colours = _colours()
+    runs: dict[str, list[str]] = {}  # the legend's K, setting by setting (the panels' order)
+    for setting in settings:
+        for learner in LEARNERS:
+            pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
+            if pts:
+                runs.setdefault(learner, []).append(str(pts[-1]["runs"]))
     for j, setting in enumerate(settings):
         for learner in LEARNERS:
             pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
@@ -292,7 +298,7 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
             lo, hi = np.array([r["low"] for r in pts]), np.array([r["high"] for r in pts])
             for ax, x in ((axes[0, j], [r["budget"] for r in pts]),
                           (axes[1, j], [r["cpu_s_median"] for r in pts])):  # fmt: skip
-                label = f"{LEARNERS[learner].label} (K={pts[-1]['runs']})"
+                label = f"{LEARNERS[learner].label} (K={'/'.join(runs[learner])})"
                 ax.plot(x, y, "o-", color=colours[learner], label=label, ms=3)
                 ax.fill_between(x, lo, hi, color=colours[learner], alpha=0.2, lw=0)
         expert = card.ceilings(setting)["expert_normalised"]
