@@ -352,7 +352,8 @@ def plot_profile(
         profiles, bands = rly.create_performance_profile(scores, taus, reps=2000)
         np.random.set_state(saved)  # noqa: NPY002
         for learner, p in profiles.items():
-            right.plot(taus, p, color=colours[learner], label=LEARNERS[learner].label)
+            label = f"{LEARNERS[learner].label} (K={len(scores[learner])} each)"
+            right.plot(taus, p, color=colours[learner], label=label)
             right.fill_between(taus, bands[learner][0], bands[learner][1],
                                color=colours[learner], alpha=0.2, lw=0)  # fmt: skip
     left.axhline(1.0, color="k", lw=0.8, ls="--")
@@ -368,15 +369,19 @@ def plot_profile(
 
 
 def _run_scores(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, np.ndarray]:
-    """Learner → (runs, settings) mean normalised scores at :data:`FINAL`, for the learners
-    with the same number of runs on every state setting (rliable's score matrix)."""
+    """Learner → (runs, settings) mean normalised scores at :data:`FINAL` (rliable's score
+    matrix), for the learners with runs on every state setting: the runs k = 0, …, K − 1 of
+    each, K the fewest that any of its settings has (a learner at K = 10 on one setting and 5 on
+    another is profiled on its first 5 on each, so that a row is one training seed index)."""
     from baselines.learners import STATE_SETTINGS
 
     out = {}
     for learner in LEARNERS:
         cols = [evals.get((s, learner, FINAL), []) for s in STATE_SETTINGS]
-        if all(cols) and len({len(c) for c in cols}) == 1:
-            out[learner] = np.array([[r.episodes["normalised"].mean() for r in c] for c in cols]).T
+        if all(cols):
+            k = min(len(c) for c in cols)
+            out[learner] = np.array([[r.episodes["normalised"].mean() for r in c[:k]]
+                                     for c in cols]).T  # fmt: skip
     return out
 
 

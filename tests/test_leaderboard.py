@@ -324,3 +324,22 @@ def test_runs_that_split_into_standing_and_falling_are_named():
     assert split_runs(evals) == {
         "td3": ["QuietStanding/0ms (2 of 5 runs fall on ≥ 90% of the test episodes, 2 on ≤ 10%)"]
     }
+
+
+def test_the_profile_takes_the_training_seeds_every_setting_has():
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from baselines.leaderboard_report import FINAL, _run_scores
+    from baselines.learners import STATE_SETTINGS
+
+    def run(k, j):  # run k on setting j, its mean normalised score 10 j + k
+        return SimpleNamespace(episodes={"normalised": np.full(200, 10.0 * j + k)})
+
+    evals = {(s, "sac", FINAL): [run(k, j) for k in range(10 if j < 2 else 5)]
+             for j, s in enumerate(STATE_SETTINGS)}  # fmt: skip
+    evals[(STATE_SETTINGS[0], "td3", FINAL)] = [run(k, 0) for k in range(5)]  # one setting only
+    scores = _run_scores(evals)
+    assert set(scores) == {"sac"}
+    np.testing.assert_array_equal(scores["sac"], [[k, 10 + k, 20 + k] for k in range(5)])
