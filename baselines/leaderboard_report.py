@@ -270,6 +270,20 @@ def _colours() -> dict[str, Any]:
     return {name: cmap(i) for i, name in enumerate(LEARNERS)}
 
 
+def curve_labels(curves: Sequence[Mapping[str, Any]], settings: Sequence[str]) -> dict[str, str]:
+    """The legend's label of every learner with a curve on any of ``settings``: its K on each,
+    in the panels' order, "–" where it has none yet (``TQC (K=5/5/–)``)."""
+    out = {}
+    for learner in LEARNERS:
+        ks = []
+        for setting in settings:
+            pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
+            ks.append(str(pts[-1]["runs"]) if pts else "–")
+        if any(k != "–" for k in ks):
+            out[learner] = f"{LEARNERS[learner].label} (K={'/'.join(ks)})"
+    return out
+
+
 def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
     """Normalised score against env steps (top) and against median CPU seconds (bottom), one
     panel per setting, with the crossed interval as a band and LQR's 1 and the expert's
@@ -283,12 +297,7 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
     settings = list(dict.fromkeys(r["setting"] for r in curves if "/" in r["setting"]))
     fig, axes = plt.subplots(2, len(settings), figsize=(4.2 * len(settings), 6.4), squeeze=False)
     colours = _colours()
-    runs: dict[str, list[str]] = {}  # the legend's K, setting by setting (the panels' order)
-    for setting in settings:
-        for learner in LEARNERS:
-            pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
-            if pts:
-                runs.setdefault(learner, []).append(str(pts[-1]["runs"]))
+    labels = curve_labels(curves, settings)
     for j, setting in enumerate(settings):
         for learner in LEARNERS:
             pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
@@ -298,8 +307,7 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
             lo, hi = np.array([r["low"] for r in pts]), np.array([r["high"] for r in pts])
             for ax, x in ((axes[0, j], [r["budget"] for r in pts]),
                           (axes[1, j], [r["cpu_s_median"] for r in pts])):  # fmt: skip
-                label = f"{LEARNERS[learner].label} (K={'/'.join(runs[learner])})"
-                ax.plot(x, y, "o-", color=colours[learner], label=label, ms=3)
+                ax.plot(x, y, "o-", color=colours[learner], label=labels[learner], ms=3)
                 ax.fill_between(x, lo, hi, color=colours[learner], alpha=0.2, lw=0)
         expert = card.ceilings(setting)["expert_normalised"]
         for ax in axes[:, j]:
@@ -314,7 +322,9 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
         ax.set_ylabel("normalised score")
     fig.suptitle("v2 test seeds, 95% crossed-bootstrap bands; LQR = 1 (dashed), the expert "
                  "(dotted)", fontsize=9)  # fmt: skip
-    axes[0, -1].legend(fontsize=7, loc="lower right")
+    lines = {line.get_label(): line for ax in axes[0] for line in ax.get_lines()}
+    legend = list(labels.values())  # every learner with a curve, on whichever panel it has one
+    axes[0, -1].legend([lines[t] for t in legend], legend, fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

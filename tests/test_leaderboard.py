@@ -343,3 +343,23 @@ def test_the_profile_takes_the_training_seeds_every_setting_has():
     scores = _run_scores(evals)
     assert set(scores) == {"sac"}
     np.testing.assert_array_equal(scores["sac"], [[k, 10 + k, 20 + k] for k in range(5)])
+
+
+def test_the_curves_legend_names_every_learner_with_a_curve_on_any_panel(tmp_path):
+    """TQC with runs on the first two settings only is in the legend (it was left out when the
+    legend was the last panel's), with its K on each setting and a dash where it has none."""
+    from baselines.leaderboard_report import curve_labels, plot_curves
+    from baselines.learners import STATE_SETTINGS
+
+    def point(setting, learner, budget, runs):
+        return {"setting": setting, "learner": learner, "budget": budget, "runs": runs,
+                "normalised": 0.5, "low": 0.4, "high": 0.6,
+                "cpu_s_median": budget / 1e3}  # fmt: skip
+
+    curves = [point(s, "sac", b, 10 if j < 2 else 5) for j, s in enumerate(STATE_SETTINGS)
+              for b in (10_000, 1_000_000)]  # fmt: skip
+    curves += [point(s, "tqc", b, 5) for s in STATE_SETTINGS[:2] for b in (10_000, 1_000_000)]
+    labels = curve_labels(curves, list(STATE_SETTINGS))
+    assert labels == {"sac": "SAC (K=10/10/5)", "tqc": "TQC (K=5/5/–)"}
+    plot_curves(curves, tmp_path / "curves.png")  # the legend takes the handles of every panel
+    assert (tmp_path / "curves.png").stat().st_size > 0
