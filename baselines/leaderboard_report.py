@@ -270,14 +270,23 @@ def _colours() -> dict[str, Any]:
     return {name: cmap(i) for i, name in enumerate(LEARNERS)}
 
 
+def _by_panel(curves: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list[Any]]:
+    """The curve points of each (setting, learner), in budget order as ``curves`` has them."""
+    out: dict[tuple[str, str], list[Any]] = {}
+    for r in curves:
+        out.setdefault((r["setting"], r["learner"]), []).append(r)
+    return out
+
+
 def curve_labels(curves: Sequence[Mapping[str, Any]], settings: Sequence[str]) -> dict[str, str]:
     """The legend's label of every learner with a curve on any of ``settings``: its K on each,
     in the panels' order, "–" where it has none yet (``TQC (K=5/5/–)``)."""
+    panels = _by_panel(curves)
     out = {}
     for learner in LEARNERS:
         ks = []
         for setting in settings:
-            pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
+            pts = panels.get((setting, learner))
             ks.append(str(pts[-1]["runs"]) if pts else "–")
         if any(k != "–" for k in ks):
             out[learner] = f"{LEARNERS[learner].label} (K={'/'.join(ks)})"
@@ -298,9 +307,10 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
     fig, axes = plt.subplots(2, len(settings), figsize=(4.2 * len(settings), 6.4), squeeze=False)
     colours = _colours()
     labels = curve_labels(curves, settings)
+    panels = _by_panel(curves)
     for j, setting in enumerate(settings):
         for learner in LEARNERS:
-            pts = [r for r in curves if r["setting"] == setting and r["learner"] == learner]
+            pts = panels.get((setting, learner))
             if not pts:
                 continue
             y = np.array([r["normalised"] for r in pts])
