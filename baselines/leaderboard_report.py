@@ -647,8 +647,13 @@ def _finding_lines(
                           f"[{percent(r['fall_low'])}, {percent(r['fall_high'])}]"
                           for r in mine)  # fmt: skip
         runs = "/".join(str(int(float(r["runs"]))) for r in mine)
-        text = f"- **{info.label}** (K = {runs} on {len(mine)} settings): at 10⁶ env steps "
-        text += f"below LQR on {len(below)} of {len(mine)} settings, above it on {len(above)}"
+        if len(mine) == 1:  # a learner whose first setting has its K runs, the others not yet
+            reads = "below LQR" if below else "above LQR" if above else "not told apart from LQR"
+            text = f"- **{info.label}** (K = {runs} on {mine[0]['setting']} only): at 10⁶ env "
+            text += f"steps {reads} there"
+        else:
+            text = f"- **{info.label}** (K = {runs} on {len(mine)} settings): at 10⁶ env steps "
+            text += f"below LQR on {len(below)} of {len(mine)} settings, above it on {len(above)}"
         text += f"; falls on {falls} of the test episodes"
         for note in notes.get(learner, ()):
             text += f"; {note}"

@@ -196,6 +196,23 @@ def test_a_few_falls_do_not_read_as_none():
                                                                      "100%"]  # fmt: skip
 
 
+def test_a_learner_on_one_setting_reads_on_that_setting_only():
+    from baselines.leaderboard_report import _finding_lines
+
+    def row(setting, low, high):
+        return {"arm": "zoo_crossq", "setting": setting, "runs": "5", "vs_lqr_low": low,
+                "vs_lqr_high": high, "fall_rate": 0, "fall_low": 0, "fall_high": 0}  # fmt: skip
+
+    (one,) = _finding_lines([row("QuietStanding/0ms", -0.018, -0.001)])
+    assert "(K = 5 on QuietStanding/0ms only): at 10⁶ env steps below LQR there;" in one
+    (tied,) = _finding_lines([row("QuietStanding/0ms", -0.003, 0.002)])
+    assert "not told apart from LQR there" in tied
+    (two,) = _finding_lines([row("QuietStanding/0ms", -0.018, -0.001),
+                             row("ForwardSway/0ms", 0.01, 0.02)])  # fmt: skip
+    both = "(K = 5/5 on 2 settings): at 10⁶ env steps below LQR on 1 of 2 settings, above it on 1"
+    assert both in two
+
+
 def test_the_recheck_sets_a_learners_difference_from_lqr_beside_the_published_one():
     from types import SimpleNamespace
 
