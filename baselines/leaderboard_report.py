@@ -270,7 +270,7 @@ def _colours() -> dict[str, Any]:
     return {name: cmap(i) for i, name in enumerate(LEARNERS)}
 
 
-def _by_panel(curves: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list[Any]]:
+def by_panel(curves: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list[Any]]:
     """The curve points of each (setting, learner), in budget order as ``curves`` has them."""
     out: dict[tuple[str, str], list[Any]] = {}
     for r in curves:
@@ -278,10 +278,12 @@ def _by_panel(curves: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], list
     return out
 
 
-def curve_labels(curves: Sequence[Mapping[str, Any]], settings: Sequence[str]) -> dict[str, str]:
+def curve_labels(
+    panels: Mapping[tuple[str, str], Sequence[Any]], settings: Sequence[str]
+) -> dict[str, str]:
     """The legend's label of every learner with a curve on any of ``settings``: its K on each,
-    in the panels' order, "–" where it has none yet (``TQC (K=5/5/–)``)."""
-    panels = _by_panel(curves)
+    in the panels' order, "–" where it has none yet (``TQC (K=5/5/–)``). ``panels`` is the
+    curve points grouped by :func:`by_panel`."""
     out = {}
     for learner in LEARNERS:
         ks = []
@@ -306,8 +308,8 @@ def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
     settings = list(dict.fromkeys(r["setting"] for r in curves if "/" in r["setting"]))
     fig, axes = plt.subplots(2, len(settings), figsize=(4.2 * len(settings), 6.4), squeeze=False)
     colours = _colours()
-    labels = curve_labels(curves, settings)
-    panels = _by_panel(curves)
+    panels = by_panel(curves)
+    labels = curve_labels(panels, settings)
     for j, setting in enumerate(settings):
         for learner in LEARNERS:
             pts = panels.get((setting, learner))

@@ -365,7 +365,7 @@ def test_the_profile_takes_the_training_seeds_every_setting_has():
 def test_the_curves_legend_names_every_learner_with_a_curve_on_any_panel(tmp_path):
     """TQC with runs on the first two settings only is in the legend (it was left out when the
     legend was the last panel's), with its K on each setting and a dash where it has none."""
-    from baselines.leaderboard_report import curve_labels, plot_curves
+    from baselines.leaderboard_report import by_panel, curve_labels, plot_curves
     from baselines.learners import STATE_SETTINGS
 
     def point(setting, learner, budget, runs):
@@ -376,7 +376,7 @@ def test_the_curves_legend_names_every_learner_with_a_curve_on_any_panel(tmp_pat
     curves = [point(s, "sac", b, 10 if j < 2 else 5) for j, s in enumerate(STATE_SETTINGS)
               for b in (10_000, 1_000_000)]  # fmt: skip
     curves += [point(s, "tqc", b, 5) for s in STATE_SETTINGS[:2] for b in (10_000, 1_000_000)]
-    labels = curve_labels(curves, list(STATE_SETTINGS))
+    labels = curve_labels(by_panel(curves), list(STATE_SETTINGS))
     assert labels == {"sac": "SAC (K=10/10/5)", "tqc": "TQC (K=5/5/–)"}
     plot_curves(curves, tmp_path / "curves.png")  # the legend takes the handles of every panel
     assert (tmp_path / "curves.png").stat().st_size > 0
