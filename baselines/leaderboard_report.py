@@ -611,9 +611,46 @@ def split_runs(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, lis
     return out
 
 
+def steps(n: int) -> str:
+    """An env-step budget of the form m·10ᵉ as the page writes it: 300000 → "3·10⁵"."""
+    e = len(str(int(n))) - 1
+    m, rest = divmod(int(n), 10**e)
+    if rest:
+        raise ValueError(f"budget = {n} is not of the form m·10^e")
+    power = "10" + str(e).translate(str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return power if m == 1 else f"{m}·{power}"
+
+
+def unlearned(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, list[str]]:
+    """Learner → where its score at :data:`FINAL` is below its score at the checkpoint before
+    (3·10⁵ env steps; fixed in advance, not the best earlier one), as a clause: the difference
+    of the same runs on the same test seeds, its interval the crossed bootstrap of the
+    per-episode differences, said only where that interval is below 0."""
+    from swaygym.benchmark import stats
+
+    before = BUDGETS[BUDGETS.index(FINAL) - 1]
+    out: dict[str, list[str]] = {}
+    for (setting, learner, budget), final in evals.items():
+        earlier = evals.get((setting, learner, before))
+        if budget != FINAL or earlier is None or len(earlier) != len(final):
+            continue
+        x, y = (np.stack([r.episodes["normalised"] for r in runs]) for runs in (final, earlier))
+        d = stats.crossed_bootstrap(x - y)
+        if d.high < 0:
+            a, b = _interval(earlier), _interval(final)
+            out.setdefault(learner, []).append(
+                f"on {setting} it loses what it had learned: {a.point:.3f} [{a.low:.3f}, "
+                f"{a.high:.3f}] at {steps(before)} env steps, {b.point:.3f} [{b.low:.3f}, "
+                f"{b.high:.3f}] at {steps(FINAL)} (the same runs, {d.point:+.3f} [{d.low:+.3f}, "
+                f"{d.high:+.3f}])"
+            )
+    return out
+
+
 def run_notes(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, list[str]]:
     """Learner → the clauses its finding adds: where it acts as both muscles off
-    (:func:`muscles_off`) and where its runs split (:func:`split_runs`)."""
+    (:func:`muscles_off`), where its runs split (:func:`split_runs`) and where it loses at
+    10⁶ what it had at the checkpoint before (:func:`unlearned`)."""
     out: dict[str, list[str]] = {}
     for learner, settings in muscles_off(evals).items():
         out.setdefault(learner, []).append(
@@ -622,6 +659,8 @@ def run_notes(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, list
         )
     for learner, where in split_runs(evals).items():
         out.setdefault(learner, []).append(f"its runs split on {'; '.join(where)}")
+    for learner, clauses in unlearned(evals).items():
+        out.setdefault(learner, []).extend(clauses)
     return out
 
 

@@ -343,6 +343,48 @@ def test_runs_that_split_into_standing_and_falling_are_named():
     }
 
 
+def test_a_learner_that_loses_at_the_last_checkpoint_what_it_had_at_the_one_before_is_named():
+    """Constant scores make every bootstrap interval a point, known without the bootstrap."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from baselines.leaderboard_report import FINAL, unlearned
+
+    def run(score):
+        return SimpleNamespace(episodes={"normalised": np.full(200, score)})
+
+    qs, fs = "QuietStanding/0ms", "ForwardSway/0ms"
+    evals = {
+        (fs, "crossq", 300_000): [run(0.8)] * 3,
+        (fs, "crossq", FINAL): [run(0.0)] * 3,
+        (qs, "crossq", 300_000): [run(0.5)] * 3,
+        (qs, "crossq", FINAL): [run(0.9)] * 3,  # it goes on learning
+        (fs, "td3", 300_000): [run(0.9), run(0.1)],
+        (fs, "td3", FINAL): [run(0.1), run(0.9)],  # the runs swap: one −0.8, one +0.8
+        (qs, "sac", 100_000): [run(0.9)],
+        (qs, "sac", FINAL): [run(0.1)],  # not the checkpoint before 10^6
+    }
+    assert unlearned(evals) == {
+        "crossq": [
+            f"on {fs} it loses what it had learned: 0.800 [0.800, 0.800] at 3·10⁵ env steps, "
+            "0.000 [0.000, 0.000] at 10⁶ (the same runs, -0.800 [-0.800, -0.800])"
+        ]
+    }
+
+
+def test_budgets_are_written_as_powers_of_ten():
+    import pytest
+
+    from baselines.leaderboard_report import steps
+
+    assert [steps(n) for n in (10_000, 30_000, 300_000, 1_000_000)] == [
+        "10⁴", "3·10⁴", "3·10⁵", "10⁶"
+    ]  # fmt: skip
+    with pytest.raises(ValueError, match="budget = 120000"):
+        steps(120_000)
+
+
 def test_the_profile_takes_the_training_seeds_every_setting_has():
     from types import SimpleNamespace
 
