@@ -407,12 +407,17 @@ def _run_scores(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, np
     return out
 
 
+def _interval_text(iv: tuple[float, float, float], fmt: str = "{:.3f}") -> str:
+    """A (point, low, high) interval as the page writes it: ``0.992 [0.982, 0.998]``."""
+    point, low, high = (fmt.format(float(v)) for v in iv)
+    return f"{point} [{low}, {high}]"
+
+
 def _cell(row: Mapping[str, Any], key: str, fmt: str = "{:.3f}") -> str:
     v = row.get(key)
     if v is None or not np.isfinite(float(v)):
         return "–"
-    return f"{fmt.format(float(v))} [{fmt.format(float(row[key + '_low']))}, " \
-           f"{fmt.format(float(row[key + '_high']))}]"  # fmt: skip
+    return _interval_text((v, row[key + "_low"], row[key + "_high"]), fmt)
 
 
 def _table_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
@@ -637,12 +642,10 @@ def unlearned(evals: Mapping[tuple[str, str, int], list[Any]]) -> dict[str, list
         x, y = (np.stack([r.episodes["normalised"] for r in runs]) for runs in (final, earlier))
         d = stats.crossed_bootstrap(x - y)
         if d.high < 0:
-            a, b = _interval(earlier), _interval(final)
+            a, b = _interval_text(_interval(earlier)), _interval_text(_interval(final))
             out.setdefault(learner, []).append(
-                f"on {setting} it loses what it had learned: {a.point:.3f} [{a.low:.3f}, "
-                f"{a.high:.3f}] at {steps(before)} env steps, {b.point:.3f} [{b.low:.3f}, "
-                f"{b.high:.3f}] at {steps(FINAL)} (the same runs, {d.point:+.3f} [{d.low:+.3f}, "
-                f"{d.high:+.3f}])"
+                f"on {setting} it loses what it had learned: {a} at {steps(before)} env steps, "
+                f"{b} at {steps(FINAL)} (the same runs, {_interval_text(d, '{:+.3f}')})"
             )
     return out
 
