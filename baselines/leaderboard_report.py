@@ -15,11 +15,12 @@ budget, env steps, CPU and wall seconds); ``report`` reads only those two files 
   difference from LQR and the share of the gap from LQR to the expert, on the same test seeds)
   with the score at 10⁵ and the CPU seconds;
 - ``curves.csv``: per setting, learner and budget, the normalised score and its interval, and
-  the median CPU seconds; and per learner and budget the IQM over the settings (stratified);
+  the median CPU seconds; and per stage, learner and budget the IQM over the stage's settings;
 - ``pairs.csv``: at 10⁶, every learner against every other on each setting, paired on the test
   seeds;
-- ``curves.png`` (normalised score against env steps and against CPU seconds) and
-  ``profile.png`` (rliable's performance profile over settings at 10⁶, and the IQM curve);
+- ``curves.png`` (normalised score against env steps and against CPU seconds, on the state
+  settings; ``curves_memory.png`` the same on the memory settings) and ``profile.png``
+  (rliable's performance profile over the state settings at 10⁶, and the IQM curve);
 - ``docs/leaderboard.md``, the page.
 
 ``rescore`` scores every finished run's kept agents on the test seeds again and adds to the run's
@@ -40,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.learners import BUDGETS, EPISODE_COLUMNS, LEARNERS, ZOO_NAMES
+from baselines.learners import BUDGETS, EPISODE_COLUMNS, LEARNERS, STAGES, ZOO_NAMES, best_learners
 
 #: Columns of ``runs.csv``.
 RUN_COLUMNS = ("learner", "setting", "k", "train_seed", "n_envs", "budget", "timesteps",
@@ -189,8 +190,9 @@ def curve_rows(
     evals: Mapping[tuple[str, str, int], list[Any]], facts: Sequence[Mapping[str, str]]
 ) -> list[dict[str, Any]]:
     """Per setting, learner and budget: the normalised score with its crossed interval, the fall
-    rate and the median CPU seconds; then per learner and budget the IQM over the settings
-    where it has runs at every budget (rliable's, stratified by setting)."""
+    rate and the median CPU seconds; then per stage (:data:`~baselines.learners.STAGES`),
+    learner and budget the IQM over the stage's settings, where the learner has runs on every
+    one of them (rliable's, stratified by setting; the stages are never pooled)."""
     from swaygym.benchmark import stats
 
     rows = []
@@ -210,18 +212,23 @@ def curve_rows(
                 "cpu_s_median": float(np.median(_cpu(facts, setting, learner, budget))),
             }
         )
-    for learner in LEARNERS:
-        settings = sorted({k[0] for k in evals if k[1] == learner})
-        for budget in BUDGETS:
-            mats = [np.stack([r.episodes["normalised"] for r in evals[(s, learner, budget)]])
-                    for s in settings if (s, learner, budget) in evals]  # fmt: skip
-            if not mats or len(mats) < len(settings):
-                continue
-            iv = stats.aggregate(mats, "iqm")
-            rows.append({"setting": f"IQM over {len(mats)}", "learner": learner, "budget": budget,
-                         "runs": sum(len(m) for m in mats), "normalised": iv.point,
-                         "low": iv.low, "high": iv.high})  # fmt: skip
+    for stage, names in STAGES.items():
+        for learner in LEARNERS:
+            for budget in BUDGETS:
+                mats = [np.stack([r.episodes["normalised"] for r in evals[(s, learner, budget)]])
+                        for s in names if (s, learner, budget) in evals]  # fmt: skip
+                if len(mats) < len(names):
+                    continue
+                iv = stats.aggregate(mats, "iqm")
+                rows.append({"setting": iqm_label(stage), "learner": learner, "budget": budget,
+                             "runs": sum(len(m) for m in mats), "normalised": iv.point,
+                             "low": iv.low, "high": iv.high})  # fmt: skip
     return rows
+
+
+def iqm_label(stage: str) -> str:
+    """The ``setting`` of a stage's IQM rows in ``curves.csv``: "IQM over 3 state settings"."""
+    return f"IQM over {len(STAGES[stage])} {stage} settings"
 
 
 def _curve_order(item: tuple[tuple[str, str, int], Any]) -> tuple:
@@ -295,17 +302,20 @@ def curve_labels(
     return out
 
 
-def plot_curves(curves: Sequence[Mapping[str, Any]], path: Path) -> None:
+def plot_curves(
+    curves: Sequence[Mapping[str, Any]], path: Path, settings: Sequence[str] | None = None
+) -> None:
     """Normalised score against env steps (top) and against median CPU seconds (bottom), one
-    panel per setting, with the crossed interval as a band and LQR's 1 and the expert's
-    ceiling as lines."""
+    panel per setting of ``settings`` that has curves (default: every setting in ``curves``),
+    with the crossed interval as a band and LQR's 1 and the expert's ceiling as lines."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from swaygym.benchmark import card
 
-    settings = list(dict.fromkeys(r["setting"] for r in curves if "/" in r["setting"]))
+    have = list(dict.fromkeys(r["setting"] for r in curves if "/" in r["setting"]))
+    settings = have if settings is None else [s for s in settings if s in have]
     fig, axes = plt.subplots(2, len(settings), figsize=(4.2 * len(settings), 6.4), squeeze=False)
     colours = _colours()
     panels = by_panel(curves)
@@ -346,8 +356,8 @@ def plot_profile(
     evals: Mapping[tuple[str, str, int], list[Any]], curves: Sequence[Mapping[str, Any]],
     path: Path,
 ) -> None:  # fmt: skip
-    """rliable's performance profile over the settings at :data:`FINAL` (the share of run
-    scores above τ, with its stratified bootstrap band), beside the IQM curve over settings."""
+    """rliable's performance profile over the state settings at :data:`FINAL` (the share of run
+    scores above τ, with its stratified bootstrap band), beside the IQM curve over them."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -357,11 +367,11 @@ def plot_profile(
     colours = _colours()
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
     for learner in LEARNERS:
-        pts = [r for r in curves if r["learner"] == learner and "IQM" in r["setting"]]
+        pts = [r for r in curves if r["learner"] == learner and r["setting"] == iqm_label("state")]
         if pts:
             x = [r["budget"] for r in pts]
             left.plot(x, [r["normalised"] for r in pts], "o-", color=colours[learner],
-                      label=f"{LEARNERS[learner].label} ({pts[0]['setting']})", ms=3)  # fmt: skip
+                      label=LEARNERS[learner].label, ms=3)  # fmt: skip
             left.fill_between(x, [r["low"] for r in pts], [r["high"] for r in pts],
                               color=colours[learner], alpha=0.2, lw=0)  # fmt: skip
     scores = _run_scores(evals)
@@ -379,7 +389,7 @@ def plot_profile(
             right.fill_between(taus, bands[learner][0], bands[learner][1],
                                color=colours[learner], alpha=0.2, lw=0)  # fmt: skip
     left.axhline(1.0, color="k", lw=0.8, ls="--")
-    left.set(xscale="log", xlabel="env steps", ylabel="IQM of normalised score",
+    left.set(xscale="log", xlabel="env steps", ylabel=f"{iqm_label('state')}, normalised",
              ylim=(-0.2, 1.15))  # fmt: skip
     right.set(xlabel="normalised score τ", ylabel="share of runs with score > τ",
               title=f"performance profile at {FINAL:,} env steps")  # fmt: skip
@@ -486,16 +496,18 @@ def _budget_lines() -> list[str]:
     return lines
 
 
-def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
-    from baselines.learners import MEMORY_SETTINGS, N_BEST, SEEDS, SEEDS_K10, STATE_SETTINGS
+def _stage_status(
+    finals: Sequence[Mapping[str, str]], learners: Sequence[str], settings: Sequence[str]
+) -> tuple[list[str], list[str]]:
+    """Per learner, its runs finished at :data:`FINAL` on each of ``settings`` out of K (or out
+    of K = 10 past K); and per learner short of K somewhere, the runs and CPU-hours left."""
+    from baselines.learners import SEEDS, SEEDS_K10
 
-    finals = [f for f in facts if int(f["budget"]) == FINAL]
     lines, left = [], []
-    for learner, info in LEARNERS.items():
-        if learner == "rppo":
-            continue
+    for learner in learners:
+        info = LEARNERS[learner]
         have = {s: sum(f["learner"] == learner and f["setting"] == s for f in finals)
-                for s in STATE_SETTINGS}  # fmt: skip
+                for s in settings}  # fmt: skip
         done = ", ".join(f"{s} {n}/{len(SEEDS) if n <= len(SEEDS) else len(SEEDS_K10)}"
                          for s, n in have.items())  # fmt: skip
         lines.append(f"- {info.label}: {done}")
@@ -507,16 +519,31 @@ def _status_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
                         f"its median {med:.0f} s a run)")  # fmt: skip
         elif todo:
             left.append(f"{info.label} {todo} runs (none timed yet)")
+    return lines, left
+
+
+def _status_lines(facts: Sequence[Mapping[str, str]], best: Sequence[str]) -> list[str]:
+    """The runs finished and still to run on each stage, and the compute so far; ``best`` the
+    memory stage's learners besides RecurrentPPO (:func:`~baselines.learners.best_learners`)."""
+    from baselines.learners import MEMORY_SETTINGS, N_BEST, SEEDS, STATE_SETTINGS
+
+    finals = [f for f in facts if int(f["budget"]) == FINAL]
+    state = [n for n in LEARNERS if n != "rppo"]
+    lines, left = _stage_status(finals, state, STATE_SETTINGS)
     cpu = sum(float(f["cpu_s"]) for f in finals)
     lines.append(f"\nCompute so far: {len(finals)} runs of 10⁶ env steps, {cpu / 3600:.1f} "
                  "CPU-hours of training (the sum of the runs' CPU seconds).")  # fmt: skip
     if left:
         lines.append(f"\nStill to run for K = {len(SEEDS)} on the state settings: "
                      + "; ".join(left) + ".")  # fmt: skip
-    memory = sum(f["setting"] in MEMORY_SETTINGS for f in finals)
-    lines.append(f"\nThe memory stage (RecurrentPPO and the best {N_BEST} learners on "
-                 f"{', '.join(MEMORY_SETTINGS)}, K = {len(SEEDS)}): {memory} of "
-                 f"{(N_BEST + 1) * len(MEMORY_SETTINGS) * len(SEEDS)} runs finished.")  # fmt: skip
+    names = ", ".join(LEARNERS[n].label for n in best)
+    lines.append(f"\nThe memory stage, RecurrentPPO and the {N_BEST} best learners on the state "
+                 f"settings ({names or 'not yet known'}), per memory setting:\n")  # fmt: skip
+    memory, left = _stage_status(finals, ["rppo", *best], MEMORY_SETTINGS)
+    lines += memory
+    if left:
+        lines.append(f"\nStill to run for K = {len(SEEDS)} on the memory settings: "
+                     + "; ".join(left) + ".")  # fmt: skip
     return lines
 
 
@@ -753,18 +780,47 @@ def _recheck_lines(path: Path) -> list[str]:
     return lines
 
 
+def _memory_lines(
+    rows: Sequence[Mapping[str, Any]], notes: Mapping[str, Sequence[str]] | None,
+    best: Sequence[str],
+) -> list[str]:  # fmt: skip
+    """The memory stage's section: its findings, table and curves, as the state stage's."""
+    from baselines.learners import MEMORY_SETTINGS, N_BEST
+
+    memory = [r for r in rows if r["setting"] in MEMORY_SETTINGS]
+    names = ", ".join(LEARNERS[n].label for n in best) or "not yet known"
+    lines = ["", "## The memory stage: a 58 ms delay, and the senses", "",
+             f"RecurrentPPO and the {N_BEST} best learners at 10⁶ env steps on the state settings "
+             f"(the IQM over them, `best_learners`: {names}) on {', '.join(MEMORY_SETTINGS)}: "
+             "the state seen τ_d = 58 ms late (Mohammed 2017, Fig. 7.1), or through the senses "
+             "(docs/environments.md). The budgets, hyperparameters, test seeds and normalisation "
+             "are the state stage's; the two stages are never pooled.", ""]  # fmt: skip
+    if not memory:
+        return lines + ["No run of the memory stage has finished yet.", ""]
+    lines += _finding_lines(memory, notes) + [""] + _table_lines(memory) + _sway_lines(memory)
+    lines += _k10_lines(memory)
+    return lines + ["", "![learning curves, memory stage](leaderboard/curves_memory.png)", ""]
+
+
 def write_page(
     path: Path, rows: Sequence[Mapping[str, Any]], pairs: Sequence[Mapping[str, Any]],
-    facts: Sequence[Mapping[str, str]], notes: Mapping[str, Sequence[str]] | None = None,
+    facts: Sequence[Mapping[str, str]],
+    notes: Mapping[str, Mapping[str, Sequence[str]]] | None = None, best: Sequence[str] = (),
 ) -> None:  # fmt: skip
-    """``docs/leaderboard.md``."""
+    """``docs/leaderboard.md``; ``notes`` the :func:`run_notes` of each stage."""
+    from baselines.learners import STATE_SETTINGS
+
+    notes = notes or {}
+    state = [r for r in rows if r["setting"] in STATE_SETTINGS]
     lines = [_intro(), "## Status", "", "Runs finished at 10⁶ env steps, per state setting:", ""]
-    lines += _status_lines(facts)
-    lines += ["", "## What the intervals allow one to say", ""] + _finding_lines(rows, notes)
-    lines += ["", "## At 10⁶ env steps", ""] + _table_lines(rows) + _sway_lines(rows)
-    lines += _k10_lines(rows)
+    lines += _status_lines(facts, best)
+    lines += ["", "## What the intervals allow one to say", ""]
+    lines += _finding_lines(state, notes.get("state"))
+    lines += ["", "## At 10⁶ env steps", ""] + _table_lines(state) + _sway_lines(state)
+    lines += _k10_lines(state)
     lines += ["", "![learning curves](leaderboard/curves.png)", "",
-              "![IQM and performance profile](leaderboard/profile.png)", ""]  # fmt: skip
+              "![IQM and performance profile](leaderboard/profile.png)"]  # fmt: skip
+    lines += _memory_lines(rows, notes.get("memory"), best)
     lines += ["## Learners compared, paired on the test seeds (10⁶ env steps)", ""]
     lines += _pair_lines(pairs)
     lines += _recheck_lines(path.parent / "leaderboard" / "recheck.csv")
@@ -824,9 +880,13 @@ def report(out: Path, page: Path, readme: Path | None = None) -> None:
     write_rows(out / "table.csv", rows)
     write_rows(out / "curves.csv", curves)
     _write(out / "pairs.csv", PAIR_COLUMNS, pairs)
-    plot_curves(curves, out / "curves.png")
+    plot_curves(curves, out / "curves.png", STAGES["state"])
+    if any(r["setting"] in STAGES["memory"] for r in curves):
+        plot_curves(curves, out / "curves_memory.png", STAGES["memory"])
     plot_profile(evals, curves, out / "profile.png")
-    write_page(page, rows, pairs, facts, run_notes(evals))
+    notes = {stage: run_notes({k: v for k, v in evals.items() if k[0] in names})
+             for stage, names in STAGES.items()}  # fmt: skip
+    write_page(page, rows, pairs, facts, notes, best_learners(episodes))
     if readme is not None:
         write_readme(readme, _read(out / "table.csv"))
 

@@ -54,6 +54,7 @@ __all__ = [
     "LEARNERS",
     "MEMORY_SETTINGS",
     "N_BEST",
+    "STAGES",
     "STATE_SETTINGS",
     "TIMESTEPS",
     "best_learners",
@@ -75,6 +76,9 @@ MEMORY_SETTINGS = (
     "QuietStanding/58ms", "QuietStanding/sensory", "PushRecovery-v1/58ms",
     "PushRecovery-v1/sensory",
 )  # fmt: skip
+#: The leaderboard's two stages and the settings of each: every learner on the state settings,
+#: then RecurrentPPO and the :data:`N_BEST` best of them on the memory settings.
+STAGES = {"state": STATE_SETTINGS, "memory": MEMORY_SETTINGS}
 #: Training seeds k of a learner on a setting.
 SEEDS = tuple(range(5))
 #: The training seeds where the training seeds carry most of a score's variance (protocol v2:

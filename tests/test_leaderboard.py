@@ -422,3 +422,39 @@ def test_the_curves_legend_names_every_learner_with_a_curve_on_any_panel(tmp_pat
     assert labels == {"sac": "SAC (K=10/10/5)", "tqc": "TQC (K=5/5/–)"}
     plot_curves(curves, tmp_path / "curves.png")  # the legend takes the handles of every panel
     assert (tmp_path / "curves.png").stat().st_size > 0
+
+
+def test_the_iqm_is_taken_per_stage_and_never_pools_the_memory_settings_with_the_state_ones():
+    """ARS on both stages has one IQM per stage, each scipy's 25%-trimmed mean of the run scores
+    of that stage's settings only; SAC, on the state settings only, has the state one alone."""
+    from types import SimpleNamespace
+
+    import numpy as np
+    from scipy import stats as sps
+
+    from baselines.leaderboard_report import curve_rows, iqm_label
+    from baselines.learners import BUDGETS, MEMORY_SETTINGS, STATE_SETTINGS
+
+    rng = np.random.default_rng(3)
+
+    def runs(centre):
+        return [SimpleNamespace(episodes={"normalised": centre + rng.normal(0, 0.05, 50),
+                                          "fall": np.zeros(50, bool)})
+                for _ in range(5)]  # fmt: skip
+
+    evals, facts = {}, []
+    for learner, settings in (("ars", STATE_SETTINGS + MEMORY_SETTINGS), ("sac", STATE_SETTINGS)):
+        for j, s in enumerate(settings):
+            for b in BUDGETS:
+                evals[(s, learner, b)] = runs(0.9 - 0.02 * j if s in STATE_SETTINGS else 0.1 * j)
+                facts.append({"setting": s, "learner": learner, "budget": str(b), "cpu_s": "1"})
+    iqm = {(r["setting"], r["learner"], r["budget"]): r for r in curve_rows(evals, facts)
+           if r["setting"].startswith("IQM")}  # fmt: skip
+    assert {k[:2] for k in iqm} == {(iqm_label("state"), "ars"), (iqm_label("memory"), "ars"),
+                                    (iqm_label("state"), "sac")}  # fmt: skip
+    for stage, settings in (("state", STATE_SETTINGS), ("memory", MEMORY_SETTINGS)):
+        means = [r.episodes["normalised"].mean() for s in settings
+                 for r in evals[(s, "ars", BUDGETS[-1])]]  # fmt: skip
+        got = iqm[(iqm_label(stage), "ars", BUDGETS[-1])]
+        assert got["normalised"] == pytest.approx(sps.trim_mean(means, 0.25), abs=1e-12)
+        assert got["runs"] == 5 * len(settings)
