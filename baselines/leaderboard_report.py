@@ -478,6 +478,76 @@ def _sway_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return ["", text]
 
 
+#: The settings in which the leaderboard's PPO and RecurrentPPO (rl-zoo3's) and the study's
+#: (:data:`baselines.train.HYPERPARAMS`) are set beside each other (:func:`study_differences`).
+COMPARED = ("n_envs", "gamma", "learning_rate", "batch_size", "use_sde", "log_std_init")
+
+
+def _default(cls: type, key: str) -> Any:
+    """SB3's default of ``key``: the first ``__init__`` along ``cls``'s MRO that takes it."""
+    import inspect
+
+    for c in cls.__mro__:
+        try:
+            params = inspect.signature(c).parameters  # its __init__, less self
+        except (TypeError, ValueError):  # a builtin without one
+            continue
+        if key in params:
+            return params[key].default
+    raise KeyError(f"{cls.__name__} takes no {key!r}")
+
+
+def study_differences(name: str) -> dict[str, tuple[Any, Any]]:
+    """Key of :data:`COMPARED` → (rl-zoo3's value, the study's) where the leaderboard's learner
+    ``name`` and the study's agent of that name (:func:`baselines.train.learner`) differ; a key
+    that either leaves out is SB3's default (of the class, or of its policy for
+    ``log_std_init``)."""
+    from baselines.learners import zoo_learner
+    from baselines.train import learner as study_learner
+
+    def value(spec: Any, key: str) -> Any:
+        if key == "n_envs":
+            return spec.n_envs
+        if key == "log_std_init":
+            policy = spec.policy
+            policy = spec.cls.policy_aliases[policy] if isinstance(policy, str) else policy
+            return (spec.kwargs.get("policy_kwargs") or {}).get(key, _default(policy, key))
+        v = spec.kwargs.get(key, _default(spec.cls, key))
+        return getattr(v, "val", v)  # rl-zoo3 wraps a constant learning rate in a schedule
+
+    zoo, study = zoo_learner(name), study_learner(name)
+    pairs = {key: (value(zoo, key), value(study, key)) for key in COMPARED}
+    return {key: (a, b) for key, (a, b) in pairs.items() if a != b}
+
+
+def _study_lines(settings: Sequence[str]) -> list[str]:
+    """What the study's PPO and RecurrentPPO (the v2 card's ``ppo`` and ``rppo`` rows, on the
+    same test seeds) score on ``settings``, and where their settings differ from rl-zoo3's."""
+    from swaygym.benchmark import references
+
+    card = {(r["setting"], r["arm"]): r for r in references.shipped_rows()}
+    parts = []
+    for name in ("ppo", "rppo"):
+        rows = [card[(s, name)] for s in settings if (s, name) in card]
+        if not rows:
+            continue
+        ivs = [(r["normalised"], r["normalised_low"], r["normalised_high"]) for r in rows]
+        scores = "; ".join(f"{r['setting']} {_interval_text(iv)}, falls {percent(r['fall_rate'])}"
+                           for r, iv in zip(rows, ivs, strict=True))  # fmt: skip
+        diff = ", ".join(f"{k} {b} (rl-zoo3 {a})" for k, (a, b) in study_differences(name).items())
+        parts.append(f"the study's {LEARNERS[name].label} ({rows[0]['budget']}): {scores}; its "
+                     f"settings: {diff}")  # fmt: skip
+    if not parts:
+        return []
+    text = (
+        "The rows measure rl-zoo3's published settings (its Pendulum entries) on SwayGym, not "
+        "the best the algorithms do here. On the same test seeds (the v2 card's rows, "
+        "docs/benchmark.md), " + "; and ".join(parts) + ". Which of the differences matters "
+        "was not tested."
+    )
+    return ["", text]
+
+
 def _budget_lines() -> list[str]:
     lines = [_BUDGET, "| learner | class | envs | gradient steps per env step | hyperparameters |",
              "|---|---|---|---|---|"]  # fmt: skip
@@ -798,7 +868,7 @@ def _memory_lines(
     if not memory:
         return lines + ["No run of the memory stage has finished yet.", ""]
     lines += _finding_lines(memory, notes) + [""] + _table_lines(memory) + _sway_lines(memory)
-    lines += _k10_lines(memory)
+    lines += _study_lines(MEMORY_SETTINGS) + _k10_lines(memory)
     return lines + ["", "![learning curves, memory stage](leaderboard/curves_memory.png)", ""]
 
 
@@ -817,7 +887,7 @@ def write_page(
     lines += ["", "## What the intervals allow one to say", ""]
     lines += _finding_lines(state, notes.get("state"))
     lines += ["", "## At 10⁶ env steps", ""] + _table_lines(state) + _sway_lines(state)
-    lines += _k10_lines(state)
+    lines += _study_lines(STATE_SETTINGS) + _k10_lines(state)
     lines += ["", "![learning curves](leaderboard/curves.png)", "",
               "![IQM and performance profile](leaderboard/profile.png)"]  # fmt: skip
     lines += _memory_lines(rows, notes.get("memory"), best)

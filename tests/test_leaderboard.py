@@ -458,3 +458,25 @@ def test_the_iqm_is_taken_per_stage_and_never_pools_the_memory_settings_with_the
         got = iqm[(iqm_label(stage), "ars", BUDGETS[-1])]
         assert got["normalised"] == pytest.approx(sps.trim_mean(means, 0.25), abs=1e-12)
         assert got["runs"] == 5 * len(settings)
+
+
+def test_the_study_differences_are_the_shipped_rl_zoo3_file_against_the_studys_settings():
+    """PPO's differences are the shipped rl-zoo3 file's values against baselines.train's, with
+    SB3's documented defaults (PPO: batch_size 64, use_sde False; its policy: log_std_init 0)
+    where the file leaves a key out."""
+    import yaml
+
+    from baselines.leaderboard_report import study_differences
+    from baselines.learners import zoo_file
+    from baselines.train import HYPERPARAMS, N_ENVS
+
+    zoo = yaml.safe_load(zoo_file("ppo").read_text())["swaygym/QuietStanding-v0"]
+    ours = HYPERPARAMS["ppo"]
+    assert study_differences("ppo") == {
+        "n_envs": (zoo["n_envs"], N_ENVS["ppo"]),
+        "gamma": (zoo["gamma"], ours["gamma"]),
+        "learning_rate": (zoo["learning_rate"], ours["learning_rate"]),
+        "batch_size": (64, ours["batch_size"]),
+        "use_sde": (zoo["use_sde"], False),
+        "log_std_init": (0.0, ours["policy_kwargs"]["log_std_init"]),
+    }
