@@ -1,14 +1,17 @@
 """The leaderboard's data, tables, curves and page, from its runs (:mod:`baselines.leaderboard`).
 
     python -m baselines.leaderboard_report collect [--runs runs/leaderboard] [--out DIR]
+        [--keep-gathered]
     python -m baselines.leaderboard_report report [--out docs/leaderboard]
     python -m baselines.leaderboard_report recheck [--runs runs/leaderboard] [--out DIR]
+        [--settings S1,S2]
     python -m baselines.leaderboard_report rescore [--runs runs/leaderboard]
 
 ``collect`` gathers the finished runs' per-episode scores and budgets into
 ``docs/leaderboard/episodes.csv`` (learner, setting, k, budget, env steps, test seed, score,
 normalised score, fall, RMS sway) and ``runs.csv`` (each run's training seed, envs and, at each
-budget, env steps, CPU and wall seconds); ``report`` reads only those two files and writes:
+budget, env steps, CPU and wall seconds), with ``--keep-gathered`` keeping the runs already in
+them that have no directory under ``--runs``; ``report`` reads only those two files and writes:
 
 - ``table.csv``: per setting and learner at 10⁶ env steps, protocol v2's card row (normalised
   score with the crossed bootstrap over training seeds × test seeds, falls, the paired
@@ -52,9 +55,13 @@ PAIR_COLUMNS = ("setting", "a", "b", "difference", "low", "high", "sign", "verdi
 FINAL, EARLY = 1_000_000, 100_000
 
 
-def collect(runs: Path, out: Path) -> tuple[int, int]:
+def collect(runs: Path, out: Path, keep_gathered: bool = False) -> tuple[int, int, int]:
     """Gather the finished runs under ``runs`` (those with ``done.json``) into ``out``'s
-    ``episodes.csv`` and ``runs.csv``; returns (runs, episodes) gathered."""
+    ``episodes.csv`` and ``runs.csv``; returns (runs gathered, runs kept, episodes written).
+
+    With ``keep_gathered``, the runs already in ``out``'s two files that have no finished run
+    under ``runs`` stay (runs trained on another machine, or whose directory is gone); a run in
+    both is taken from ``runs``. Without it, the two files hold the runs under ``runs`` only."""
     import json
 
     episodes, facts = [], []
@@ -78,6 +85,13 @@ def collect(runs: Path, out: Path) -> tuple[int, int]:
                     "wall_s": f"{f['wall_s']:.1f}",
                 }
             )
+    gathered = {_run_key(r) for r in facts}
+    kept: set[tuple[str, str, str]] = set()
+    if keep_gathered and (out / "runs.csv").exists():
+        old_facts = [r for r in _read(out / "runs.csv") if _run_key(r) not in gathered]
+        kept = {_run_key(r) for r in old_facts}
+        facts += old_facts
+        episodes += [r for r in _read(out / "episodes.csv") if _run_key(r) in kept]
     out.mkdir(parents=True, exist_ok=True)
     order = {name: i for i, name in enumerate(LEARNERS)}
 
@@ -90,7 +104,12 @@ def collect(runs: Path, out: Path) -> tuple[int, int]:
         sorted(episodes, key=lambda r: (*key(r), int(r["seed"]))),
     )
     _write(out / "runs.csv", RUN_COLUMNS, sorted(facts, key=key))
-    return len(facts) // max(1, len({r["budget"] for r in facts})), len(episodes)
+    return len(gathered), len(kept), len(episodes)
+
+
+def _run_key(row: Mapping[str, Any]) -> tuple[str, str, str]:
+    """A run's (learner, setting, k) in a row of ``runs.csv`` or ``episodes.csv``."""
+    return (row["learner"], row["setting"], str(row["k"]))
 
 
 def rescore(runs: Path, progress: bool = True) -> tuple[int, int]:
@@ -662,7 +681,10 @@ python -m swaygym.benchmark baselines --suite v2 --learned-only  # the rows into
 
 A rerun trains only the runs that have not finished; a run that was stopped resumes from its
 latest checkpoint (`runs/leaderboard/<setting>/<learner>/seed<k>/checkpoint/`, at most a minute
-of training lost; ARS's runs, which keep none, start again).
+of training lost; ARS's runs, which keep none, start again). Runs trained elsewhere (another
+machine, or a run directory since lost) join with `collect --keep-gathered`, which keeps the runs
+already gathered that have no finished run under `runs/leaderboard`; `recheck --settings S1,S2`
+rechecks those settings and keeps the other rows of `recheck.csv` (a recheck needs the models).
 
 The same hyperparameters as rl-zoo3 files for the SwayGym ids ship in the package
 (`swaygym/data/rl_zoo3/<algo>.yml`, one per learner). rl-zoo3 trains with them as users run it:
@@ -969,18 +991,28 @@ RECHECK_COLUMNS = ("setting", "what", "runs", "unseen", "unseen_low", "unseen_hi
                    "published_low", "published_high", "verdict", "held")  # fmt: skip
 
 
-def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
+def recheck(runs: Path, out: Path, settings: Sequence[str] | None = None) -> list[dict[str, Any]]:
     """Score every run's model at :data:`FINAL` (under ``runs``) and LQR on
     :data:`RECHECK_SEEDS`, and set beside each published learner figure, its difference from LQR
     and each paired verdict between learners (``table.csv``, ``pairs.csv`` under ``out``) the
-    same on the unseen seeds; writes
-    ``recheck.csv`` and returns its rows."""
+    same on the unseen seeds; writes ``recheck.csv`` and returns its rows.
+
+    With ``settings``, only those are rechecked and the rows of the others stay as
+    ``recheck.csv`` has them (settings whose models are not under ``runs``)."""
     from swaygym.benchmark import protocol, stats, suite
     from swaygym.benchmark.scorecard import load_agent
 
+    names = [s.name for s in protocol.SETTINGS_V2]
+    for name in settings or ():
+        if name not in names:
+            raise ValueError(f"setting = {name!r} is not one of protocol v2's {names}")
     published = {(r["setting"], r["arm"]): r for r in _read(out / "table.csv")}
     rows: list[dict[str, Any]] = []
+    if settings is not None and (out / "recheck.csv").exists():
+        rows = [r for r in _read(out / "recheck.csv") if r["setting"] not in settings]
     for s in protocol.SETTINGS_V2:
+        if settings is not None and s.name not in settings:
+            continue
         mats: dict[str, np.ndarray] = {}
         lqr_unseen = None
         for learner in LEARNERS:
@@ -1005,6 +1037,7 @@ def recheck(runs: Path, out: Path) -> list[dict[str, Any]]:
                 lqr_unseen = suite.evaluate_setting(lqr, s, RECHECK_SEEDS, on_state=on_state)
             rows.append(_recheck_lqr(s.name, learner, mats[learner], lqr_unseen, pub))
         rows += _recheck_pairs(s.name, mats, _read(out / "pairs.csv"))
+    rows.sort(key=lambda r: names.index(r["setting"]))
     _write(out / "recheck.csv", RECHECK_COLUMNS, rows)
     return rows
 
@@ -1086,6 +1119,11 @@ def main(argv: list[str] | None = None) -> int:
     c = sub.add_parser("collect", help="gather the finished runs' episodes and budgets")
     c.add_argument("--runs", default="runs/leaderboard")
     c.add_argument("--out", default="docs/leaderboard")
+    c.add_argument(
+        "--keep-gathered",
+        action="store_true",
+        help="keep the runs already in --out that have no finished run under --runs",
+    )
     r = sub.add_parser("report", help="the tables, curves and page from the gathered data")
     r.add_argument("--out", default="docs/leaderboard")
     r.add_argument("--page", default="docs/leaderboard.md")
@@ -1093,6 +1131,11 @@ def main(argv: list[str] | None = None) -> int:
     k = sub.add_parser("recheck", help="the published figures on unseen seeds")
     k.add_argument("--runs", default="runs/leaderboard")
     k.add_argument("--out", default="docs/leaderboard")
+    k.add_argument(
+        "--settings",
+        default=None,
+        help="comma-separated: recheck these only, keep the other rows of recheck.csv",
+    )
     s = sub.add_parser("rescore", help="add the columns a finished run's episodes.csv lacks")
     s.add_argument("--runs", default="runs/leaderboard")
     s.add_argument("--no-progress", action="store_true")
@@ -1102,12 +1145,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rescored {n} finished runs under {args.runs}; {wrote} rewritten, every stored "
               "score reproduced")  # fmt: skip
     elif args.command == "recheck":
-        rows = recheck(Path(args.runs), Path(args.out))
+        chosen = args.settings.split(",") if args.settings else None
+        rows = recheck(Path(args.runs), Path(args.out), chosen)
         held = [r["held"] for r in rows if "held" in r]
         print(f"wrote {args.out}/recheck.csv: {sum(held)} of {len(held)} paired verdicts held")
     elif args.command == "collect":
-        n_runs, n_eps = collect(Path(args.runs), Path(args.out))
-        print(f"gathered {n_runs} runs, {n_eps} episodes into {args.out}")
+        n_runs, n_kept, n_eps = collect(Path(args.runs), Path(args.out), args.keep_gathered)
+        print(f"gathered {n_runs} runs from {args.runs}, kept {n_kept} already in {args.out}: "
+              f"{n_eps} episodes")  # fmt: skip
     else:
         report(Path(args.out), Path(args.page), Path(args.readme) if args.readme else None)
         print(f"wrote {args.out}/{{table,curves,pairs}}.csv, the figures and {args.page}")

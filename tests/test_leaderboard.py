@@ -480,3 +480,68 @@ def test_the_study_differences_are_the_shipped_rl_zoo3_file_against_the_studys_s
         "use_sde": (zoo["use_sde"], False),
         "log_std_init": (0.0, ours["policy_kwargs"]["log_std_init"]),
     }
+
+
+def _done_run(runs: Path, learner: str, k: int, normalised: float, setting="QuietStanding/0ms"):
+    """A finished run directory as ``train_job`` leaves it: ``done.json`` and ``episodes.csv``."""
+    import csv
+    import json
+
+    from baselines.learners import EPISODE_COLUMNS, setting_dir
+
+    run = runs / setting_dir(setting) / learner / f"seed{k}"
+    run.mkdir(parents=True)
+    budgets = {"1000000": {"timesteps": 1_000_000, "cpu_s": 100.0 + k, "wall_s": 60.0}}
+    result = {"budgets": budgets, "seed": 7 + k, "n_envs": 4}
+    (run / "done.json").write_text(json.dumps({"result": result}))
+    with open(run / "episodes.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=EPISODE_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(_episodes(learner, k, [normalised] * 200, setting=setting))
+
+
+def test_collect_keeps_the_gathered_runs_it_has_no_directory_for_only_when_asked(tmp_path):
+    import pandas as pd
+
+    from baselines.leaderboard_report import collect
+
+    out = tmp_path / "docs"
+    _done_run(tmp_path / "first", "ppo", 0, 0.5)
+    _done_run(tmp_path / "first", "ppo", 1, 0.6)
+    assert collect(tmp_path / "first", out) == (2, 0, 400)
+    _done_run(tmp_path / "later", "ppo", 1, 0.9)  # ppo k = 1 again, trained anew
+    _done_run(tmp_path / "later", "a2c", 0, 0.7)
+    assert collect(tmp_path / "later", out, keep_gathered=True) == (2, 1, 600)
+    runs, eps = pd.read_csv(out / "runs.csv"), pd.read_csv(out / "episodes.csv")
+    assert sorted(zip(runs["learner"], runs["k"], runs["cpu_s"], strict=True)) == [
+        ("a2c", 0, 100.0), ("ppo", 0, 100.0), ("ppo", 1, 101.0)]  # fmt: skip
+    means = eps.groupby(["learner", "k"])["normalised"].agg(["mean", "size"])
+    assert means.loc[("ppo", 0)].tolist() == [0.5, 200]
+    assert means.loc[("ppo", 1)].tolist() == [0.9, 200]  # the later run, not both
+    assert means.loc[("a2c", 0)].tolist() == [0.7, 200]
+    assert collect(tmp_path / "later", out) == (2, 0, 400)  # without it: what is under runs
+    runs = pd.read_csv(out / "runs.csv")
+    assert sorted(zip(runs["learner"], runs["k"], strict=True)) == [("a2c", 0), ("ppo", 1)]
+
+
+def test_a_recheck_of_some_settings_keeps_the_other_settings_rows(tmp_path):
+    import pandas as pd
+
+    from baselines.leaderboard_report import RECHECK_COLUMNS, recheck
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "table.csv").write_text("setting,arm,runs\n")
+    (out / "pairs.csv").write_text("setting,a,b,difference,low,high,sign,verdict\n")
+    kept = {"setting": "ForwardSway/0ms", "what": "ppo - a2c", "runs": 5, "unseen": 0.1,
+            "unseen_low": 0.05, "unseen_high": 0.15, "published": 0.12, "published_low": 0.07,
+            "published_high": 0.17, "verdict": "ppo above a2c", "held": True}  # fmt: skip
+    gone = kept | {"setting": "QuietStanding/58ms"}
+    pd.DataFrame([gone, kept], columns=RECHECK_COLUMNS).to_csv(out / "recheck.csv", index=False)
+    # QuietStanding/58ms is rechecked: no model of it under runs, so its old row goes
+    assert recheck(tmp_path / "runs", out, ["QuietStanding/58ms"]) == [
+        {k: str(v) for k, v in kept.items()}]  # fmt: skip
+    again = pd.read_csv(out / "recheck.csv")
+    assert again["setting"].tolist() == ["ForwardSway/0ms"] and bool(again["held"][0])
+    with pytest.raises(ValueError, match="'Nowhere/0ms' is not one of protocol v2's"):
+        recheck(tmp_path / "runs", out, ["Nowhere/0ms"])
