@@ -928,12 +928,13 @@ README_MARKERS = ("<!-- leaderboard-table -->", "<!-- /leaderboard-table -->")
 def readme_table(rows: Sequence[Mapping[str, Any]]) -> str:
     """The README's leaderboard table from ``table.csv``'s rows: per learner, its normalised
     score at 10⁶ with its interval and the falls on each state setting, and its median CPU
-    seconds per run; the page has the rest."""
+    seconds per run on them; the memory stage's rows are the page's alone."""
     from baselines.learners import STATE_SETTINGS
 
     cells: dict[str, dict[str, Mapping[str, Any]]] = {}
     for r in rows:
-        cells.setdefault(str(r["arm"]).removeprefix("zoo_"), {})[str(r["setting"])] = r
+        if str(r["setting"]) in STATE_SETTINGS:
+            cells.setdefault(str(r["arm"]).removeprefix("zoo_"), {})[str(r["setting"])] = r
     head = "| learner | " + " | ".join(STATE_SETTINGS) + " | CPU s per run |"
     lines = [head, "|---|" + "---|" * (len(STATE_SETTINGS) + 1)]
     for learner, by in sorted(cells.items(), key=lambda kv: list(LEARNERS).index(kv[0])):

@@ -142,6 +142,23 @@ def test_the_readmes_leaderboard_is_the_shipped_table():
     assert len(rows) == len({(r["setting"], r["arm"]) for r in rows}) > 0
 
 
+def test_the_readmes_cpu_column_is_the_median_over_the_state_settings_only():
+    from baselines.leaderboard_report import readme_table
+
+    def row(setting: str, cpu: str) -> dict[str, str]:
+        return {"arm": "zoo_ars", "setting": setting, "normalised": "0.9", "runs": "5",
+                "normalised_low": "0.8", "normalised_high": "1.0", "fall_rate": "0.0",
+                "cpu_s_median": cpu}  # fmt: skip
+
+    state = [row("QuietStanding/0ms", "10"), row("ForwardSway/0ms", "20"),
+             row("PushRecovery-v1/0ms", "15")]  # fmt: skip
+    memory = [row("QuietStanding/58ms", "40"), row("PushRecovery-v1/sensory", "50"),
+              {**row("QuietStanding/58ms", "900"), "arm": "rppo"}]  # fmt: skip
+    (ars,) = [line for line in readme_table(state + memory).splitlines() if "ARS" in line]
+    assert ars.endswith("| 15 |")  # median of 10, 20, 15, not of all five
+    assert "RecurrentPPO" not in readme_table(state + memory)  # no state row: not listed
+
+
 def test_the_best_learners_are_those_of_highest_iqm_with_every_run():
     from baselines.learners import STATE_SETTINGS, best_learners
 
