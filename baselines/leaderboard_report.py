@@ -850,12 +850,19 @@ def _k10_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return ["", text + ("; ".join(due) if due else "none") + "."]
 
 
+def held_verdicts(rows: Sequence[Mapping[str, Any]]) -> list[bool]:
+    """Whether each paired verdict of ``recheck.csv``'s ``rows`` held; rows without a verdict
+    are left out. ``held`` is a bool where :func:`recheck` made the row, its text where the row
+    was read back from the file."""
+    return [str(r["held"]) == "True" for r in rows if str(r.get("held", "")) in ("True", "False")]
+
+
 def _recheck_lines(path: Path) -> list[str]:
     """The recheck on unseen seeds (``recheck.csv``, where it was run)."""
     if not path.exists():
         return []
     rows = _read(path)
-    held = [r["held"] == "True" for r in rows if r["held"]]
+    held = held_verdicts(rows)
     lines = ["", f"## Rechecked on {len(RECHECK_SEEDS)} unseen seeds "
              f"({RECHECK_SEEDS[0]}-{RECHECK_SEEDS[-1]})", "",
              f"{sum(held)} of {len(held)} paired verdicts held on the unseen seeds "
@@ -1148,7 +1155,7 @@ def main(argv: list[str] | None = None) -> int:
     elif args.command == "recheck":
         chosen = args.settings.split(",") if args.settings else None
         rows = recheck(Path(args.runs), Path(args.out), chosen)
-        held = [r["held"] for r in rows if "held" in r]
+        held = held_verdicts(rows)
         print(f"wrote {args.out}/recheck.csv: {sum(held)} of {len(held)} paired verdicts held")
     elif args.command == "collect":
         n_runs, n_kept, n_eps = collect(Path(args.runs), Path(args.out), args.keep_gathered)

@@ -541,10 +541,10 @@ def test_collect_keeps_the_gathered_runs_it_has_no_directory_for_only_when_asked
     assert sorted(zip(runs["learner"], runs["k"], strict=True)) == [("a2c", 0), ("ppo", 1)]
 
 
-def test_a_recheck_of_some_settings_keeps_the_other_settings_rows(tmp_path):
+def test_a_recheck_of_some_settings_keeps_the_other_settings_rows(tmp_path, capsys):
     import pandas as pd
 
-    from baselines.leaderboard_report import RECHECK_COLUMNS, recheck
+    from baselines.leaderboard_report import RECHECK_COLUMNS, main, recheck
 
     out = tmp_path / "out"
     out.mkdir()
@@ -560,5 +560,9 @@ def test_a_recheck_of_some_settings_keeps_the_other_settings_rows(tmp_path):
         {k: str(v) for k, v in kept.items()}]  # fmt: skip
     again = pd.read_csv(out / "recheck.csv")
     assert again["setting"].tolist() == ["ForwardSway/0ms"] and bool(again["held"][0])
+    # the command line counts the kept verdict, read back as text, with the new ones
+    args = ["recheck", "--runs", str(tmp_path / "runs"), "--out", str(out)]
+    assert main([*args, "--settings", "QuietStanding/58ms"]) == 0
+    assert "1 of 1 paired verdicts held" in capsys.readouterr().out
     with pytest.raises(ValueError, match="'Nowhere/0ms' is not one of protocol v2's"):
         recheck(tmp_path / "runs", out, ["Nowhere/0ms"])
