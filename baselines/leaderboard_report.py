@@ -497,6 +497,21 @@ def _sway_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return ["", text]
 
 
+def _gap_lines(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """What the table's gap to the expert is, with the expert's lead over LQR per setting: the
+    same on every row of a setting (both are fixed controllers on the same test seeds), it is
+    the row's difference from LQR less its difference from the expert."""
+    lead = {str(r["setting"]): float(r["vs_lqr"]) - float(r["vs_expert"]) for r in rows}
+    beside = ", ".join(f"{s} {g:.3f}" for s, g in lead.items())
+    text = (
+        "Gap to expert closed: (learner − LQR) / (expert − LQR) on the same test seeds, "
+        "protocol v2's share (1 = the expert's score, 0 = LQR's). The expert is above LQR by "
+        f"{beside} of the normalised scale, so a learner below LQR reads as many such gaps "
+        "below 0; the difference from LQR is the column that says how far."
+    )
+    return ["", text]
+
+
 #: The settings in which the leaderboard's PPO and RecurrentPPO (rl-zoo3's) and the study's
 #: (:data:`baselines.train.HYPERPARAMS`) are set beside each other (:func:`study_differences`).
 COMPARED = ("n_envs", "gamma", "learning_rate", "batch_size", "use_sde", "log_std_init")
@@ -896,7 +911,8 @@ def _memory_lines(
              "are the state stage's; the two stages are never pooled.", ""]  # fmt: skip
     if not memory:
         return lines + ["No run of the memory stage has finished yet.", ""]
-    lines += _finding_lines(memory, notes) + [""] + _table_lines(memory) + _sway_lines(memory)
+    lines += _finding_lines(memory, notes) + [""] + _table_lines(memory)
+    lines += _sway_lines(memory) + _gap_lines(memory)
     lines += _study_lines(MEMORY_SETTINGS) + _k10_lines(memory)
     return lines + ["", "![learning curves, memory stage](leaderboard/curves_memory.png)", ""]
 
@@ -915,7 +931,8 @@ def write_page(
     lines += _status_lines(facts, best)
     lines += ["", "## What the intervals allow one to say", ""]
     lines += _finding_lines(state, notes.get("state"))
-    lines += ["", "## At 10⁶ env steps", ""] + _table_lines(state) + _sway_lines(state)
+    lines += ["", "## At 10⁶ env steps", ""] + _table_lines(state)
+    lines += _sway_lines(state) + _gap_lines(state)
     lines += _study_lines(STATE_SETTINGS) + _k10_lines(state)
     lines += ["", "![learning curves](leaderboard/curves.png)", "",
               "![IQM and performance profile](leaderboard/profile.png)"]  # fmt: skip

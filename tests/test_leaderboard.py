@@ -566,3 +566,12 @@ def test_a_recheck_of_some_settings_keeps_the_other_settings_rows(tmp_path, caps
     assert "1 of 1 paired verdicts held" in capsys.readouterr().out
     with pytest.raises(ValueError, match="'Nowhere/0ms' is not one of protocol v2's"):
         recheck(tmp_path / "runs", out, ["Nowhere/0ms"])
+
+
+def test_the_gap_to_the_expert_is_read_beside_the_experts_lead_over_lqr():
+    from baselines.leaderboard_report import _gap_lines
+
+    # the learner is 0.2 below LQR and 0.204 below the expert: the expert leads LQR by 0.004
+    rows = [{"setting": "QuietStanding/58ms", "vs_lqr": "-0.2", "vs_expert": "-0.204"}]
+    (text,) = [line for line in _gap_lines(rows) if line]
+    assert "QuietStanding/58ms 0.004 of the normalised scale" in text
