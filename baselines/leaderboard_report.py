@@ -604,7 +604,8 @@ def _stage_status(
     finals: Sequence[Mapping[str, str]], learners: Sequence[str], settings: Sequence[str]
 ) -> tuple[list[str], list[str]]:
     """Per learner, its runs finished at :data:`FINAL` on each of ``settings`` out of K (or out
-    of K = 10 past K); and per learner short of K somewhere, the runs and CPU-hours left."""
+    of K = 10 past K); and per learner short of K somewhere, the runs and CPU-hours left, at its
+    median CPU seconds a run on ``settings`` (:func:`_run_cpu_s`)."""
     from baselines.learners import SEEDS, SEEDS_K10
 
     lines, left = [], []
@@ -616,14 +617,47 @@ def _stage_status(
                          for s, n in have.items())  # fmt: skip
         lines.append(f"- {info.label}: {done}")
         todo = sum(max(0, len(SEEDS) - n) for n in have.values())
-        cpu_s = [float(f["cpu_s"]) for f in finals if f["learner"] == learner]
-        if todo and cpu_s:
-            med = float(np.median(cpu_s))
+        cpu = _run_cpu_s(finals, learner, settings)
+        if todo and cpu:
+            med, basis = cpu
             left.append(f"{info.label} {todo} runs (about {todo * med / 3600:.1f} CPU-hours at "
-                        f"its median {med:.0f} s a run)")  # fmt: skip
+                        f"{med:.0f} s a run, {basis})")  # fmt: skip
         elif todo:
             left.append(f"{info.label} {todo} runs (none timed yet)")
     return lines, left
+
+
+def _run_cpu_s(
+    finals: Sequence[Mapping[str, str]], learner: str, settings: Sequence[str]
+) -> tuple[float, str] | None:
+    """The CPU seconds a run of ``learner`` on ``settings`` may take, and what that rests on:
+    its median there; else its median elsewhere, times the median ratio (there / elsewhere) of
+    the learners timed on both (a run's CPU seconds depend on the machine it ran on, and the
+    sessions that trained the stages had different machines); else that median alone; None if
+    never timed."""
+
+    def median(rows: Sequence[Mapping[str, str]], name: str, here: bool) -> float | None:
+        cpu = [float(f["cpu_s"]) for f in rows
+               if f["learner"] == name and (f["setting"] in settings) == here]  # fmt: skip
+        return float(np.median(cpu)) if cpu else None
+
+    own = median(finals, learner, True)
+    if own is not None:
+        return own, "its median on these settings"
+    other = median(finals, learner, False)
+    if other is None:
+        return None
+    ratios = []
+    for name in sorted({f["learner"] for f in finals} - {learner}):
+        here, there = median(finals, name, True), median(finals, name, False)
+        if here is not None and there is not None:
+            ratios.append(here / there)
+    if not ratios:
+        return other, "its median on the other settings"
+    ratio = float(np.median(ratios))
+    return other * ratio, (f"its median of {other:.0f} s on the other settings times "
+                           f"{ratio:.2f}, the median ratio of the {len(ratios)} learners "
+                           "timed on both")  # fmt: skip
 
 
 def _status_lines(facts: Sequence[Mapping[str, str]], best: Sequence[str]) -> list[str]:
@@ -917,6 +951,32 @@ def _memory_lines(
     return lines + ["", "![learning curves, memory stage](leaderboard/curves_memory.png)", ""]
 
 
+def _machine_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
+    """Why the CPU seconds of two rows compare only roughly: the medians a run of each learner
+    timed on both stages took on each."""
+    from baselines.learners import MEMORY_SETTINGS, STATE_SETTINGS
+
+    finals = [f for f in facts if int(f["budget"]) == FINAL]
+    parts = []
+    for learner, info in LEARNERS.items():
+        cpu = [[float(f["cpu_s"]) for f in finals
+                if f["learner"] == learner and f["setting"] in settings]
+               for settings in (STATE_SETTINGS, MEMORY_SETTINGS)]  # fmt: skip
+        if all(cpu):
+            state, memory = (float(np.median(c)) for c in cpu)
+            parts.append(f"{info.label}, {state:.0f} s on the state settings and {memory:.0f} s "
+                         f"on the memory ones ({memory / state:.1f}×)")  # fmt: skip
+    text = ("A run's CPU seconds depend on the machine that trained it. The runs were trained "
+            "over several sessions on machines of one kind (2 cores) but not all of one speed, "
+            "and `runs.csv` does not say which machine ran which, so CPU seconds compare rows "
+            "only roughly.")  # fmt: skip
+    if parts:
+        text += (" Per run, the learners timed on both stages took a median of: "
+                 + "; ".join(parts) + ". Yet on one machine a SAC training step cost the same on "
+                 "QuietStanding/0ms and QuietStanding/58ms (1.05 and 1.06 ms of CPU).")  # fmt: skip
+    return ["", text]
+
+
 def write_page(
     path: Path, rows: Sequence[Mapping[str, Any]], pairs: Sequence[Mapping[str, Any]],
     facts: Sequence[Mapping[str, str]],
@@ -940,7 +1000,7 @@ def write_page(
     lines += ["## Learners compared, paired on the test seeds (10⁶ env steps)", ""]
     lines += _pair_lines(pairs)
     lines += _recheck_lines(path.parent / "leaderboard" / "recheck.csv")
-    lines += ["", "## Budgets and hyperparameters", ""] + _budget_lines()
+    lines += ["", "## Budgets and hyperparameters", ""] + _budget_lines() + _machine_lines(facts)
     lines += ["", _COMMANDS]
     path.write_text("\n".join(lines).rstrip() + "\n")
 

@@ -575,3 +575,39 @@ def test_the_gap_to_the_expert_is_read_beside_the_experts_lead_over_lqr():
     rows = [{"setting": "QuietStanding/58ms", "vs_lqr": "-0.2", "vs_expert": "-0.204"}]
     (text,) = [line for line in _gap_lines(rows) if line]
     assert "QuietStanding/58ms 0.004 of the normalised scale" in text
+
+
+def test_the_runs_left_are_costed_at_the_stages_own_median_or_at_the_other_stages_scaled():
+    from baselines.leaderboard_report import _stage_status
+
+    def run(learner, setting, cpu):
+        return {"learner": learner, "setting": setting, "cpu_s": str(cpu)}
+
+    state, memory = "QuietStanding/0ms", "QuietStanding/58ms"
+    finals = [run("sac", state, 100), run("sac", state, 200),  # no memory run: median 150 s
+              run("ars", state, 10), run("ars", memory, 20),  # memory / state = 2
+              run("tqc", state, 30), run("tqc", memory, 30),  # memory / state = 1
+              run("td3", memory, 360)]  # fmt: skip
+    _, left = _stage_status(finals, ["sac", "td3"], [memory])
+    # SAC: 5 runs at 150 s times the median ratio 1.5 = 225 s a run, 1125 s in all
+    assert left[0].startswith("SAC 5 runs (about 0.3 CPU-hours at 225 s a run")
+    assert "median ratio of the 2 learners timed on both" in left[0]
+    # TD3 has its own memory run (360 s): its 4 runs left take 4 × 360 s = 0.4 CPU-hours
+    want = "TD3 4 runs (about 0.4 CPU-hours at 360 s a run, its median on these settings)"
+    assert left[1] == want
+
+
+def test_the_cpu_seconds_are_set_beside_each_learners_median_on_both_stages():
+    from baselines.leaderboard_report import FINAL, _machine_lines
+
+    def run(learner, setting, cpu, budget=FINAL):
+        return {"learner": learner, "setting": setting, "cpu_s": str(cpu), "budget": str(budget)}
+
+    facts = [run("ars", "QuietStanding/0ms", 10), run("ars", "ForwardSway/0ms", 20),
+             run("ars", "QuietStanding/58ms", 45), run("ars", "QuietStanding/58ms", 5, 10**5),
+             run("sac", "QuietStanding/0ms", 700)]  # fmt: skip
+    text = _machine_lines(facts)[1]
+    # ARS: median 15 s at 10⁶ on the state settings, 45 s on the memory one, 3.0 times; the run
+    # at 10⁵ is not a run's cost; SAC has no memory run and is not named
+    assert "ARS, 15 s on the state settings and 45 s on the memory ones (3.0×)." in text
+    assert text.count("s on the state settings") == 1
