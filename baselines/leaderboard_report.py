@@ -627,6 +627,16 @@ def _stage_status(
     return lines, left
 
 
+def _median_cpu_s(
+    finals: Sequence[Mapping[str, str]], learner: str, settings: Sequence[str], inside: bool
+) -> float | None:
+    """The median CPU seconds of ``learner``'s runs in ``finals`` on ``settings`` (``inside``)
+    or on the other settings; None if it has none there."""
+    cpu = [float(f["cpu_s"]) for f in finals
+           if f["learner"] == learner and (f["setting"] in settings) == inside]  # fmt: skip
+    return float(np.median(cpu)) if cpu else None
+
+
 def _run_cpu_s(
     finals: Sequence[Mapping[str, str]], learner: str, settings: Sequence[str]
 ) -> tuple[float, str] | None:
@@ -636,20 +646,18 @@ def _run_cpu_s(
     sessions that trained the stages had different machines); else that median alone; None if
     never timed."""
 
-    def median(rows: Sequence[Mapping[str, str]], name: str, here: bool) -> float | None:
-        cpu = [float(f["cpu_s"]) for f in rows
-               if f["learner"] == name and (f["setting"] in settings) == here]  # fmt: skip
-        return float(np.median(cpu)) if cpu else None
+    def median(name: str, here: bool) -> float | None:
+        return _median_cpu_s(finals, name, settings, inside=here)
 
-    own = median(finals, learner, True)
+    own = median(learner, True)
     if own is not None:
         return own, "its median on these settings"
-    other = median(finals, learner, False)
+    other = median(learner, False)
     if other is None:
         return None
     ratios = []
     for name in sorted({f["learner"] for f in finals} - {learner}):
-        here, there = median(finals, name, True), median(finals, name, False)
+        here, there = median(name, True), median(name, False)
         if here is not None and there is not None:
             ratios.append(here / there)
     if not ratios:
@@ -951,6 +959,16 @@ def _memory_lines(
     return lines + ["", "![learning curves, memory stage](leaderboard/curves_memory.png)", ""]
 
 
+def _widest_cpu_spread(finals: Sequence[Mapping[str, str]]) -> tuple[float, str, str] | None:
+    """The largest ratio of the slowest to the fastest run in CPU seconds among one learner's
+    runs on one setting, with that learner and setting; None if none has two runs."""
+    groups: dict[tuple[str, str], list[float]] = {}
+    for f in finals:
+        groups.setdefault((f["learner"], f["setting"]), []).append(float(f["cpu_s"]))
+    spreads = [(max(c) / min(c), *key) for key, c in groups.items() if len(c) > 1 and min(c) > 0]
+    return max(spreads) if spreads else None
+
+
 def _machine_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
     """Why the CPU seconds of two rows compare only roughly: the medians a run of each learner
     timed on both stages took on each."""
@@ -959,17 +977,20 @@ def _machine_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
     finals = [f for f in facts if int(f["budget"]) == FINAL]
     parts = []
     for learner, info in LEARNERS.items():
-        cpu = [[float(f["cpu_s"]) for f in finals
-                if f["learner"] == learner and f["setting"] in settings]
-               for settings in (STATE_SETTINGS, MEMORY_SETTINGS)]  # fmt: skip
-        if all(cpu):
-            state, memory = (float(np.median(c)) for c in cpu)
+        state, memory = (_median_cpu_s(finals, learner, settings, inside=True)
+                         for settings in (STATE_SETTINGS, MEMORY_SETTINGS))  # fmt: skip
+        if state is not None and memory is not None:
             parts.append(f"{info.label}, {state:.0f} s on the state settings and {memory:.0f} s "
                          f"on the memory ones ({memory / state:.1f}×)")  # fmt: skip
-    text = ("A run's CPU seconds depend on the machine that trained it. The runs were trained "
-            "over several sessions on machines of one kind (2 cores) but not all of one speed, "
-            "and `runs.csv` does not say which machine ran which, so CPU seconds compare rows "
-            "only roughly.")  # fmt: skip
+    text = ("A run's CPU seconds depend on the machine that trained it and on what else ran "
+            "on that machine meanwhile. The runs were trained over several sessions on machines "
+            "of one kind (2 cores) but not all of one speed, and `runs.csv` does not say which "
+            "machine ran which, so CPU seconds compare rows only roughly.")  # fmt: skip
+    spread = _widest_cpu_spread(finals)
+    if spread is not None:
+        ratio, learner, setting = spread
+        text += (f" Even one learner's runs on one setting differ by up to {ratio:.1f}× "
+                 f"({LEARNERS[learner].label} on {setting}).")  # fmt: skip
     if parts:
         text += (" Per run, the learners timed on both stages took a median of: "
                  + "; ".join(parts) + ". Yet on one machine a SAC training step cost the same on "

@@ -605,9 +605,13 @@ def test_the_cpu_seconds_are_set_beside_each_learners_median_on_both_stages():
 
     facts = [run("ars", "QuietStanding/0ms", 10), run("ars", "ForwardSway/0ms", 20),
              run("ars", "QuietStanding/58ms", 45), run("ars", "QuietStanding/58ms", 5, 10**5),
-             run("sac", "QuietStanding/0ms", 700)]  # fmt: skip
+             run("sac", "QuietStanding/0ms", 700),
+             run("sac", "QuietStanding/0ms", 1050)]  # fmt: skip
     text = _machine_lines(facts)[1]
     # ARS: median 15 s at 10⁶ on the state settings, 45 s on the memory one, 3.0 times; the run
     # at 10⁵ is not a run's cost; SAC has no memory run and is not named
     assert "ARS, 15 s on the state settings and 45 s on the memory ones (3.0×)." in text
     assert text.count("s on the state settings") == 1
+    # the widest spread within one learner and setting at 10⁶ is SAC's 1050 / 700 s; ARS's run
+    # at 10⁵ (5 s beside 45 s) is not counted
+    assert "differ by up to 1.5× (SAC on QuietStanding/0ms)." in text
