@@ -961,12 +961,14 @@ def _memory_lines(
 
 def _widest_cpu_spread(finals: Sequence[Mapping[str, str]]) -> tuple[float, str, str] | None:
     """The largest ratio of the slowest to the fastest run in CPU seconds among one learner's
-    runs on one setting, with that learner and setting; None if none has two runs."""
-    groups: dict[tuple[str, str], list[float]] = {}
-    for f in finals:
-        groups.setdefault((f["learner"], f["setting"]), []).append(float(f["cpu_s"]))
-    spreads = [(max(c) / min(c), *key) for key, c in groups.items() if len(c) > 1 and min(c) > 0]
-    return max(spreads) if spreads else None
+    runs on one setting at :data:`FINAL` (:func:`_cpu`), with that learner and setting; None if
+    none has two runs."""
+    spreads = []
+    for learner, setting in sorted({(f["learner"], f["setting"]) for f in finals}):
+        cpu = _cpu(finals, setting, learner, FINAL)
+        if len(cpu) > 1 and min(cpu) > 0:
+            spreads.append((max(cpu) / min(cpu), learner, setting))
+    return max(spreads, default=None)
 
 
 def _machine_lines(facts: Sequence[Mapping[str, str]]) -> list[str]:
